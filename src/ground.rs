@@ -1,0 +1,338 @@
+//! Track-ground forces (MODEL.md section 5), evaluated every step before the rapier step.
+//!
+//! Gravity is not simulated in the plane; it sets the normal loads `G = m g`. Two models
+//! implement [`GroundModel`]:
+//! - [`PatchModel`] (model A, default): the contact patch split into `n_l x n_b`
+//!   elements, each with the slip law of eqs. 15-17 applied to its own slip velocity,
+//!   plus the longitudinal rolling resistance of eq. 18.
+//! - [`LumpedModel`] (model B): the paper's per-module equations: traction from the
+//!   module's mean slip, resistances `R_x`, `R_y` and the turning moment `M_g` of eq. 3.
+//!
+//! The link module (support wheels) gets a lateral resistance only, in both models.
+//! Every Coulomb sign is regularised as `tanh(v / v_eps)`.
+
+use nalgebra::Vector2;
+
+/// Coefficients and loads of the ground, validated by the compile step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundParams {
+    /// Which model.
+    pub kind: crate::scene::GroundKind,
+    /// Longitudinal track resistance coefficient.
+    pub mu_x: f64,
+    /// Lateral resistance coefficient (model B tracks).
+    pub mu_y: f64,
+    /// Adhesion coefficient.
+    pub mu_d: f64,
+    /// Slip exponent.
+    pub k: f64,
+    /// Turning-moment friction coefficient (model B, eq. 3).
+    pub mu_r: f64,
+    /// Lateral resistance coefficient of the link's wheels.
+    pub link_mu_y: f64,
+    /// Gravity (m/s^2).
+    pub g_m_s2: f64,
+    /// Patch elements along the track.
+    pub n_l: usize,
+    /// Patch elements across the track.
+    pub n_b: usize,
+    /// Floor of the slip-ratio denominator (m/s).
+    pub v_floor_m_s: f64,
+    /// Sign regularisation speed (m/s).
+    pub v_eps_m_s: f64,
+}
+
+/// Planar state of one body's centre of mass, world frame, f64.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodyState {
+    /// Position of the centre (m).
+    pub pos: Vector2<f64>,
+    /// Orientation of the body's +x axis (rad).
+    pub angle_rad: f64,
+    /// Velocity of the centre (m/s).
+    pub vel: Vector2<f64>,
+    /// Yaw rate (rad/s).
+    pub omega_rad_s: f64,
+}
+
+impl BodyState {
+    /// Unit vector of the body's +x axis.
+    pub fn heading(&self) -> Vector2<f64> {
+        let (s, c) = self.angle_rad.sin_cos();
+        Vector2::new(c, s)
+    }
+}
+
+/// Forces of the ground on one body over a step, world frame, about the body's centre.
+///
+/// Split into a traction part (the belt-ground shear: the patch sum, or `Q` of eq. 17)
+/// and a resistance part (rolling and lateral resistances, and `M_g` in model B), so the
+/// energy ledger can tell track work from dissipation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Wrench {
+    /// Traction force (N).
+    pub traction_n: Vector2<f64>,
+    /// Torque of the traction about the centre (N m).
+    pub traction_torque_nm: f64,
+    /// Resistance force (N).
+    pub resistance_n: Vector2<f64>,
+    /// Resistance torque about the centre (N m).
+    pub resistance_torque_nm: f64,
+    /// Traction component along the track heading, `F_long` (N).
+    pub f_long_n: f64,
+    /// Belt speed the traction was computed for (m/s).
+    pub v_t_m_s: f64,
+    /// Power dissipated by the traction (belt-ground slip), `sum_e |f_e . v_s,e|` (W).
+    pub slip_power_w: f64,
+    /// Power dissipated by the resistances, `-(R . v + M omega)` (W).
+    pub resistance_power_w: f64,
+}
+
+impl Wrench {
+    /// Total force (N).
+    pub fn force_n(&self) -> Vector2<f64> {
+        self.traction_n + self.resistance_n
+    }
+
+    /// Total torque about the centre (N m).
+    pub fn torque_nm(&self) -> f64 {
+        self.traction_torque_nm + self.resistance_torque_nm
+    }
+
+    /// Track motor power `v_t F_long` (W).
+    pub fn track_power_w(&self) -> f64 {
+        self.v_t_m_s * self.f_long_n
+    }
+
+    /// Slip and resistance power this (constant) wrench dissipates if the body moves
+    /// with velocity `vel`, `omega` instead of the one it was computed at: the track
+    /// power minus the power delivered to the body, `(slip_w, resistance_w)`.
+    pub fn dissipation_at(&self, vel: Vector2<f64>, omega_rad_s: f64) -> (f64, f64) {
+        let slip = self.track_power_w()
+            - (self.traction_n.dot(&vel) + self.traction_torque_nm * omega_rad_s);
+        let res = -(self.resistance_n.dot(&vel) + self.resistance_torque_nm * omega_rad_s);
+        (slip, res)
+    }
+}
+
+/// A track-ground force model, called once per body per step.
+pub trait GroundModel: Send + Sync {
+    /// Forces on a drive module (mass at its track centre) whose belt runs at `v_t_m_s`.
+    fn track(&self, body: &BodyState, v_t_m_s: f64) -> Wrench;
+
+    /// Forces on the link module: lateral resistance of its support wheels only.
+    fn link(&self, body: &BodyState) -> Wrench;
+
+    /// Short name (`patch` or `lumped`).
+    fn name(&self) -> &'static str;
+}
+
+/// Lateral resistance of the link module: `-mu_y m3 g tanh(v_lat / v_eps)`, no
+/// longitudinal resistance (eq. 18, `R_3x = 0`).
+fn link_resistance(body: &BodyState, load_n: f64, mu_y: f64, v_eps: f64) -> Wrench {
+    let h = body.heading();
+    let n = Vector2::new(-h.y, h.x);
+    let v_lat = body.vel.dot(&n);
+    let f = -mu_y * load_n * (v_lat / v_eps).tanh();
+    Wrench {
+        resistance_n: f * n,
+        resistance_power_w: -f * v_lat,
+        ..Wrench::default()
+    }
+}
+
+/// Element centres of an `n_l x n_b` grid over an `l x b` patch centred on the origin
+/// (body frame, x along the track).
+pub fn patch_elements(l: f64, b: f64, n_l: usize, n_b: usize) -> Vec<Vector2<f64>> {
+    let mut out = Vec::with_capacity(n_l * n_b);
+    for i in 0..n_l {
+        for j in 0..n_b {
+            out.push(Vector2::new(
+                -0.5 * l + (i as f64 + 0.5) * l / n_l as f64,
+                -0.5 * b + (j as f64 + 0.5) * b / n_b as f64,
+            ));
+        }
+    }
+    out
+}
+
+/// Model A: contact-patch elements (MODEL.md section 5).
+#[derive(Clone, Debug)]
+pub struct PatchModel {
+    params: GroundParams,
+    /// Element centres, body frame (m).
+    elements: Vec<Vector2<f64>>,
+    /// Normal load of one drive module, `G = m g` (N).
+    drive_load_n: f64,
+    /// Normal load of the link module (N).
+    link_load_n: f64,
+}
+
+impl PatchModel {
+    /// Model A for tracks of length `l`, width `b` and the given module loads.
+    pub fn new(params: GroundParams, l: f64, b: f64, drive_load_n: f64, link_load_n: f64) -> Self {
+        let elements = patch_elements(l, b, params.n_l, params.n_b);
+        Self {
+            params,
+            elements,
+            drive_load_n,
+            link_load_n,
+        }
+    }
+
+    /// Shear force sum of the patch alone (no rolling resistance), body frame: returns
+    /// `(force, torque, dissipated power)` for body-frame velocity `v_b`, yaw rate
+    /// `omega` and belt speed `v_t`.
+    pub fn patch_sum_body(
+        &self,
+        v_b: Vector2<f64>,
+        omega: f64,
+        v_t: f64,
+    ) -> (Vector2<f64>, f64, f64) {
+        let p = &self.params;
+        let pda = p.mu_d * self.drive_load_n / self.elements.len() as f64;
+        let inv_vref = 1.0 / v_t.abs().max(p.v_floor_m_s);
+        let (mut fx, mut fy, mut tau, mut diss) = (0.0, 0.0, 0.0, 0.0);
+        let base_x = v_b.x - v_t;
+        for r in &self.elements {
+            // Slip velocity of the element: body point velocity minus belt speed.
+            let sx = base_x - omega * r.y;
+            let sy = v_b.y + omega * r.x;
+            let speed = (sx * sx + sy * sy).sqrt();
+            if speed <= 0.0 {
+                continue;
+            }
+            let mag = pda * (1.0 - (-p.k * speed * inv_vref).exp());
+            let scale = -mag / speed;
+            let (ex, ey) = (scale * sx, scale * sy);
+            fx += ex;
+            fy += ey;
+            tau += r.x * ey - r.y * ex;
+            diss += mag * speed;
+        }
+        (Vector2::new(fx, fy), tau, diss)
+    }
+}
+
+impl GroundModel for PatchModel {
+    fn track(&self, body: &BodyState, v_t_m_s: f64) -> Wrench {
+        let h = body.heading();
+        let n = Vector2::new(-h.y, h.x);
+        let v_b = Vector2::new(body.vel.dot(&h), body.vel.dot(&n));
+        let (f_b, tau, slip_power) = self.patch_sum_body(v_b, body.omega_rad_s, v_t_m_s);
+        let roll = -self.params.mu_x * self.drive_load_n * (v_b.x / self.params.v_eps_m_s).tanh();
+        Wrench {
+            traction_n: f_b.x * h + f_b.y * n,
+            traction_torque_nm: tau,
+            resistance_n: roll * h,
+            resistance_torque_nm: 0.0,
+            f_long_n: f_b.x,
+            v_t_m_s,
+            slip_power_w: slip_power,
+            resistance_power_w: -roll * v_b.x,
+        }
+    }
+
+    fn link(&self, body: &BodyState) -> Wrench {
+        link_resistance(
+            body,
+            self.link_load_n,
+            self.params.link_mu_y,
+            self.params.v_eps_m_s,
+        )
+    }
+
+    fn name(&self) -> &'static str {
+        "patch"
+    }
+}
+
+/// Model B: the paper's lumped equations (MODEL.md section 5).
+#[derive(Clone, Debug)]
+pub struct LumpedModel {
+    params: GroundParams,
+    /// Quadrature points of eq. 3 over the patch, body frame (m).
+    elements: Vec<Vector2<f64>>,
+    drive_load_n: f64,
+    link_load_n: f64,
+}
+
+impl LumpedModel {
+    /// Model B for tracks of length `l`, width `b` and the given module loads.
+    pub fn new(params: GroundParams, l: f64, b: f64, drive_load_n: f64, link_load_n: f64) -> Self {
+        let elements = patch_elements(l, b, params.n_l, params.n_b);
+        Self {
+            params,
+            elements,
+            drive_load_n,
+            link_load_n,
+        }
+    }
+
+    /// Turning resistance moment of eq. 3 about the module centre for body-frame
+    /// velocity `v_b` and yaw rate `omega`: friction `mu_r p dA` at each patch point
+    /// against that point's own velocity (the instant centre taken from the module's
+    /// velocity), regularised by `v_eps`.
+    pub fn turning_moment(&self, v_b: Vector2<f64>, omega: f64) -> f64 {
+        let p = &self.params;
+        let pda = p.mu_r * self.drive_load_n / self.elements.len() as f64;
+        let eps2 = p.v_eps_m_s * p.v_eps_m_s;
+        let mut m = 0.0;
+        for r in &self.elements {
+            let vx = v_b.x - omega * r.y;
+            let vy = v_b.y + omega * r.x;
+            let inv = 1.0 / (vx * vx + vy * vy + eps2).sqrt();
+            // r x f with f = -pda v / |v|.
+            m += -pda * inv * (r.x * vy - r.y * vx);
+        }
+        m
+    }
+}
+
+impl GroundModel for LumpedModel {
+    fn track(&self, body: &BodyState, v_t_m_s: f64) -> Wrench {
+        let p = &self.params;
+        let g = self.drive_load_n;
+        let h = body.heading();
+        let n = Vector2::new(-h.y, h.x);
+        let v_b = Vector2::new(body.vel.dot(&h), body.vel.dot(&n));
+        // Traction from the mean slip (eqs. 15-17).
+        let sx = v_b.x - v_t_m_s;
+        let sy = v_b.y;
+        let speed = (sx * sx + sy * sy).sqrt();
+        let (qx, qy, slip_power) = if speed > 0.0 {
+            let s = speed / v_t_m_s.abs().max(p.v_floor_m_s);
+            let mag = p.mu_d * g * (1.0 - (-p.k * s).exp());
+            (-mag * sx / speed, -mag * sy / speed, mag * speed)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        // Resistances (eq. 18) and the turning moment (eq. 3).
+        let rx = -p.mu_x * g * (v_b.x / p.v_eps_m_s).tanh();
+        let ry = -p.mu_y * g * (v_b.y / p.v_eps_m_s).tanh();
+        let mg = self.turning_moment(v_b, body.omega_rad_s);
+        Wrench {
+            traction_n: qx * h + qy * n,
+            traction_torque_nm: 0.0,
+            resistance_n: rx * h + ry * n,
+            resistance_torque_nm: mg,
+            f_long_n: qx,
+            v_t_m_s,
+            slip_power_w: slip_power,
+            resistance_power_w: -(rx * v_b.x + ry * v_b.y + mg * body.omega_rad_s),
+        }
+    }
+
+    fn link(&self, body: &BodyState) -> Wrench {
+        link_resistance(
+            body,
+            self.link_load_n,
+            self.params.link_mu_y,
+            self.params.v_eps_m_s,
+        )
+    }
+
+    fn name(&self) -> &'static str {
+        "lumped"
+    }
+}

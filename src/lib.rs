@@ -1,0 +1,22 @@
+//! `ameoba`: a physics simulator of the Ameoba-II transformable tracked robot steering in
+//! line configuration through narrow spaces (Wang, Ma, Li, Li, Robot 37(2), 2015).
+//!
+//! Pipeline: scene file ([`scene`]) -> compile ([`model`]) -> rapier2d world
+//! ([`sim`]) stepped with a track-ground force model ([`ground`]) and a controller
+//! ([`control`]) -> measurements ([`fit`], [`summary`]). Frames and signs follow
+//! `MODEL.md` section 2 (see [`robot`]).
+
+#![warn(missing_docs)]
+
+pub mod angle;
+pub mod cli;
+pub mod control;
+pub mod error;
+pub mod fit;
+pub mod ground;
+pub mod model;
+pub mod output;
+pub mod robot;
+pub mod scene;
+pub mod sim;
+pub mod summary;

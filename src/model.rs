@@ -1,0 +1,792 @@
+//! The compile step: scene spec -> validated, immutable [`Model`].
+//!
+//! Every check happens here, once: presets are merged, units and ranges checked,
+//! inertias defaulted per eq. 19, the time step checked against the stiffness of the
+//! ground model and the joint actuators. The simulation never re-checks its inputs.
+//! Every error names the file, line and column of the field (or the `--set` that set
+//! it), the field, and the allowed range.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+use crate::control::{Command, ControlProgram, Phase};
+use crate::error::InputError;
+use crate::ground::GroundParams;
+use crate::robot::{JointParams, PRESETS, Robot};
+use crate::scene::{ControlKind, GroundKind, Ramp, RobotSpec, SceneSpec, Source, Tolerance};
+
+/// Simulation settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimParams {
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Number of steps (duration / dt, rounded).
+    pub steps: u64,
+    /// rapier solver iterations per step.
+    pub solver_iterations: usize,
+    /// Trajectory sample every this many steps.
+    pub record_every: u64,
+}
+
+impl SimParams {
+    /// Simulated duration (s).
+    pub fn duration_s(&self) -> f64 {
+        self.steps as f64 * self.dt_s
+    }
+}
+
+/// Initial pose of the link module and configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InitialPose {
+    /// Link centre x (m).
+    pub x_m: f64,
+    /// Link centre y (m).
+    pub y_m: f64,
+    /// Heading of the link's +x axis (rad).
+    pub heading_rad: f64,
+    /// Configuration angle (rad).
+    pub beta_rad: f64,
+}
+
+/// What an expectation compares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// Steady-turn radius (m).
+    RadiusM,
+    /// Steady yaw rate (rad/s).
+    OmegaRadS,
+    /// Mean speed over the fit window (m/s).
+    SpeedMS,
+    /// Final link x (m).
+    FinalXM,
+    /// Final link y (m).
+    FinalYM,
+    /// Final link heading (rad).
+    FinalHeadingRad,
+    /// Energy identity relative residual (upper bound only).
+    IdentityResidual,
+}
+
+impl Quantity {
+    /// The field name in `[expect]`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::RadiusM => "radius_m",
+            Quantity::OmegaRadS => "omega_rad_s",
+            Quantity::SpeedMS => "speed_m_s",
+            Quantity::FinalXM => "final_x_m",
+            Quantity::FinalYM => "final_y_m",
+            Quantity::FinalHeadingRad => "final_heading_rad",
+            Quantity::IdentityResidual => "max_identity_residual",
+        }
+    }
+}
+
+/// One compiled expectation: `|measured - value| <= tol` (or `measured <= value` for
+/// upper bounds).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expectation {
+    /// What is compared.
+    pub quantity: Quantity,
+    /// Expected value (or upper bound).
+    pub value: f64,
+    /// Allowed absolute deviation (the larger of abs_tol and rel_tol |value|).
+    pub tol: f64,
+    /// True for a pure upper bound.
+    pub upper_bound: bool,
+}
+
+/// A compiled scene: everything a run needs, validated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// Scene name.
+    pub name: String,
+    /// Path of the scene file.
+    pub source_path: PathBuf,
+    /// The robot.
+    pub robot: Robot,
+    /// The ground.
+    pub ground: GroundParams,
+    /// The controller.
+    pub control: ControlProgram,
+    /// Simulation settings.
+    pub sim: SimParams,
+    /// Initial state.
+    pub initial: InitialPose,
+    /// Steady-turn fit window start (s).
+    pub fit_from_s: f64,
+    /// Steady-turn fit window end (s).
+    pub fit_to_s: f64,
+    /// Expectations.
+    pub expect: Vec<Expectation>,
+}
+
+struct Ctx<'a> {
+    source: &'a Source,
+}
+
+impl Ctx<'_> {
+    fn err(&self, field: &str, message: impl Into<String>) -> InputError {
+        InputError::Field {
+            location: self.source.locate(field),
+            field: field.to_owned(),
+            message: message.into(),
+        }
+    }
+
+    /// A finite value in `[lo, hi]` (`open_lo` excludes lo).
+    fn range(
+        &self,
+        field: &str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        open_lo: bool,
+        unit: &str,
+    ) -> Result<f64, InputError> {
+        let ok = v.is_finite() && (if open_lo { v > lo } else { v >= lo }) && v <= hi;
+        if ok {
+            Ok(v)
+        } else {
+            let b = if open_lo { "(" } else { "[" };
+            Err(self.err(
+                field,
+                format!("must be a finite number in {b}{lo}, {hi}]{unit}, got {v}"),
+            ))
+        }
+    }
+
+    fn positive(&self, field: &str, v: f64, hi: f64, unit: &str) -> Result<f64, InputError> {
+        self.range(field, v, 0.0, hi, true, unit)
+    }
+
+    fn required<T>(&self, field: &str, v: Option<T>, hint: &str) -> Result<T, InputError> {
+        v.ok_or_else(|| self.err(field, format!("missing; {hint}")))
+    }
+
+    fn count(&self, field: &str, v: i64, lo: i64, hi: i64) -> Result<usize, InputError> {
+        if (lo..=hi).contains(&v) {
+            Ok(v as usize)
+        } else {
+            Err(self.err(
+                field,
+                format!("must be an integer in [{lo}, {hi}], got {v}"),
+            ))
+        }
+    }
+}
+
+/// Parses a bundled robot preset by name.
+pub fn preset(name: &str) -> Option<RobotSpec> {
+    PRESETS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .and_then(|(_, text)| toml::from_str(text).ok())
+}
+
+fn overlay(base: RobotSpec, top: &RobotSpec) -> RobotSpec {
+    macro_rules! pick {
+        ($($f:ident),*) => { RobotSpec { preset: None, file: None, $($f: top.$f.clone().or(base.$f),)* joint: None } };
+    }
+    let mut out = pick!(
+        name,
+        track_length_m,
+        track_width_m,
+        pitch_length_m,
+        joint_spacing_m,
+        link_width_m,
+        arm_width_m,
+        drive_mass_kg,
+        link_mass_kg,
+        drive_inertia_kg_m2,
+        link_inertia_kg_m2
+    );
+    let bj = base.joint.unwrap_or_default();
+    let tj = top.joint.clone().unwrap_or_default();
+    out.joint = Some(crate::scene::JointSpec {
+        kp_nm_rad: tj.kp_nm_rad.or(bj.kp_nm_rad),
+        kd_nm_s_rad: tj.kd_nm_s_rad.or(bj.kd_nm_s_rad),
+        ki_nm_rad_s: tj.ki_nm_rad_s.or(bj.ki_nm_rad_s),
+        max_torque_nm: tj.max_torque_nm.or(bj.max_torque_nm),
+        limit: tj.limit.or(bj.limit),
+        max_fold_rate_rad_s: tj.max_fold_rate_rad_s.or(bj.max_fold_rate_rad_s),
+    });
+    out
+}
+
+fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Result<Robot, InputError> {
+    let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+    let base = match (&spec.preset, &spec.file) {
+        (Some(_), Some(_)) => {
+            return Err(cx.err(
+                "robot.file",
+                "give either robot.preset or robot.file, not both",
+            ));
+        }
+        (Some(p), None) => preset(p).ok_or_else(|| {
+            cx.err(
+                "robot.preset",
+                format!("unknown preset `{p}`; allowed: {}", names.join(", ")),
+            )
+        })?,
+        (None, Some(f)) => {
+            let path = scene_dir.join(f);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                cx.err(
+                    "robot.file",
+                    format!("cannot read robot file {}: {e}", path.display()),
+                )
+            })?;
+            let rs: RobotSpec = toml::from_str(&text).map_err(|e| {
+                let (line, col) = e.span().map_or((0, 0), |s| {
+                    let before = &text[..s.start];
+                    (
+                        before.matches('\n').count() + 1,
+                        before.rsplit('\n').next().map_or(0, str::len) + 1,
+                    )
+                });
+                InputError::Syntax {
+                    path: path.clone(),
+                    line,
+                    col,
+                    message: e.message().trim().to_owned(),
+                }
+            })?;
+            if rs.preset.is_some() || rs.file.is_some() {
+                return Err(InputError::Syntax {
+                    path,
+                    line: 0,
+                    col: 0,
+                    message: "a robot file cannot itself name a preset or file".into(),
+                });
+            }
+            rs
+        }
+        (None, None) => RobotSpec::default(),
+    };
+    let name_default = spec
+        .preset
+        .clone()
+        .or_else(|| {
+            spec.file.as_ref().map(|f| {
+                Path::new(f)
+                    .file_stem()
+                    .map_or(f.clone(), |s| s.to_string_lossy().into())
+            })
+        })
+        .unwrap_or_else(|| "custom".into());
+    let r = overlay(base, spec);
+    let hint = format!("set it, or use a preset ({})", names.join(", "));
+    let len = |field: &str, v: Option<f64>| -> Result<f64, InputError> {
+        cx.positive(
+            &format!("robot.{field}"),
+            cx.required(&format!("robot.{field}"), v, &hint)?,
+            10.0,
+            " m",
+        )
+    };
+    let l = len("track_length_m", r.track_length_m)?;
+    let b = len("track_width_m", r.track_width_m)?;
+    let p = len("pitch_length_m", r.pitch_length_m)?;
+    let d = len("joint_spacing_m", r.joint_spacing_m)?;
+    let link_w = len("link_width_m", r.link_width_m.or(Some(b)))?;
+    let arm_w = len("arm_width_m", r.arm_width_m.or(Some(0.05)))?;
+    let m = cx.positive(
+        "robot.drive_mass_kg",
+        cx.required("robot.drive_mass_kg", r.drive_mass_kg, &hint)?,
+        1000.0,
+        " kg",
+    )?;
+    let m3 = cx.positive(
+        "robot.link_mass_kg",
+        cx.required("robot.link_mass_kg", r.link_mass_kg, &hint)?,
+        1000.0,
+        " kg",
+    )?;
+    let i1 = cx.positive(
+        "robot.drive_inertia_kg_m2",
+        r.drive_inertia_kg_m2.unwrap_or(m * l * l / 12.0),
+        1e4,
+        " kg m^2",
+    )?;
+    let i3 = cx.positive(
+        "robot.link_inertia_kg_m2",
+        r.link_inertia_kg_m2.unwrap_or(m3 * d * d / 12.0),
+        1e4,
+        " kg m^2",
+    )?;
+    let j = r.joint.unwrap_or_default();
+    let joint = JointParams {
+        kp_nm_rad: cx.positive(
+            "robot.joint.kp_nm_rad",
+            j.kp_nm_rad.unwrap_or(400.0),
+            1e7,
+            " N m/rad",
+        )?,
+        kd_nm_s_rad: cx.range(
+            "robot.joint.kd_nm_s_rad",
+            j.kd_nm_s_rad.unwrap_or(4.0),
+            0.0,
+            1e6,
+            false,
+            " N m s/rad",
+        )?,
+        ki_nm_rad_s: cx.range(
+            "robot.joint.ki_nm_rad_s",
+            j.ki_nm_rad_s.unwrap_or(2000.0),
+            0.0,
+            1e8,
+            false,
+            " N m/(rad s)",
+        )?,
+        max_torque_nm: cx.positive(
+            "robot.joint.max_torque_nm",
+            j.max_torque_nm.unwrap_or(30.0),
+            1e5,
+            " N m",
+        )?,
+        limit_rad: cx.range(
+            "robot.joint.limit",
+            j.limit.map_or(0.55 * PI, |a| a.rad),
+            0.0,
+            PI,
+            true,
+            " rad (0 < limit <= pi)",
+        )?,
+        max_fold_rate_rad_s: cx.range(
+            "robot.joint.max_fold_rate_rad_s",
+            j.max_fold_rate_rad_s.unwrap_or(0.0),
+            0.0,
+            100.0,
+            false,
+            " rad/s (0 = no limit)",
+        )?,
+    };
+    Ok(Robot {
+        name: r.name.unwrap_or(name_default),
+        track_length_m: l,
+        track_width_m: b,
+        pitch_length_m: p,
+        joint_spacing_m: d,
+        link_width_m: link_w,
+        arm_width_m: arm_w,
+        drive_mass_kg: m,
+        link_mass_kg: m3,
+        drive_inertia_kg_m2: i1,
+        link_inertia_kg_m2: i3,
+        joint,
+    })
+}
+
+fn compile_ground(cx: &Ctx, spec: &SceneSpec) -> Result<GroundParams, InputError> {
+    let g = &spec.ground;
+    let mu_y = cx.range("ground.mu_y", g.mu_y.unwrap_or(0.25), 0.0, 5.0, false, "")?;
+    Ok(GroundParams {
+        kind: g.model.unwrap_or(GroundKind::Patch),
+        mu_x: cx.range("ground.mu_x", g.mu_x.unwrap_or(0.2), 0.0, 5.0, false, "")?,
+        mu_y,
+        mu_d: cx.positive("ground.mu_d", g.mu_d.unwrap_or(0.5), 5.0, "")?,
+        k: cx.positive("ground.k", g.k.unwrap_or(3.5), 100.0, "")?,
+        mu_r: cx.range("ground.mu_r", g.mu_r.unwrap_or(mu_y), 0.0, 5.0, false, "")?,
+        link_mu_y: cx.range(
+            "ground.link_mu_y",
+            g.link_mu_y.unwrap_or(mu_y),
+            0.0,
+            5.0,
+            false,
+            "",
+        )?,
+        g_m_s2: cx.positive("ground.g_m_s2", g.g_m_s2.unwrap_or(9.81), 100.0, " m/s^2")?,
+        n_l: cx.count("ground.n_l", g.n_l.unwrap_or(20), 1, 1000)?,
+        n_b: cx.count("ground.n_b", g.n_b.unwrap_or(4), 1, 100)?,
+        v_floor_m_s: cx.positive(
+            "ground.v_floor_m_s",
+            g.v_floor_m_s.unwrap_or(0.05),
+            10.0,
+            " m/s",
+        )?,
+        v_eps_m_s: cx.positive("ground.v_eps_m_s", g.v_eps_m_s.unwrap_or(0.01), 1.0, " m/s")?,
+    })
+}
+
+fn beta_range(robot: &Robot) -> (f64, f64) {
+    let lim = robot.joint.limit_rad;
+    ((PI - 2.0 * lim).max(0.0), (PI + 2.0 * lim).min(2.0 * PI))
+}
+
+fn check_beta(cx: &Ctx, field: &str, beta: f64, robot: &Robot) -> Result<f64, InputError> {
+    let (lo, hi) = beta_range(robot);
+    if beta.is_finite() && beta >= lo - 1e-12 && beta <= hi + 1e-12 {
+        Ok(beta)
+    } else {
+        Err(cx.err(
+            field,
+            format!(
+                "beta = {beta:.4} rad ({:.4}pi) is outside [{lo:.4}, {hi:.4}] rad ([{:.3}pi, {:.3}pi]): \
+                 0 = side by side, pi = straight line, (pi, 2pi) = mirror V; the joint limit \
+                 robot.joint.limit = {:.3}pi bounds it",
+                beta / PI,
+                lo / PI,
+                hi / PI,
+                robot.joint.limit_rad / PI
+            ),
+        ))
+    }
+}
+
+fn speed(cx: &Ctx, field: &str, v: f64) -> Result<f64, InputError> {
+    cx.range(field, v, -10.0, 10.0, false, " m/s")
+}
+
+fn compile_control(
+    cx: &Ctx,
+    spec: &SceneSpec,
+    robot: &Robot,
+) -> Result<(ControlProgram, f64), InputError> {
+    let c = &spec.control;
+    match c.kind {
+        ControlKind::Constant => {
+            if !c.phase.is_empty() {
+                return Err(cx.err(
+                    "control.phase",
+                    "phases are only allowed with control.type = \"schedule\"",
+                ));
+            }
+            let beta = cx.required(
+                "control.beta",
+                c.beta,
+                "a constant controller needs beta (e.g. \"0.5pi\")",
+            )?;
+            let beta = check_beta(cx, "control.beta", beta.rad, robot)?;
+            let both = c
+                .v_t_m_s
+                .map(|v| speed(cx, "control.v_t_m_s", v))
+                .transpose()?;
+            let hint = "give v_t_m_s (both tracks) or v1t_m_s and v2t_m_s";
+            let v1 = speed(
+                cx,
+                "control.v1t_m_s",
+                cx.required("control.v1t_m_s", c.v1t_m_s.or(both), hint)?,
+            )?;
+            let v2 = speed(
+                cx,
+                "control.v2t_m_s",
+                cx.required("control.v2t_m_s", c.v2t_m_s.or(both), hint)?,
+            )?;
+            let initial = match &spec.initial.beta {
+                Some(b) => check_beta(cx, "initial.beta", b.rad, robot)?,
+                None => beta,
+            };
+            Ok((
+                ControlProgram::Constant(Command {
+                    beta_rad: beta,
+                    v1t_m_s: v1,
+                    v2t_m_s: v2,
+                }),
+                initial,
+            ))
+        }
+        ControlKind::Schedule => {
+            for f in ["beta", "v_t_m_s", "v1t_m_s", "v2t_m_s"] {
+                let set = match f {
+                    "beta" => c.beta.is_some(),
+                    "v_t_m_s" => c.v_t_m_s.is_some(),
+                    "v1t_m_s" => c.v1t_m_s.is_some(),
+                    _ => c.v2t_m_s.is_some(),
+                };
+                if set {
+                    return Err(cx.err(
+                        &format!("control.{f}"),
+                        "a schedule takes its inputs from [[control.phase]] tables, not from [control]",
+                    ));
+                }
+            }
+            if c.phase.is_empty() {
+                return Err(cx.err(
+                    "control.phase",
+                    "a schedule needs at least one [[control.phase]]",
+                ));
+            }
+            // The robot starts at rest in the initial configuration.
+            let first_beta = c.phase[0].beta.map(|b| b.rad);
+            let initial = match (
+                &spec.initial.beta,
+                first_beta,
+                c.phase[0].ramp.unwrap_or_default(),
+            ) {
+                (Some(b), _, _) => check_beta(cx, "initial.beta", b.rad, robot)?,
+                (None, Some(b), Ramp::Step) => check_beta(cx, "control.phase[0].beta", b, robot)?,
+                _ => PI,
+            };
+            let mut prev = Command {
+                beta_rad: initial,
+                v1t_m_s: 0.0,
+                v2t_m_s: 0.0,
+            };
+            let mut t = 0.0;
+            let mut phases = Vec::with_capacity(c.phase.len());
+            for (i, ph) in c.phase.iter().enumerate() {
+                let f = |name: &str| format!("control.phase[{i}].{name}");
+                let dur = cx.positive(&f("duration_s"), ph.duration_s, 1e5, " s")?;
+                let beta = match ph.beta {
+                    Some(b) => check_beta(cx, &f("beta"), b.rad, robot)?,
+                    None => prev.beta_rad,
+                };
+                let both = ph
+                    .v_t_m_s
+                    .map(|v| speed(cx, &f("v_t_m_s"), v))
+                    .transpose()?;
+                let v1 = ph
+                    .v1t_m_s
+                    .or(both)
+                    .map(|v| speed(cx, &f("v1t_m_s"), v))
+                    .transpose()?;
+                let v2 = ph
+                    .v2t_m_s
+                    .or(both)
+                    .map(|v| speed(cx, &f("v2t_m_s"), v))
+                    .transpose()?;
+                let to = Command {
+                    beta_rad: beta,
+                    v1t_m_s: v1.unwrap_or(prev.v1t_m_s),
+                    v2t_m_s: v2.unwrap_or(prev.v2t_m_s),
+                };
+                phases.push(Phase {
+                    name: ph.name.clone().unwrap_or_else(|| format!("phase{i}")),
+                    start_s: t,
+                    end_s: t + dur,
+                    from: prev,
+                    to,
+                    ramp: ph.ramp.unwrap_or_default(),
+                });
+                t += dur;
+                prev = to;
+            }
+            Ok((ControlProgram::Schedule(phases), initial))
+        }
+    }
+}
+
+fn compile_expect(cx: &Ctx, spec: &SceneSpec) -> Result<Vec<Expectation>, InputError> {
+    let Some(e) = &spec.expect else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    let items: [(Quantity, &Option<Tolerance>); 6] = [
+        (Quantity::RadiusM, &e.radius_m),
+        (Quantity::OmegaRadS, &e.omega_rad_s),
+        (Quantity::SpeedMS, &e.speed_m_s),
+        (Quantity::FinalXM, &e.final_x_m),
+        (Quantity::FinalYM, &e.final_y_m),
+        (Quantity::FinalHeadingRad, &e.final_heading_rad),
+    ];
+    for (q, t) in items {
+        let Some(t) = t else { continue };
+        let field = format!("expect.{}", q.name());
+        let value = cx.range(&format!("{field}.value"), t.value, -1e6, 1e6, false, "")?;
+        let rel = t
+            .rel_tol
+            .map(|r| cx.range(&format!("{field}.rel_tol"), r, 0.0, 10.0, false, ""))
+            .transpose()?;
+        let abs = t
+            .abs_tol
+            .map(|a| cx.range(&format!("{field}.abs_tol"), a, 0.0, 1e6, false, ""))
+            .transpose()?;
+        if rel.is_none() && abs.is_none() {
+            return Err(cx.err(
+                &field,
+                "needs rel_tol or abs_tol (or both; the larger bound is used)",
+            ));
+        }
+        let tol = rel.map_or(0.0, |r| r * value.abs()).max(abs.unwrap_or(0.0));
+        out.push(Expectation {
+            quantity: q,
+            value,
+            tol,
+            upper_bound: false,
+        });
+    }
+    if let Some(m) = e.max_identity_residual {
+        let v = cx.positive("expect.max_identity_residual", m, 1.0, " (relative)")?;
+        out.push(Expectation {
+            quantity: Quantity::IdentityResidual,
+            value: v,
+            tol: 0.0,
+            upper_bound: true,
+        });
+    }
+    Ok(out)
+}
+
+/// Explicit-integration limits of the time step: each stiff term of the ground model
+/// and the joint actuators, as `(what, field to change, dt_max)`. The ground forces are
+/// computed from the velocities at the start of a step and held over it, so a term of
+/// slope `c` (N per m/s) on a mass `m` needs `c dt / m <= 1` to stay non-oscillating.
+pub fn dt_limits(robot: &Robot, g: &GroundParams) -> Vec<(&'static str, &'static str, f64)> {
+    let (l, b) = (robot.track_length_m, robot.track_width_m);
+    let shape = 1.0 + (b / l).powi(2);
+    let mut out = vec![
+        (
+            "slip stiffness of the track patch at rest (mu_d g k / v_floor)",
+            "ground.v_floor_m_s",
+            g.v_floor_m_s / (g.mu_d * g.g_m_s2 * g.k * shape),
+        ),
+        (
+            "rolling resistance regularisation (mu_x g / v_eps)",
+            "ground.v_eps_m_s",
+            g.v_eps_m_s / (g.mu_x * g.g_m_s2).max(1e-300),
+        ),
+        (
+            "link lateral resistance regularisation (link_mu_y g / v_eps)",
+            "ground.v_eps_m_s",
+            g.v_eps_m_s / (g.link_mu_y * g.g_m_s2).max(1e-300),
+        ),
+    ];
+    if g.kind == GroundKind::Lumped {
+        out.push((
+            "lateral resistance regularisation (mu_y g / v_eps)",
+            "ground.v_eps_m_s",
+            g.v_eps_m_s / (g.mu_y * g.g_m_s2).max(1e-300),
+        ));
+        out.push((
+            "turning moment regularisation (mu_r g / v_eps)",
+            "ground.v_eps_m_s",
+            g.v_eps_m_s / (g.mu_r * g.g_m_s2 * shape).max(1e-300),
+        ));
+    }
+    // Lightest joint mode: the link rotating between the two nearly aligned modules
+    // (beta near pi), where both joint torques act on the link's own inertia. The
+    // explicit PD needs 2 kd dt / I3 < 2 (1.5 kept as margin) and sqrt(2 kp / I3) dt <= 0.5.
+    let i3 = robot.link_inertia_kg_m2;
+    let j = &robot.joint;
+    out.push((
+        "joint actuator stiffness on the link inertia (2 kp / I3)",
+        "robot.joint.kp_nm_rad",
+        0.5 / (2.0 * j.kp_nm_rad / i3).sqrt(),
+    ));
+    if j.kd_nm_s_rad > 0.0 {
+        out.push((
+            "joint actuator damping on the link inertia (2 kd / I3)",
+            "robot.joint.kd_nm_s_rad",
+            1.5 * i3 / (2.0 * j.kd_nm_s_rad),
+        ));
+    }
+    out
+}
+
+/// Compiles a parsed scene into a validated model.
+pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
+    let cx = Ctx { source };
+    let scene_dir = source.path.parent().unwrap_or(Path::new("."));
+    let robot = compile_robot(&cx, &spec.robot, scene_dir)?;
+    let ground = compile_ground(&cx, spec)?;
+    let (control, initial_beta) = compile_control(&cx, spec, &robot)?;
+
+    let s = &spec.sim;
+    let dt = cx.range("sim.dt_s", s.dt_s.unwrap_or(0.001), 0.0, 0.01, true, " s")?;
+    let duration = cx.positive("sim.duration_s", s.duration_s.unwrap_or(10.0), 1e5, " s")?;
+    let steps = (duration / dt).round() as u64;
+    if steps == 0 {
+        return Err(cx.err(
+            "sim.duration_s",
+            format!("{duration} s is shorter than one step of {dt} s"),
+        ));
+    }
+    let solver_iterations = cx.count(
+        "sim.solver_iterations",
+        s.solver_iterations.unwrap_or(4),
+        1,
+        64,
+    )?;
+    let record_every = cx.count(
+        "sim.record_every",
+        s.record_every.unwrap_or(10),
+        1,
+        1_000_000,
+    )? as u64;
+    for (what, knob, dt_max) in dt_limits(&robot, &ground) {
+        if dt > dt_max {
+            return Err(cx.err(
+                "sim.dt_s",
+                format!(
+                    "{dt} s is too large for the {what}: explicit stability needs dt_s <= {dt_max:.3e} s; \
+                     lower sim.dt_s or change {knob}"
+                ),
+            ));
+        }
+    }
+    let sim = SimParams {
+        dt_s: dt,
+        steps,
+        solver_iterations,
+        record_every,
+    };
+    let duration = sim.duration_s();
+
+    let i = &spec.initial;
+    let initial = InitialPose {
+        x_m: cx.range("initial.x_m", i.x_m.unwrap_or(0.0), -1e4, 1e4, false, " m")?,
+        y_m: cx.range("initial.y_m", i.y_m.unwrap_or(0.0), -1e4, 1e4, false, " m")?,
+        heading_rad: cx.range(
+            "initial.heading",
+            i.heading.map_or(0.0, |a| a.rad),
+            -4.0 * PI,
+            4.0 * PI,
+            false,
+            " rad",
+        )?,
+        beta_rad: initial_beta,
+    };
+
+    let fit_from = spec.measure.fit_from_s.unwrap_or(0.5 * duration);
+    let fit_from = cx.range(
+        "measure.fit_from_s",
+        fit_from,
+        0.0,
+        duration,
+        false,
+        " s (within the run)",
+    )?;
+    let fit_to = spec.measure.fit_to_s.unwrap_or(duration);
+    let fit_to = cx.range(
+        "measure.fit_to_s",
+        fit_to,
+        fit_from,
+        duration,
+        true,
+        " s (after fit_from_s, within the run)",
+    )?;
+
+    let expect = compile_expect(&cx, spec)?;
+    let name = spec.name.clone().unwrap_or_else(|| {
+        source
+            .path
+            .file_stem()
+            .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+    });
+    Ok(Model {
+        name,
+        source_path: source.path.clone(),
+        robot,
+        ground,
+        control,
+        sim,
+        initial,
+        fit_from_s: fit_from,
+        fit_to_s: fit_to,
+        expect,
+    })
+}
+
+/// Loads, overrides and compiles a scene file in one call.
+pub fn load(path: &Path, overrides: &[String]) -> Result<Model, InputError> {
+    let (spec, source) = crate::scene::load(path, overrides)?;
+    compile(&spec, &source)
+}
+
+/// Compiles scene text that does not come from a file (tests, generated scenes).
+pub fn from_str(name: &str, text: &str) -> Result<Model, InputError> {
+    let source = Source::inline(name, text);
+    let spec = crate::scene::parse(&source)?;
+    compile(&spec, &source)
+}

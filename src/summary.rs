@@ -1,0 +1,311 @@
+//! The run summary: the numbers a user looks at, as a human text or one JSON object.
+
+use serde::Serialize;
+
+use crate::fit::{TurnMetrics, turn_metrics};
+use crate::model::{Model, Quantity};
+use crate::sim::Run;
+
+/// Simulation facts.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SimFacts {
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// Time step (s).
+    pub dt_s: f64,
+    /// True when the run ended early on an error.
+    pub partial: bool,
+    /// The error that ended the run early.
+    pub error: Option<String>,
+}
+
+/// Energy ledger totals (J) and the identity residual.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct EnergyFacts {
+    /// Track motor work `integral (v1t F_long,1 + v2t F_long,2) dt`.
+    pub track_work_j: f64,
+    /// Track motor work per track.
+    pub track_work_per_track_j: [f64; 2],
+    /// Joint actuator work `integral (tau1 q1_dot + tau2 q2_dot) dt`.
+    pub joint_work_j: f64,
+    /// Joint actuator work per joint.
+    pub joint_work_per_joint_j: [f64; 2],
+    /// Total ground dissipation.
+    pub dissipated_j: f64,
+    /// Belt-ground slip dissipation.
+    pub slip_dissipated_j: f64,
+    /// Track resistance losses (rolling; plus lateral and turning moment in model B).
+    pub track_resistance_j: f64,
+    /// Link module lateral resistance loss.
+    pub link_resistance_j: f64,
+    /// Kinetic energy at the start.
+    pub kinetic_start_j: f64,
+    /// Kinetic energy at the end.
+    pub kinetic_end_j: f64,
+    /// Change of kinetic energy.
+    pub kinetic_delta_j: f64,
+    /// `|work - dKE - dissipated| / gross energy flow`.
+    pub identity_residual: f64,
+    /// `work - dKE - dissipated` (J).
+    pub identity_residual_j: f64,
+}
+
+/// Pose of the link at the end.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct FinalPose {
+    /// x (m).
+    pub x_m: f64,
+    /// y (m).
+    pub y_m: f64,
+    /// Heading (rad, unwrapped from the start).
+    pub heading_rad: f64,
+    /// Measured configuration angle (rad).
+    pub beta_rad: f64,
+}
+
+/// One checked expectation.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ExpectResult {
+    /// Field of `[expect]`.
+    pub field: &'static str,
+    /// Expected value (or bound).
+    pub expected: f64,
+    /// Allowed deviation.
+    pub tol: f64,
+    /// Measured value (`None` when not measurable, e.g. the radius of a straight run).
+    pub measured: Option<f64>,
+    /// Whether it passed.
+    pub ok: bool,
+}
+
+/// The whole summary of a run.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Robot name.
+    pub robot: String,
+    /// Ground model (`patch` or `lumped`).
+    pub ground_model: &'static str,
+    /// Simulation facts.
+    pub sim: SimFacts,
+    /// Steady-turn metrics over the fit window (absent if the run is too short).
+    pub turn: Option<TurnOut>,
+    /// Energy ledger.
+    pub energy: EnergyFacts,
+    /// Final pose.
+    #[serde(rename = "final")]
+    pub final_pose: FinalPose,
+    /// Expectations, if the scene has any.
+    pub expectations: Vec<ExpectResult>,
+    /// Controller phases entered: `(start time s, name)`.
+    pub phases: Vec<(f64, String)>,
+}
+
+/// Turn metrics plus the kinematic radius for comparison.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct TurnOut {
+    /// Measured metrics.
+    #[serde(flatten)]
+    pub metrics: TurnMetrics,
+    /// Kinematic radius r0 at the measured mean beta (m), MODEL.md section 3.
+    pub kinematic_r0_m: Option<f64>,
+}
+
+impl Summary {
+    /// Builds the summary of a (possibly partial) run.
+    pub fn new(model: &Model, run: &Run, error: Option<&crate::error::SimError>) -> Self {
+        let partial = error.is_some();
+        let l = &run.ledger;
+        let turn = turn_metrics(&run.samples, model.fit_from_s, model.fit_to_s).map(|m| {
+            let r0 = model.robot.kinematic_radius_m(m.beta_rad);
+            TurnOut {
+                metrics: m,
+                kinematic_r0_m: r0.is_finite().then_some(r0),
+            }
+        });
+        let last = run.samples.last();
+        let heading = crate::fit::unwrap_angles(run.samples.iter().map(|s| s.bodies[2].angle_rad));
+        let final_pose = FinalPose {
+            x_m: last.map_or(model.initial.x_m, |s| s.bodies[2].pos.x),
+            y_m: last.map_or(model.initial.y_m, |s| s.bodies[2].pos.y),
+            heading_rad: heading.last().copied().unwrap_or(model.initial.heading_rad),
+            beta_rad: last.map_or(model.initial.beta_rad, |s| s.beta_rad),
+        };
+        let energy = EnergyFacts {
+            track_work_j: l.track_work_j.iter().sum(),
+            track_work_per_track_j: l.track_work_j,
+            joint_work_j: l.joint_work_j.iter().sum(),
+            joint_work_per_joint_j: l.joint_work_j,
+            dissipated_j: l.dissipated_j(),
+            slip_dissipated_j: l.slip_j,
+            track_resistance_j: l.track_resistance_j,
+            link_resistance_j: l.link_resistance_j,
+            kinetic_start_j: l.kinetic_start_j,
+            kinetic_end_j: l.kinetic_j,
+            kinetic_delta_j: l.kinetic_j - l.kinetic_start_j,
+            identity_residual: l.relative_residual(),
+            identity_residual_j: l.residual_j(),
+        };
+        let mut s = Summary {
+            scene: model.name.clone(),
+            robot: model.robot.name.clone(),
+            ground_model: match model.ground.kind {
+                crate::scene::GroundKind::Patch => "patch",
+                crate::scene::GroundKind::Lumped => "lumped",
+            },
+            sim: SimFacts {
+                steps: run.steps,
+                duration_s: run.duration_s,
+                dt_s: model.sim.dt_s,
+                partial,
+                error: error.map(|e| e.to_string()),
+            },
+            turn,
+            energy,
+            final_pose,
+            expectations: Vec::new(),
+            phases: run.phases.clone(),
+        };
+        s.expectations = model
+            .expect
+            .iter()
+            .map(|e| {
+                let measured = s.measure(e.quantity);
+                let ok = match measured {
+                    None => false,
+                    Some(m) if e.upper_bound => m <= e.value,
+                    Some(m) => (m - e.value).abs() <= e.tol,
+                };
+                ExpectResult {
+                    field: e.quantity.name(),
+                    expected: e.value,
+                    tol: e.tol,
+                    measured,
+                    ok: ok && !partial,
+                }
+            })
+            .collect();
+        s
+    }
+
+    fn measure(&self, q: Quantity) -> Option<f64> {
+        let t = self.turn.as_ref().map(|t| &t.metrics);
+        match q {
+            Quantity::RadiusM => t.and_then(|t| t.radius_m),
+            Quantity::OmegaRadS => t.map(|t| t.omega_rad_s),
+            Quantity::SpeedMS => t.map(|t| t.speed_m_s),
+            Quantity::FinalXM => Some(self.final_pose.x_m),
+            Quantity::FinalYM => Some(self.final_pose.y_m),
+            Quantity::FinalHeadingRad => Some(self.final_pose.heading_rad),
+            Quantity::IdentityResidual => Some(self.energy.identity_residual),
+        }
+    }
+
+    /// True when every expectation passed (or there are none).
+    pub fn expectations_ok(&self) -> bool {
+        self.expectations.iter().all(|e| e.ok)
+    }
+
+    /// A short human-readable report.
+    pub fn human(&self) -> String {
+        use std::f64::consts::PI;
+        use std::fmt::Write;
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "scene   {} (robot {}, ground {})",
+            self.scene, self.robot, self.ground_model
+        );
+        let _ = writeln!(
+            o,
+            "sim     {} steps of {} ms = {:.3} s{}",
+            self.sim.steps,
+            self.sim.dt_s * 1e3,
+            self.sim.duration_s,
+            if self.sim.partial {
+                " (PARTIAL: stopped on an error)"
+            } else {
+                ""
+            }
+        );
+        match &self.turn {
+            Some(t) => {
+                let m = &t.metrics;
+                let _ = writeln!(
+                    o,
+                    "window  {:.2}-{:.2} s, beta {:.4}pi, speed {:.3} m/s, yaw rate {:.4} rad/s",
+                    m.window_s[0],
+                    m.window_s[1],
+                    m.beta_rad / PI,
+                    m.speed_m_s,
+                    m.omega_rad_s
+                );
+                match (m.radius_m, m.center_m, m.fit_residual_m) {
+                    (Some(r), Some(c), Some(res)) => {
+                        let _ = writeln!(
+                            o,
+                            "turn    radius {r:.4} m (kinematic r0 {}), centre ({:.3}, {:.3}) m, fit rms {:.2} mm, v/omega {:.4} m",
+                            t.kinematic_r0_m
+                                .map_or("-".into(), |r0| format!("{r0:.4} m")),
+                            c[0],
+                            c[1],
+                            res * 1e3,
+                            m.radius_v_over_omega_m.unwrap_or(f64::NAN)
+                        );
+                    }
+                    _ => {
+                        let _ = writeln!(
+                            o,
+                            "turn    straight (heading change {:.2e} rad)",
+                            m.heading_change_rad
+                        );
+                    }
+                }
+            }
+            None => {
+                let _ = writeln!(o, "turn    (too few samples in the fit window)");
+            }
+        }
+        let e = &self.energy;
+        let _ = writeln!(
+            o,
+            "energy  track {:.4} J + joints {:.4} J = dKE {:.4} J + dissipated {:.4} J (slip {:.4}, track resistance {:.4}, link {:.4})",
+            e.track_work_j,
+            e.joint_work_j,
+            e.kinetic_delta_j,
+            e.dissipated_j,
+            e.slip_dissipated_j,
+            e.track_resistance_j,
+            e.link_resistance_j
+        );
+        let _ = writeln!(
+            o,
+            "        identity residual {:.3e} (relative), {:.3e} J",
+            e.identity_residual, e.identity_residual_j
+        );
+        let f = &self.final_pose;
+        let _ = writeln!(
+            o,
+            "final   x {:.4} m, y {:.4} m, heading {:.4} rad, beta {:.4}pi",
+            f.x_m,
+            f.y_m,
+            f.heading_rad,
+            f.beta_rad / PI
+        );
+        for x in &self.expectations {
+            let _ = writeln!(
+                o,
+                "expect  {} = {} vs {} ± {:.4}: {}",
+                x.field,
+                x.measured.map_or("n/a".into(), |m| format!("{m:.5}")),
+                x.expected,
+                x.tol,
+                if x.ok { "ok" } else { "FAILED" }
+            );
+        }
+        o
+    }
+}
