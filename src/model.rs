@@ -784,9 +784,11 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Model, InputError> {
     compile(&spec, &source)
 }
 
-/// Compiles scene text that does not come from a file (tests, generated scenes).
-pub fn from_str(name: &str, text: &str) -> Result<Model, InputError> {
-    let source = Source::inline(name, text);
+/// Compiles scene text that does not come from a file (tests, generated scenes), with
+/// `--set`-style overrides (`path=value`).
+pub fn from_str(name: &str, text: &str, overrides: &[String]) -> Result<Model, InputError> {
+    let mut source = Source::inline(name, text);
+    source.overrides = crate::scene::parse_overrides(overrides)?;
     let spec = crate::scene::parse(&source)?;
     compile(&spec, &source)
 }

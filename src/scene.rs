@@ -397,11 +397,18 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<(SceneSpec, Source), In
         path: path.to_owned(),
         message: format!("cannot read scene file: {e}"),
     })?;
-    let mut source = Source {
+    let source = Source {
         path: path.to_owned(),
         text,
-        overrides: Vec::new(),
+        overrides: parse_overrides(overrides)?,
     };
+    let spec = parse(&source)?;
+    Ok((spec, source))
+}
+
+/// Splits `--set` arguments `path=value` into `(path, value)` pairs.
+pub fn parse_overrides(overrides: &[String]) -> Result<Vec<(String, String)>, InputError> {
+    let mut out = Vec::with_capacity(overrides.len());
     for o in overrides {
         let (p, v) = o.split_once('=').ok_or_else(|| InputError::Cli {
             flag: "--set".into(),
@@ -414,10 +421,9 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<(SceneSpec, Source), In
                 message: format!("`{o}`: `{p}` is not a dotted field path"),
             });
         }
-        source.overrides.push((p.to_owned(), v.trim().to_owned()));
+        out.push((p.to_owned(), v.trim().to_owned()));
     }
-    let spec = parse(&source)?;
-    Ok((spec, source))
+    Ok(out)
 }
 
 /// Parses the source's text and applies its overrides.
@@ -505,12 +511,55 @@ fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(
 
 fn toml_error(source: &Source, e: &toml::de::Error) -> InputError {
     let (line, col) = e.span().map_or((0, 0), |s| line_col(&source.text, s.start));
+    let message = e.message().trim().to_owned();
+    let message = match e.span().and_then(|s| field_at(&source.text, s.start)) {
+        Some(field) if !message.contains(&format!("`{field}`")) => {
+            format!("field `{field}`: {message}")
+        }
+        _ => message,
+    };
     InputError::Syntax {
         path: source.path.clone(),
         line,
         col,
-        message: e.message().trim().to_owned(),
+        message,
     }
+}
+
+/// Dotted path of the innermost key whose value spans byte `offset` of `text`.
+pub fn field_at(text: &str, offset: usize) -> Option<String> {
+    fn contains(span: &std::ops::Range<usize>, offset: usize) -> bool {
+        span.start <= offset && offset < span.end.max(span.start + 1)
+    }
+    fn walk(t: &toml::de::DeTable<'_>, offset: usize, prefix: &str, best: &mut Option<String>) {
+        for (k, v) in t.iter() {
+            let path = if prefix.is_empty() {
+                k.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", k.get_ref())
+            };
+            match v.get_ref() {
+                toml::de::DeValue::Table(sub) => walk(sub, offset, &path, best),
+                toml::de::DeValue::Array(items) => {
+                    for (i, item) in items.iter().enumerate() {
+                        let ipath = format!("{path}[{i}]");
+                        if contains(&item.span(), offset) {
+                            *best = Some(ipath.clone());
+                        }
+                        if let toml::de::DeValue::Table(sub) = item.get_ref() {
+                            walk(sub, offset, &ipath, best);
+                        }
+                    }
+                }
+                _ if contains(&v.span(), offset) => *best = Some(path),
+                _ => {}
+            }
+        }
+    }
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let mut best = None;
+    walk(root.get_ref(), offset, "", &mut best);
+    best
 }
 
 #[cfg(test)]

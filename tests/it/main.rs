@@ -1,1 +1,11 @@
+//! Integration tests, all in one binary (every extra test binary links rapier again).
 
+mod bad_input;
+mod cli;
+mod common;
+mod determinism;
+mod energy;
+mod patch;
+mod radius;
+mod schedule;
+mod signs;

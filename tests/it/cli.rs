@@ -1,0 +1,139 @@
+//! `ameoba run`: outputs, JSON fields, exit codes.
+
+use crate::common::{ameoba, temp_dir};
+
+#[test]
+fn json_summary_has_the_documented_fields() {
+    let out = ameoba(&[
+        "run",
+        "scenes/prototype-turn-half-pi.toml",
+        "--json",
+        "--set",
+        "sim.duration_s=6",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("one JSON object on stdout");
+    for path in [
+        "/turn/radius_m",
+        "/turn/center_m",
+        "/turn/omega_rad_s",
+        "/turn/fit_residual_m",
+        "/energy/track_work_j",
+        "/energy/joint_work_j",
+        "/energy/dissipated_j",
+        "/energy/kinetic_delta_j",
+        "/energy/identity_residual",
+        "/sim/steps",
+        "/sim/duration_s",
+    ] {
+        assert!(
+            v.pointer(path).is_some_and(|x| !x.is_null()),
+            "missing {path} in {v}"
+        );
+    }
+    assert_eq!(v.pointer("/sim/steps").unwrap().as_u64(), Some(6000));
+    assert_eq!(
+        v.pointer("/turn/center_m")
+            .unwrap()
+            .as_array()
+            .map(|a| a.len()),
+        Some(2)
+    );
+}
+
+#[test]
+fn out_dir_gets_complete_files_and_no_temporaries() {
+    let dir = temp_dir("out");
+    let d = dir.join("run1");
+    let out = ameoba(&[
+        "run",
+        "scenes/prototype-straight.toml",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["summary.json", "trajectory.csv"]);
+    let csv = std::fs::read_to_string(d.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "time_s");
+    assert!(
+        header.contains(&"link_x_m")
+            && header.contains(&"module2_omega_rad_s")
+            && header.contains(&"v1t_m_s")
+    );
+    // 5 s at 1 ms, a sample every 10 steps, plus the initial state.
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 501);
+    assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        summary.pointer("/sim/partial").unwrap().as_bool(),
+        Some(false)
+    );
+}
+
+#[test]
+fn failed_expectation_exits_1() {
+    let out = ameoba(&[
+        "run",
+        "scenes/prototype-turn-half-pi.toml",
+        "--set",
+        "expect.radius_m.value=2.0",
+        "--set",
+        "sim.duration_s=6",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("FAILED"));
+}
+
+#[test]
+fn unwritable_out_dir_is_an_error_naming_the_path() {
+    let dir = temp_dir("unwritable");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let target = file.join("sub");
+    let out = ameoba(&[
+        "run",
+        "scenes/prototype-straight.toml",
+        "--out",
+        target.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(target.to_str().unwrap()));
+}
+
+#[test]
+fn every_bundled_scene_runs_and_meets_its_expectations() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = ameoba(&["run", path.to_str().unwrap()]);
+            assert_eq!(
+                out.status.code(),
+                Some(0),
+                "{}:\n{}{}",
+                path.display(),
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+}

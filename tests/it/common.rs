@@ -1,0 +1,63 @@
+//! Helpers shared by the integration tests.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use ameoba::cli::{Outcome, run_model};
+use ameoba::model::{Model, from_str};
+
+/// A steady constant-input scene; tests override fields with `--set`-style strings.
+pub const BASE: &str = r#"
+name = "test"
+[robot]
+preset = "prototype"
+[control]
+type = "constant"
+beta = "pi/2"
+v_t_m_s = 1.0
+[sim]
+dt_s = 0.001
+duration_s = 10.0
+"#;
+
+/// Compiles `BASE` with overrides.
+pub fn model(overrides: &[&str]) -> Model {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    from_str("test.toml", BASE, &o).unwrap_or_else(|e| panic!("test scene does not compile: {e}"))
+}
+
+/// Compiles and runs `BASE` with overrides; panics on a simulation fault.
+pub fn run(overrides: &[&str]) -> Outcome {
+    let o = run_model(model(overrides));
+    assert!(o.fault.is_none(), "simulation fault: {:?}", o.fault);
+    o
+}
+
+/// A fresh empty directory under the system temp dir.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let d = std::env::temp_dir().join(format!(
+        "ameoba-it-{}-{}-{}",
+        tag,
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs the `ameoba` binary.
+pub fn ameoba(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ameoba"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cannot start the ameoba binary")
+}
+
+/// Relative difference.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
