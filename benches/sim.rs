@@ -22,7 +22,12 @@ fn steady_turn(c: &mut Criterion) {
         let model = from_str(
             "prototype-turn-half-pi.toml",
             SCENE,
-            &["sim.duration_s=1".into(), format!("ground.model={ground}"), "expect.radius_m.rel_tol=10".into(), "measure.fit_from_s=0.5".into()],
+            &[
+                "sim.duration_s=1".into(),
+                format!("ground.model={ground}"),
+                "expect.radius_m.rel_tol=10".into(),
+                "measure.fit_from_s=0.5".into(),
+            ],
         )
         .expect("bench scene compiles");
         c.bench_function(&format!("steady_turn_1s_{ground}"), |b| {
@@ -59,9 +64,13 @@ fn ground_eval(c: &mut Criterion) {
         omega_rad_s: -1.6,
     };
     let patch = PatchModel::new(params.clone(), 0.352, 0.146, 3.5 * 9.81, 3.0 * 9.81);
-    c.bench_function("ground_patch_eval_20x4", |b| b.iter(|| black_box(patch.track(black_box(&state), 1.0))));
+    c.bench_function("ground_patch_eval_20x4", |b| {
+        b.iter(|| black_box(patch.track(black_box(&state), 1.0)))
+    });
     let lumped = LumpedModel::new(params, 0.352, 0.146, 3.5 * 9.81, 3.0 * 9.81);
-    c.bench_function("ground_lumped_eval", |b| b.iter(|| black_box(lumped.track(black_box(&state), 1.0))));
+    c.bench_function("ground_lumped_eval", |b| {
+        b.iter(|| black_box(lumped.track(black_box(&state), 1.0)))
+    });
 }
 
 criterion_group!(benches, steady_turn, ground_eval);

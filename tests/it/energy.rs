@@ -107,3 +107,28 @@ fn identity_closes_to_roundoff_for_an_exact_integration() {
     assert!(track > 10.0);
     assert!(residual < 1e-12, "residual {residual}");
 }
+
+/// A model that bypasses the compile step's stability checks (an absurd joint gain)
+/// diverges; the guard stops it with an error naming the step, time, body and value,
+/// and the summary of what ran is marked partial.
+#[test]
+fn divergence_is_caught_by_the_guard() {
+    let mut m =
+        crate::common::model(&["control.beta=0.6pi", "initial.beta=pi", "sim.duration_s=2"]);
+    m.robot.joint.kp_nm_rad = 1e8;
+    m.robot.joint.max_torque_nm = 1e6;
+    let o = ameoba::cli::run_model(m);
+    let f = o.fault.expect("the run must diverge");
+    let msg = f.to_string();
+    eprintln!("{msg}");
+    assert!(
+        f.step > 0 && f.step < 2000,
+        "caught early, at step {}",
+        f.step
+    );
+    assert!(["module1", "module2", "link"].contains(&f.body));
+    assert!(msg.contains("step") && msg.contains(f.body) && msg.contains("dt"));
+    assert!(o.summary.sim.partial);
+    assert_eq!(o.summary.sim.steps, f.step);
+    assert!(o.summary.sim.error.as_deref() == Some(msg.as_str()));
+}
