@@ -42,6 +42,30 @@ fn steady_turn(c: &mut Criterion) {
     }
 }
 
+/// Ten simulated seconds of the steady turn, without and with a 50 Hz recording to a
+/// file: the recording's overhead.
+fn recording_overhead(c: &mut Criterion) {
+    let model =
+        from_str("prototype-turn-half-pi.toml", SCENE, &["sim.duration_s=10".into()]).expect("bench scene compiles");
+    let mut g = c.benchmark_group("steady_turn_10s");
+    g.sample_size(20);
+    g.bench_function("no_recording", |b| {
+        b.iter(|| black_box(ameoba::cli::run_model(model.clone()).summary.energy.track_work_j))
+    });
+    let path = std::env::temp_dir().join(format!("ameoba-bench-{}.rrd", std::process::id()));
+    g.bench_function("rrd_50hz", |b| {
+        b.iter(|| {
+            let mut rec = ameoba::record::Recorder::start(&model, &ameoba::record::RecordOptions::file(&path), &[])
+                .expect("recording starts");
+            let o = ameoba::cli::run_model_with(model.clone(), &mut rec);
+            rec.finish(o.fault.as_ref()).expect("recording finishes");
+            black_box(o.summary.energy.track_work_j)
+        })
+    });
+    g.finish();
+    let _ = std::fs::remove_file(&path);
+}
+
 fn ground_eval(c: &mut Criterion) {
     let params = GroundParams {
         kind: GroundKind::Patch,
@@ -73,5 +97,5 @@ fn ground_eval(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, steady_turn, ground_eval);
+criterion_group!(benches, steady_turn, recording_overhead, ground_eval);
 criterion_main!(benches);

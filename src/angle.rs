@@ -51,11 +51,7 @@ pub fn parse_angle(text: &str) -> Result<f64, String> {
         return Err(bad());
     }
     let Some(pos) = s.find("pi") else {
-        return s
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(bad);
+        return s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(bad);
     };
     let (head, tail) = (&s[..pos], &s[pos + 2..]);
     let head = head.strip_suffix('*').unwrap_or(head);

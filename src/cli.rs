@@ -42,6 +42,47 @@ pub struct RunArgs {
     /// Write `trajectory.csv` and `summary.json` into this directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Recording options.
+    #[command(flatten)]
+    pub record: RecordArgs,
+}
+
+/// Rerun recording flags, shared by every simulating command.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RecordArgs {
+    /// Write a Rerun recording to FILE (`.rrd`; open it with `rerun FILE`).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["spawn", "connect"])]
+    pub rrd: Option<PathBuf>,
+    /// Stream the recording to a newly spawned Rerun viewer (`rerun` on PATH).
+    #[arg(long, conflicts_with = "connect")]
+    pub spawn: bool,
+    /// Stream the recording to a running viewer [default: rerun+http://127.0.0.1:9876/proxy].
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = crate::record::DEFAULT_CONNECT)]
+    pub connect: Option<String>,
+    /// Recording frames per simulated second.
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    pub log_hz: f64,
+    /// Also record every patch element's force.
+    #[arg(long)]
+    pub patch_forces: bool,
+}
+
+impl RecordArgs {
+    /// The recording options, if any sink was asked for.
+    pub fn options(&self) -> Option<crate::record::RecordOptions> {
+        use crate::record::{RecordOptions, Sink};
+        let sink = match (&self.rrd, self.spawn, &self.connect) {
+            (Some(p), _, _) => Sink::File(p.clone()),
+            (None, true, _) => Sink::Spawn,
+            (None, false, Some(a)) => Sink::Connect(a.clone()),
+            (None, false, None) => return None,
+        };
+        Some(RecordOptions {
+            sink,
+            rate_hz: self.log_hz,
+            patch_forces: self.patch_forces,
+        })
+    }
 }
 
 /// Result of running a scene: the model, the (possibly partial) run and its summary.
@@ -64,7 +105,12 @@ pub fn run_scene(path: &Path, overrides: &[String]) -> Result<Outcome, InputErro
 
 /// Runs a compiled model.
 pub fn run_model(model: Model) -> Outcome {
-    let (run, fault) = match crate::sim::run(&model, &mut NoObserver) {
+    run_model_with(model, &mut NoObserver)
+}
+
+/// Runs a compiled model with an observer (e.g. a recorder) watching every step.
+pub fn run_model_with(model: Model, observer: &mut dyn crate::sim::Observer) -> Outcome {
+    let (run, fault) = match crate::sim::run(&model, observer) {
         Ok(run) => (run, None),
         Err((e, run)) => (run, Some(e)),
     };
@@ -82,9 +128,7 @@ fn write_outputs(dir: &Path, o: &Outcome) -> Result<(), InputError> {
         path: dir.to_owned(),
         message: format!("cannot create output directory: {e}"),
     })?;
-    write_atomic(&dir.join("trajectory.csv"), |w| {
-        write_trajectory_csv(w, &o.run)
-    })?;
+    write_atomic(&dir.join("trajectory.csv"), |w| write_trajectory_csv(w, &o.run))?;
     write_atomic(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &o.summary)?;
         writeln!(w)
@@ -92,7 +136,17 @@ fn write_outputs(dir: &Path, o: &Outcome) -> Result<(), InputError> {
 }
 
 fn cmd_run(args: &RunArgs) -> Result<ExitCode, Error> {
-    let o = run_scene(&args.scene, &args.set)?;
+    let model = crate::model::load(&args.scene, &args.set)?;
+    let o = match args.record.options() {
+        None => run_model(model),
+        Some(opts) => {
+            let mut rec = crate::record::Recorder::start(&model, &opts, &[])?;
+            let o = run_model_with(model, &mut rec);
+            // Flush the recording (complete, or marked partial) before reporting.
+            rec.finish(o.fault.as_ref())?;
+            o
+        }
+    };
     if let Some(dir) = &args.out {
         write_outputs(dir, &o)?;
     }

@@ -83,12 +83,10 @@ impl ControlProgram {
     pub fn initial_beta_rad(&self) -> f64 {
         match self {
             ControlProgram::Constant(c) => c.beta_rad,
-            ControlProgram::Schedule(p) => {
-                p.first().map_or(std::f64::consts::PI, |ph| match ph.ramp {
-                    Ramp::Step => ph.to.beta_rad,
-                    Ramp::Linear => ph.from.beta_rad,
-                })
-            }
+            ControlProgram::Schedule(p) => p.first().map_or(std::f64::consts::PI, |ph| match ph.ramp {
+                Ramp::Step => ph.to.beta_rad,
+                Ramp::Linear => ph.from.beta_rad,
+            }),
         }
     }
 }

@@ -49,9 +49,7 @@ pub enum InputError {
 
 /// A simulation that cannot go on: non-finite or runaway state.
 #[derive(Debug, thiserror::Error)]
-#[error(
-    "simulation diverged at step {step} (t = {time_s:.4} s): {body} {quantity} = {value}; {hint}"
-)]
+#[error("simulation diverged at step {step} (t = {time_s:.4} s): {body} {quantity} = {value}; {hint}")]
 pub struct SimError {
     /// The step at which the fault was detected.
     pub step: u64,

@@ -63,12 +63,7 @@ pub fn fit_circle(points: &[Vector2<f64>]) -> Option<CircleFit> {
             break;
         }
     }
-    let rms = (points
-        .iter()
-        .map(|p| ((p - mean - c).norm() - r).powi(2))
-        .sum::<f64>()
-        / n)
-        .sqrt();
+    let rms = (points.iter().map(|p| ((p - mean - c).norm() - r).powi(2)).sum::<f64>() / n).sqrt();
     let center = c + mean;
     (r.is_finite() && r > 0.0).then_some(CircleFit {
         center_m: [center.x, center.y],
@@ -157,11 +152,9 @@ pub fn turn_metrics(samples: &[Sample], from_s: f64, to_s: f64) -> Option<TurnMe
         None
     } else {
         match (fit_circle(&pts[..half]), fit_circle(&pts[half..])) {
-            (Some(a), Some(b)) => Some(
-                (Vector2::new(a.center_m[0], a.center_m[1])
-                    - Vector2::new(b.center_m[0], b.center_m[1]))
-                .norm(),
-            ),
+            (Some(a), Some(b)) => {
+                Some((Vector2::new(a.center_m[0], a.center_m[1]) - Vector2::new(b.center_m[0], b.center_m[1])).norm())
+            }
             _ => None,
         }
     };
@@ -205,9 +198,6 @@ mod tests {
     fn unwrap_is_continuous() {
         let a = unwrap_angles([3.0, -3.0, -2.0, 2.5]);
         assert!((a[1] - (-3.0 + std::f64::consts::TAU)).abs() < 1e-12);
-        assert!(
-            a.windows(2)
-                .all(|w| (w[1] - w[0]).abs() < std::f64::consts::PI)
-        );
+        assert!(a.windows(2).all(|w| (w[1] - w[0]).abs() < std::f64::consts::PI));
     }
 }

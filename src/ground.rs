@@ -108,8 +108,7 @@ impl Wrench {
     /// with velocity `vel`, `omega` instead of the one it was computed at: the track
     /// power minus the power delivered to the body, `(slip_w, resistance_w)`.
     pub fn dissipation_at(&self, vel: Vector2<f64>, omega_rad_s: f64) -> (f64, f64) {
-        let slip = self.track_power_w()
-            - (self.traction_n.dot(&vel) + self.traction_torque_nm * omega_rad_s);
+        let slip = self.track_power_w() - (self.traction_n.dot(&vel) + self.traction_torque_nm * omega_rad_s);
         let res = -(self.resistance_n.dot(&vel) + self.resistance_torque_nm * omega_rad_s);
         (slip, res)
     }
@@ -125,6 +124,12 @@ pub trait GroundModel: Send + Sync {
 
     /// Short name (`patch` or `lumped`).
     fn name(&self) -> &'static str;
+
+    /// Per-element forces of a track's contact patch, `(world point, force)`, for
+    /// drawing; empty for models without a patch.
+    fn element_forces(&self, _body: &BodyState, _v_t_m_s: f64) -> Vec<(Vector2<f64>, Vector2<f64>)> {
+        Vec::new()
+    }
 }
 
 /// Lateral resistance of the link module: `-mu_y m3 g tanh(v_lat / v_eps)`, no
@@ -183,12 +188,7 @@ impl PatchModel {
     /// Shear force sum of the patch alone (no rolling resistance), body frame: returns
     /// `(force, torque, dissipated power)` for body-frame velocity `v_b`, yaw rate
     /// `omega` and belt speed `v_t`.
-    pub fn patch_sum_body(
-        &self,
-        v_b: Vector2<f64>,
-        omega: f64,
-        v_t: f64,
-    ) -> (Vector2<f64>, f64, f64) {
+    pub fn patch_sum_body(&self, v_b: Vector2<f64>, omega: f64, v_t: f64) -> (Vector2<f64>, f64, f64) {
         let p = &self.params;
         let pda = p.mu_d * self.drive_load_n / self.elements.len() as f64;
         let inv_vref = 1.0 / v_t.abs().max(p.v_floor_m_s);
@@ -234,16 +234,35 @@ impl GroundModel for PatchModel {
     }
 
     fn link(&self, body: &BodyState) -> Wrench {
-        link_resistance(
-            body,
-            self.link_load_n,
-            self.params.link_mu_y,
-            self.params.v_eps_m_s,
-        )
+        link_resistance(body, self.link_load_n, self.params.link_mu_y, self.params.v_eps_m_s)
     }
 
     fn name(&self) -> &'static str {
         "patch"
+    }
+
+    fn element_forces(&self, body: &BodyState, v_t_m_s: f64) -> Vec<(Vector2<f64>, Vector2<f64>)> {
+        let p = &self.params;
+        let h = body.heading();
+        let n = Vector2::new(-h.y, h.x);
+        let v_b = Vector2::new(body.vel.dot(&h), body.vel.dot(&n));
+        let pda = p.mu_d * self.drive_load_n / self.elements.len() as f64;
+        let inv_vref = 1.0 / v_t_m_s.abs().max(p.v_floor_m_s);
+        self.elements
+            .iter()
+            .map(|r| {
+                let sx = v_b.x - v_t_m_s - body.omega_rad_s * r.y;
+                let sy = v_b.y + body.omega_rad_s * r.x;
+                let speed = (sx * sx + sy * sy).sqrt();
+                let f_b = if speed > 0.0 {
+                    let mag = pda * (1.0 - (-p.k * speed * inv_vref).exp());
+                    Vector2::new(sx, sy) * (-mag / speed)
+                } else {
+                    Vector2::zeros()
+                };
+                (body.pos + r.x * h + r.y * n, f_b.x * h + f_b.y * n)
+            })
+            .collect()
     }
 }
 
@@ -324,12 +343,7 @@ impl GroundModel for LumpedModel {
     }
 
     fn link(&self, body: &BodyState) -> Wrench {
-        link_resistance(
-            body,
-            self.link_load_n,
-            self.params.link_mu_y,
-            self.params.v_eps_m_s,
-        )
+        link_resistance(body, self.link_load_n, self.params.link_mu_y, self.params.v_eps_m_s)
     }
 
     fn name(&self) -> &'static str {

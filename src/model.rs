@@ -135,15 +135,7 @@ impl Ctx<'_> {
     }
 
     /// A finite value in `[lo, hi]` (`open_lo` excludes lo).
-    fn range(
-        &self,
-        field: &str,
-        v: f64,
-        lo: f64,
-        hi: f64,
-        open_lo: bool,
-        unit: &str,
-    ) -> Result<f64, InputError> {
+    fn range(&self, field: &str, v: f64, lo: f64, hi: f64, open_lo: bool, unit: &str) -> Result<f64, InputError> {
         let ok = v.is_finite() && (if open_lo { v > lo } else { v >= lo }) && v <= hi;
         if ok {
             Ok(v)
@@ -168,10 +160,7 @@ impl Ctx<'_> {
         if (lo..=hi).contains(&v) {
             Ok(v as usize)
         } else {
-            Err(self.err(
-                field,
-                format!("must be an integer in [{lo}, {hi}], got {v}"),
-            ))
+            Err(self.err(field, format!("must be an integer in [{lo}, {hi}], got {v}")))
         }
     }
 }
@@ -218,10 +207,7 @@ fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Result<Robot, 
     let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
     let base = match (&spec.preset, &spec.file) {
         (Some(_), Some(_)) => {
-            return Err(cx.err(
-                "robot.file",
-                "give either robot.preset or robot.file, not both",
-            ));
+            return Err(cx.err("robot.file", "give either robot.preset or robot.file, not both"));
         }
         (Some(p), None) => preset(p).ok_or_else(|| {
             cx.err(
@@ -231,12 +217,8 @@ fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Result<Robot, 
         })?,
         (None, Some(f)) => {
             let path = scene_dir.join(f);
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                cx.err(
-                    "robot.file",
-                    format!("cannot read robot file {}: {e}", path.display()),
-                )
-            })?;
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| cx.err("robot.file", format!("cannot read robot file {}: {e}", path.display())))?;
             let rs: RobotSpec = toml::from_str(&text).map_err(|e| {
                 let (line, col) = e.span().map_or((0, 0), |s| {
                     let before = &text[..s.start];
@@ -317,12 +299,7 @@ fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Result<Robot, 
     )?;
     let j = r.joint.unwrap_or_default();
     let joint = JointParams {
-        kp_nm_rad: cx.positive(
-            "robot.joint.kp_nm_rad",
-            j.kp_nm_rad.unwrap_or(400.0),
-            1e7,
-            " N m/rad",
-        )?,
+        kp_nm_rad: cx.positive("robot.joint.kp_nm_rad", j.kp_nm_rad.unwrap_or(400.0), 1e7, " N m/rad")?,
         kd_nm_s_rad: cx.range(
             "robot.joint.kd_nm_s_rad",
             j.kd_nm_s_rad.unwrap_or(4.0),
@@ -388,23 +365,11 @@ fn compile_ground(cx: &Ctx, spec: &SceneSpec) -> Result<GroundParams, InputError
         mu_d: cx.positive("ground.mu_d", g.mu_d.unwrap_or(0.5), 5.0, "")?,
         k: cx.positive("ground.k", g.k.unwrap_or(3.5), 100.0, "")?,
         mu_r: cx.range("ground.mu_r", g.mu_r.unwrap_or(mu_y), 0.0, 5.0, false, "")?,
-        link_mu_y: cx.range(
-            "ground.link_mu_y",
-            g.link_mu_y.unwrap_or(mu_y),
-            0.0,
-            5.0,
-            false,
-            "",
-        )?,
+        link_mu_y: cx.range("ground.link_mu_y", g.link_mu_y.unwrap_or(mu_y), 0.0, 5.0, false, "")?,
         g_m_s2: cx.positive("ground.g_m_s2", g.g_m_s2.unwrap_or(9.81), 100.0, " m/s^2")?,
         n_l: cx.count("ground.n_l", g.n_l.unwrap_or(20), 1, 1000)?,
         n_b: cx.count("ground.n_b", g.n_b.unwrap_or(4), 1, 100)?,
-        v_floor_m_s: cx.positive(
-            "ground.v_floor_m_s",
-            g.v_floor_m_s.unwrap_or(0.05),
-            10.0,
-            " m/s",
-        )?,
+        v_floor_m_s: cx.positive("ground.v_floor_m_s", g.v_floor_m_s.unwrap_or(0.05), 10.0, " m/s")?,
         v_eps_m_s: cx.positive("ground.v_eps_m_s", g.v_eps_m_s.unwrap_or(0.01), 1.0, " m/s")?,
     })
 }
@@ -438,11 +403,7 @@ fn speed(cx: &Ctx, field: &str, v: f64) -> Result<f64, InputError> {
     cx.range(field, v, -10.0, 10.0, false, " m/s")
 }
 
-fn compile_control(
-    cx: &Ctx,
-    spec: &SceneSpec,
-    robot: &Robot,
-) -> Result<(ControlProgram, f64), InputError> {
+fn compile_control(cx: &Ctx, spec: &SceneSpec, robot: &Robot) -> Result<(ControlProgram, f64), InputError> {
     let c = &spec.control;
     match c.kind {
         ControlKind::Constant => {
@@ -458,10 +419,7 @@ fn compile_control(
                 "a constant controller needs beta (e.g. \"0.5pi\")",
             )?;
             let beta = check_beta(cx, "control.beta", beta.rad, robot)?;
-            let both = c
-                .v_t_m_s
-                .map(|v| speed(cx, "control.v_t_m_s", v))
-                .transpose()?;
+            let both = c.v_t_m_s.map(|v| speed(cx, "control.v_t_m_s", v)).transpose()?;
             let hint = "give v_t_m_s (both tracks) or v1t_m_s and v2t_m_s";
             let v1 = speed(
                 cx,
@@ -502,18 +460,11 @@ fn compile_control(
                 }
             }
             if c.phase.is_empty() {
-                return Err(cx.err(
-                    "control.phase",
-                    "a schedule needs at least one [[control.phase]]",
-                ));
+                return Err(cx.err("control.phase", "a schedule needs at least one [[control.phase]]"));
             }
             // The robot starts at rest in the initial configuration.
             let first_beta = c.phase[0].beta.map(|b| b.rad);
-            let initial = match (
-                &spec.initial.beta,
-                first_beta,
-                c.phase[0].ramp.unwrap_or_default(),
-            ) {
+            let initial = match (&spec.initial.beta, first_beta, c.phase[0].ramp.unwrap_or_default()) {
                 (Some(b), _, _) => check_beta(cx, "initial.beta", b.rad, robot)?,
                 (None, Some(b), Ramp::Step) => check_beta(cx, "control.phase[0].beta", b, robot)?,
                 _ => PI,
@@ -532,20 +483,9 @@ fn compile_control(
                     Some(b) => check_beta(cx, &f("beta"), b.rad, robot)?,
                     None => prev.beta_rad,
                 };
-                let both = ph
-                    .v_t_m_s
-                    .map(|v| speed(cx, &f("v_t_m_s"), v))
-                    .transpose()?;
-                let v1 = ph
-                    .v1t_m_s
-                    .or(both)
-                    .map(|v| speed(cx, &f("v1t_m_s"), v))
-                    .transpose()?;
-                let v2 = ph
-                    .v2t_m_s
-                    .or(both)
-                    .map(|v| speed(cx, &f("v2t_m_s"), v))
-                    .transpose()?;
+                let both = ph.v_t_m_s.map(|v| speed(cx, &f("v_t_m_s"), v)).transpose()?;
+                let v1 = ph.v1t_m_s.or(both).map(|v| speed(cx, &f("v1t_m_s"), v)).transpose()?;
+                let v2 = ph.v2t_m_s.or(both).map(|v| speed(cx, &f("v2t_m_s"), v)).transpose()?;
                 let to = Command {
                     beta_rad: beta,
                     v1t_m_s: v1.unwrap_or(prev.v1t_m_s),
@@ -593,10 +533,7 @@ fn compile_expect(cx: &Ctx, spec: &SceneSpec) -> Result<Vec<Expectation>, InputE
             .map(|a| cx.range(&format!("{field}.abs_tol"), a, 0.0, 1e6, false, ""))
             .transpose()?;
         if rel.is_none() && abs.is_none() {
-            return Err(cx.err(
-                &field,
-                "needs rel_tol or abs_tol (or both; the larger bound is used)",
-            ));
+            return Err(cx.err(&field, "needs rel_tol or abs_tol (or both; the larger bound is used)"));
         }
         let tol = rel.map_or(0.0, |r| r * value.abs()).max(abs.unwrap_or(0.0));
         out.push(Expectation {
@@ -692,18 +629,8 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
             format!("{duration} s is shorter than one step of {dt} s"),
         ));
     }
-    let solver_iterations = cx.count(
-        "sim.solver_iterations",
-        s.solver_iterations.unwrap_or(4),
-        1,
-        64,
-    )?;
-    let record_every = cx.count(
-        "sim.record_every",
-        s.record_every.unwrap_or(10),
-        1,
-        1_000_000,
-    )? as u64;
+    let solver_iterations = cx.count("sim.solver_iterations", s.solver_iterations.unwrap_or(4), 1, 64)?;
+    let record_every = cx.count("sim.record_every", s.record_every.unwrap_or(10), 1, 1_000_000)? as u64;
     for (what, knob, dt_max) in dt_limits(&robot, &ground) {
         if dt > dt_max {
             return Err(cx.err(

@@ -10,10 +10,7 @@ use crate::sim::{BODY_NAMES, Run};
 /// Writes `path` atomically: `fill` writes into a temporary file in the same directory,
 /// which is flushed, synced and renamed over `path`. On any error the temporary file is
 /// removed and the error names the path.
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<(), InputError> {
+pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), InputError> {
     let io_err = |e: std::io::Error| InputError::Io {
         path: path.to_owned(),
         message: format!("cannot write: {e}"),
@@ -22,11 +19,7 @@ pub fn write_atomic(
         path: path.to_owned(),
         message: "not a file path".into(),
     })?;
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let tmp = path.with_file_name(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
     let result = (|| {
         let file = std::fs::File::create(&tmp)?;
         let mut w = BufWriter::new(file);

@@ -309,12 +309,7 @@ impl Source {
     /// Where the field at dotted `path` (e.g. `control.phase[1].beta`) was written.
     /// Looks for the longest written prefix, so a missing field points at its table.
     pub fn origin(&self, path: &str) -> Origin {
-        if let Some((p, v)) = self
-            .overrides
-            .iter()
-            .rev()
-            .find(|(p, _)| path_covers(p, path))
-        {
+        if let Some((p, v)) = self.overrides.iter().rev().find(|(p, _)| path_covers(p, path)) {
             return Origin::Override(format!("{p}={v}"));
         }
         let Ok(root) = toml::de::DeTable::parse(&self.text) else {
@@ -432,8 +427,7 @@ pub fn parse(source: &Source) -> Result<SceneSpec, InputError> {
     if source.overrides.is_empty() {
         return Ok(spec);
     }
-    let mut table: toml::Table =
-        toml::from_str(&source.text).map_err(|e| toml_error(source, &e))?;
+    let mut table: toml::Table = toml::from_str(&source.text).map_err(|e| toml_error(source, &e))?;
     for (p, v) in &source.overrides {
         set_path(&mut table, p, parse_value(v)).map_err(|message| InputError::Cli {
             flag: "--set".into(),
@@ -462,9 +456,7 @@ pub fn parse(source: &Source) -> Result<SceneSpec, InputError> {
 /// otherwise the bare text as a string (`prototype`, `0.5pi`).
 fn parse_value(text: &str) -> toml::Value {
     match toml::from_str::<toml::Table>(&format!("v = {text}")) {
-        Ok(mut t) => t
-            .remove("v")
-            .unwrap_or_else(|| toml::Value::String(text.to_owned())),
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(text.to_owned())),
         Err(_) => toml::Value::String(text.to_owned()),
     }
 }
@@ -483,9 +475,7 @@ fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(
                 let entry = current
                     .entry(key.clone())
                     .or_insert_with(|| toml::Value::Table(Default::default()));
-                current = entry
-                    .as_table_mut()
-                    .ok_or_else(|| format!("`{key}` is not a table"))?;
+                current = entry.as_table_mut().ok_or_else(|| format!("`{key}` is not a table"))?;
             }
             Some(i) => {
                 let arr = current
@@ -572,31 +562,21 @@ mod tests {
     fn origin_points_at_key() {
         let s = Source::inline("t.toml", TEXT);
         assert_eq!(s.origin("robot.preset"), Origin::File { line: 3, col: 1 });
-        assert_eq!(
-            s.origin("control.phase[1].beta"),
-            Origin::File { line: 11, col: 1 }
-        );
+        assert_eq!(s.origin("control.phase[1].beta"), Origin::File { line: 11, col: 1 });
         // A missing field points at the closest written parent.
-        assert_eq!(
-            s.origin("control.phase[1].v1t_m_s"),
-            Origin::File { line: 9, col: 1 }
-        );
+        assert_eq!(s.origin("control.phase[1].v1t_m_s"), Origin::File { line: 9, col: 1 });
         assert_eq!(s.origin("sim.dt_s"), Origin::Default);
     }
 
     #[test]
     fn overrides_apply_and_are_located() {
         let mut s = Source::inline("t.toml", TEXT);
-        s.overrides
-            .push(("control.phase[0].beta".into(), "0.5pi".into()));
+        s.overrides.push(("control.phase[0].beta".into(), "0.5pi".into()));
         s.overrides.push(("sim.dt_s".into(), "0.002".into()));
         let spec = parse(&s).unwrap();
         assert_eq!(spec.control.phase[0].beta, Some(Angle::from_pi(0.5)));
         assert_eq!(spec.sim.dt_s, Some(0.002));
-        assert_eq!(
-            s.origin("sim.dt_s"),
-            Origin::Override("sim.dt_s=0.002".into())
-        );
+        assert_eq!(s.origin("sim.dt_s"), Origin::Override("sim.dt_s=0.002".into()));
     }
 
     #[test]

@@ -123,6 +123,8 @@ pub struct StepInfo {
 
 /// Called at the end of every step.
 pub trait Observer {
+    /// Before the first step, with the initial state.
+    fn start(&mut self, _sim: &Simulation) {}
     /// After each step.
     fn step(&mut self, sim: &Simulation, info: &StepInfo);
     /// When the controller enters a new phase.
@@ -212,23 +214,19 @@ impl Simulation {
                 .can_sleep(false)
                 .build();
             let hnd = bodies.insert(rb);
-            let track = ColliderBuilder::cuboid(
-                0.5 * r.track_length_m as f32,
-                0.5 * r.track_width_m as f32,
-            )
-            .density(0.0)
-            .friction(0.0)
-            .collision_groups(groups)
-            .build();
+            let track = ColliderBuilder::cuboid(0.5 * r.track_length_m as f32, 0.5 * r.track_width_m as f32)
+                .density(0.0)
+                .friction(0.0)
+                .collision_groups(groups)
+                .build();
             colliders.insert_with_parent(track, hnd, &mut bodies);
             let arm_x = joint_side * (a - 0.5 * r.pitch_length_m);
-            let arm =
-                ColliderBuilder::cuboid(0.5 * r.pitch_length_m as f32, 0.5 * r.arm_width_m as f32)
-                    .translation(Vector::new(arm_x as f32, 0.0))
-                    .density(0.0)
-                    .friction(0.0)
-                    .collision_groups(groups)
-                    .build();
+            let arm = ColliderBuilder::cuboid(0.5 * r.pitch_length_m as f32, 0.5 * r.arm_width_m as f32)
+                .translation(Vector::new(arm_x as f32, 0.0))
+                .density(0.0)
+                .friction(0.0)
+                .collision_groups(groups)
+                .build();
             colliders.insert_with_parent(arm, hnd, &mut bodies);
             hnd
         };
@@ -246,12 +244,11 @@ impl Simulation {
                 .can_sleep(false)
                 .build(),
         );
-        let link_col =
-            ColliderBuilder::cuboid(0.5 * r.joint_spacing_m as f32, 0.5 * r.link_width_m as f32)
-                .density(0.0)
-                .friction(0.0)
-                .collision_groups(groups)
-                .build();
+        let link_col = ColliderBuilder::cuboid(0.5 * r.joint_spacing_m as f32, 0.5 * r.link_width_m as f32)
+            .density(0.0)
+            .friction(0.0)
+            .collision_groups(groups)
+            .build();
         colliders.insert_with_parent(link_col, link, &mut bodies);
 
         let mut impulse_joints = ImpulseJointSet::new();
@@ -342,6 +339,32 @@ impl Simulation {
     /// Energy ledger so far.
     pub fn ledger(&self) -> &Ledger {
         &self.ledger
+    }
+
+    /// The ground model.
+    pub fn ground(&self) -> &dyn GroundModel {
+        self.ground.as_ref()
+    }
+
+    /// A [`StepInfo`] for the current state with no forces applied yet (for the
+    /// initial frame of a recording).
+    pub fn info_now(&self) -> StepInfo {
+        let beta = self.beta_rad();
+        StepInfo {
+            step: self.step,
+            time_s: self.time_s(),
+            bodies: self.states(),
+            wrenches: [Wrench::default(); 3],
+            joint_torque_nm: [0.0; 2],
+            command: Command {
+                beta_rad: self.beta_target,
+                v1t_m_s: 0.0,
+                v2t_m_s: 0.0,
+            },
+            beta_target_rad: self.beta_target,
+            beta_rad: beta,
+            ledger: self.ledger,
+        }
     }
 
     /// Current name of the controller's phase.
@@ -441,8 +464,7 @@ impl Simulation {
                 0.0
             };
             self.joint_integral[i] = (self.joint_integral[i] + err * dt).clamp(-i_max, i_max);
-            tau[i] = (j.kp_nm_rad * err + j.ki_nm_rad_s * self.joint_integral[i]
-                - j.kd_nm_s_rad * qdot)
+            tau[i] = (j.kp_nm_rad * err + j.ki_nm_rad_s * self.joint_integral[i] - j.kd_nm_s_rad * qdot)
                 .clamp(-j.max_torque_nm, j.max_torque_nm);
         }
 
@@ -569,6 +591,10 @@ impl Observer for Recorder<'_> {
         self.extra.step(sim, info);
     }
 
+    fn start(&mut self, sim: &Simulation) {
+        self.extra.start(sim);
+    }
+
     fn phase(&mut self, time_s: f64, name: &str) {
         self.phases.push((time_s, name.to_owned()));
         self.extra.phase(time_s, name);
@@ -604,6 +630,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         last_step: model.sim.steps,
         extra: observer,
     };
+    rec.start(&sim);
     for _ in 0..model.sim.steps {
         if let Err(e) = sim.step(&mut rec) {
             let partial = Run {

@@ -248,8 +248,7 @@ impl Summary {
                         let _ = writeln!(
                             o,
                             "turn    radius {r:.4} m (kinematic r0 {}), centre ({:.3}, {:.3}) m, fit rms {:.2} mm, v/omega {:.4} m",
-                            t.kinematic_r0_m
-                                .map_or("-".into(), |r0| format!("{r0:.4} m")),
+                            t.kinematic_r0_m.map_or("-".into(), |r0| format!("{r0:.4} m")),
                             c[0],
                             c[1],
                             res * 1e3,
@@ -257,11 +256,7 @@ impl Summary {
                         );
                     }
                     _ => {
-                        let _ = writeln!(
-                            o,
-                            "turn    straight (heading change {:.2e} rad)",
-                            m.heading_change_rad
-                        );
+                        let _ = writeln!(o, "turn    straight (heading change {:.2e} rad)", m.heading_change_rad);
                     }
                 }
             }

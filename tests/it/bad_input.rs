@@ -29,10 +29,7 @@ fn rejects(tag: &str, text: &str, extra: &[&str], want: &[&str]) {
 
 /// `BASE` with `line` appended to the `[robot]` table.
 fn with_robot(line: &str) -> String {
-    BASE.replace(
-        "preset = \"prototype\"",
-        &format!("preset = \"prototype\"\n{line}"),
-    )
+    BASE.replace("preset = \"prototype\"", &format!("preset = \"prototype\"\n{line}"))
 }
 
 #[test]
@@ -59,12 +56,7 @@ fn unknown_key_is_rejected() {
 #[test]
 fn wrong_type_is_rejected() {
     let text = BASE.replace("duration_s = 10.0", "duration_s = \"ten\"");
-    rejects(
-        "type",
-        &text,
-        &[],
-        &["type.toml:11:", "sim.duration_s", "expected f64"],
-    );
+    rejects("type", &text, &[], &["type.toml:11:", "sim.duration_s", "expected f64"]);
 }
 
 #[test]
@@ -96,12 +88,7 @@ fn non_finite_values_are_rejected() {
 #[test]
 fn beta_out_of_range_is_rejected() {
     let text = BASE.replace("beta = \"pi/2\"", "beta = \"2.5pi\"");
-    rejects(
-        "beta",
-        &text,
-        &[],
-        &["beta.toml:7:", "control.beta", "outside"],
-    );
+    rejects("beta", &text, &[], &["beta.toml:7:", "control.beta", "outside"]);
     // A narrower joint limit narrows the allowed betas.
     let text = with_robot("joint = { limit = \"0.2pi\" }");
     rejects("limit", &text, &[], &["control.beta", "robot.joint.limit"]);
@@ -129,28 +116,13 @@ fn time_step_too_large_for_the_patch() {
 #[test]
 fn unknown_preset_lists_the_allowed_ones() {
     let text = BASE.replace("preset = \"prototype\"", "preset = \"prototyp\"");
-    rejects(
-        "preset",
-        &text,
-        &[],
-        &["robot.preset", "prototype, paper-sim"],
-    );
+    rejects("preset", &text, &[], &["robot.preset", "prototype, paper-sim"]);
 }
 
 #[test]
 fn bad_overrides_are_rejected() {
-    rejects(
-        "set1",
-        BASE,
-        &["--set", "control.beta"],
-        &["--set", "path=value"],
-    );
-    rejects(
-        "set2",
-        BASE,
-        &["--set", "sim.dt_s=abc"],
-        &["--set", "sim.dt_s=abc"],
-    );
+    rejects("set1", BASE, &["--set", "control.beta"], &["--set", "path=value"]);
+    rejects("set2", BASE, &["--set", "sim.dt_s=abc"], &["--set", "sim.dt_s=abc"]);
     // A value that parses but is out of range is located at the --set.
     rejects(
         "set3",

@@ -11,14 +11,8 @@ fn json_summary_has_the_documented_fields() {
         "--set",
         "sim.duration_s=6",
     ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("one JSON object on stdout");
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object on stdout");
     for path in [
         "/turn/radius_m",
         "/turn/center_m",
@@ -32,17 +26,11 @@ fn json_summary_has_the_documented_fields() {
         "/sim/steps",
         "/sim/duration_s",
     ] {
-        assert!(
-            v.pointer(path).is_some_and(|x| !x.is_null()),
-            "missing {path} in {v}"
-        );
+        assert!(v.pointer(path).is_some_and(|x| !x.is_null()), "missing {path} in {v}");
     }
     assert_eq!(v.pointer("/sim/steps").unwrap().as_u64(), Some(6000));
     assert_eq!(
-        v.pointer("/turn/center_m")
-            .unwrap()
-            .as_array()
-            .map(|a| a.len()),
+        v.pointer("/turn/center_m").unwrap().as_array().map(|a| a.len()),
         Some(2)
     );
 }
@@ -51,18 +39,8 @@ fn json_summary_has_the_documented_fields() {
 fn out_dir_gets_complete_files_and_no_temporaries() {
     let dir = temp_dir("out");
     let d = dir.join("run1");
-    let out = ameoba(&[
-        "run",
-        "scenes/prototype-straight.toml",
-        "--out",
-        d.to_str().unwrap(),
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = ameoba(&["run", "scenes/prototype-straight.toml", "--out", d.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let mut names: Vec<String> = std::fs::read_dir(&d)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -73,21 +51,14 @@ fn out_dir_gets_complete_files_and_no_temporaries() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header[0], "time_s");
-    assert!(
-        header.contains(&"link_x_m")
-            && header.contains(&"module2_omega_rad_s")
-            && header.contains(&"v1t_m_s")
-    );
+    assert!(header.contains(&"link_x_m") && header.contains(&"module2_omega_rad_s") && header.contains(&"v1t_m_s"));
     // 5 s at 1 ms, a sample every 10 steps, plus the initial state.
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 501);
     assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(
-        summary.pointer("/sim/partial").unwrap().as_bool(),
-        Some(false)
-    );
+    assert_eq!(summary.pointer("/sim/partial").unwrap().as_bool(), Some(false));
 }
 
 #[test]

@@ -7,12 +7,7 @@ fn two_runs_give_identical_json_summaries() {
     let args = ["run", "scenes/prototype-fold-turn-unfold.toml", "--json"];
     let a = ameoba(&args);
     let b = ameoba(&args);
-    assert_eq!(
-        a.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&a.stderr)
-    );
+    assert_eq!(a.status.code(), Some(0), "{}", String::from_utf8_lossy(&a.stderr));
     assert!(!a.stdout.is_empty());
     assert_eq!(a.stdout, b.stdout, "summaries differ between runs");
 }

@@ -46,11 +46,7 @@ fn identity_closes_through_a_fold_with_joint_work() {
         e.joint_work_j
     );
     assert!(e.track_work_j.abs() < 1e-9);
-    assert!(
-        e.identity_residual < 1e-2,
-        "relative residual {}",
-        e.identity_residual
-    );
+    assert!(e.identity_residual < 1e-2, "relative residual {}", e.identity_residual);
 }
 
 /// An independent integration of one free drive module under the patch model (no rapier,
@@ -113,19 +109,14 @@ fn identity_closes_to_roundoff_for_an_exact_integration() {
 /// and the summary of what ran is marked partial.
 #[test]
 fn divergence_is_caught_by_the_guard() {
-    let mut m =
-        crate::common::model(&["control.beta=0.6pi", "initial.beta=pi", "sim.duration_s=2"]);
+    let mut m = crate::common::model(&["control.beta=0.6pi", "initial.beta=pi", "sim.duration_s=2"]);
     m.robot.joint.kp_nm_rad = 1e8;
     m.robot.joint.max_torque_nm = 1e6;
     let o = ameoba::cli::run_model(m);
     let f = o.fault.expect("the run must diverge");
     let msg = f.to_string();
     eprintln!("{msg}");
-    assert!(
-        f.step > 0 && f.step < 2000,
-        "caught early, at step {}",
-        f.step
-    );
+    assert!(f.step > 0 && f.step < 2000, "caught early, at step {}", f.step);
     assert!(["module1", "module2", "link"].contains(&f.body));
     assert!(msg.contains("step") && msg.contains(f.body) && msg.contains("dt"));
     assert!(o.summary.sim.partial);

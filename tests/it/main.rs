@@ -7,5 +7,6 @@ mod determinism;
 mod energy;
 mod patch;
 mod radius;
+mod record;
 mod schedule;
 mod signs;

@@ -72,10 +72,7 @@ fn patch_sum_matches_eq3_for_pure_rotations() {
             "IC {:?}: patch F ({:.4}, {:.4}) M {:.5} | eq.3 F ({:.4}, {:.4}) M {:.5}",
             ic, f.x, f.y, tau, f_want.x, f_want.y, m_want
         );
-        assert!(
-            (f - f_want).norm() < 0.01 * scale,
-            "force {f:?} vs {f_want:?}"
-        );
+        assert!((f - f_want).norm() < 0.01 * scale, "force {f:?} vs {f_want:?}");
         // Within 1% of the moment's natural scale, the full friction at the mean lever
         // arm of a spin about the centre (mu G l / 4); that is 1% relative where the
         // moment is large, and keeps near-zero moments (centre far along the axis)
@@ -96,11 +93,7 @@ fn lumped_turning_moment_matches_eq3() {
     let mut p = params(40, 8);
     p.kind = GroundKind::Lumped;
     let model = LumpedModel::new(p, l, b, g, 3.0 * 9.81);
-    for ic in [
-        Vector2::new(0.0, 0.0),
-        Vector2::new(0.1, 0.5),
-        Vector2::new(0.6, -0.2),
-    ] {
+    for ic in [Vector2::new(0.0, 0.0), Vector2::new(0.1, 0.5), Vector2::new(0.6, -0.2)] {
         let omega = 1.3;
         let v_b = Vector2::new(omega * ic.y, -omega * ic.x);
         let m = model.turning_moment(v_b, omega);

@@ -69,9 +69,6 @@ fn lumped_model_also_tracks_r0() {
         ]);
         let r = o.summary.turn.as_ref().unwrap().metrics.radius_m.unwrap();
         let r0 = o.model.robot.kinematic_radius_m(beta * PI);
-        assert!(
-            rel(r, r0) < 0.15,
-            "lumped beta {beta}pi: r = {r} vs r0 = {r0}"
-        );
+        assert!(rel(r, r0) < 0.15, "lumped beta {beta}pi: r = {r} vs r0 = {r0}");
     }
 }

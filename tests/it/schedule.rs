@@ -42,10 +42,7 @@ fn fold_turn_unfold_follows_its_phases() {
     assert!(h(1.4).abs() < 1e-4);
     assert!(h(3.0) > h(3.5) && h(3.5) > h(4.0));
     let rate_end = (h(7.0) - h(6.5)) / 0.5;
-    assert!(
-        rate_end.abs() < 0.02,
-        "still turning at the end: {rate_end} rad/s"
-    );
+    assert!(rate_end.abs() < 0.02, "still turning at the end: {rate_end} rad/s");
     // The turn reaches the radius of a steady turn at 0.6 pi.
     let r = o.summary.turn.as_ref().unwrap().metrics.radius_m.unwrap();
     assert!((r - 0.69).abs() < 0.05, "turn radius {r}");

@@ -22,11 +22,7 @@ fn line_configuration_drives_straight_along_link_x() {
 fn negative_belt_speed_drives_backwards() {
     let o = run(&["control.beta=pi", "control.v_t_m_s=-1", "sim.duration_s=3"]);
     let link = o.run.samples.last().unwrap().bodies[2];
-    assert!(
-        link.pos.x < -1.8 && link.pos.y.abs() < 1e-4,
-        "{:?}",
-        link.pos
-    );
+    assert!(link.pos.x < -1.8 && link.pos.y.abs() < 1e-4, "{:?}", link.pos);
 }
 
 #[test]
@@ -37,30 +33,16 @@ fn side_by_side_spins_in_place() {
     let t = &o.summary.turn.as_ref().unwrap().metrics;
     let a = 0.352 / 2.0 + 0.141;
     let c = t.center_m.unwrap();
-    assert!(
-        t.omega_rad_s < -2.0,
-        "spins clockwise fast: {}",
-        t.omega_rad_s
-    );
+    assert!(t.omega_rad_s < -2.0, "spins clockwise fast: {}", t.omega_rad_s);
     assert!(t.heading_change_rad < -10.0);
-    assert!(
-        c[0].abs() < 0.05 && (c[1] + a).abs() < 0.05,
-        "spin centre {c:?}"
-    );
-    assert!(
-        t.center_drift_m.unwrap() < 0.01,
-        "the spin centre stays put"
-    );
+    assert!(c[0].abs() < 0.05 && (c[1] + a).abs() < 0.05, "spin centre {c:?}");
+    assert!(t.center_drift_m.unwrap() < 0.01, "the spin centre stays put");
     // The robot's mass centre (modules 3.5 kg at (0, -a), link 3 kg at the centre)
     // circles within a few centimetres of the spin centre.
     for s in o.run.samples.iter().filter(|s| s.time_s > 2.0) {
         let com = (3.5 * (s.bodies[0].pos + s.bodies[1].pos) + 3.0 * s.bodies[2].pos) / 10.0;
         let d = (com - nalgebra::Vector2::new(c[0], c[1])).norm();
-        assert!(
-            d < 0.12,
-            "mass centre {d} m from the spin centre at t = {}",
-            s.time_s
-        );
+        assert!(d < 0.12, "mass centre {d} m from the spin centre at t = {}", s.time_s);
     }
 }
 
@@ -85,25 +67,17 @@ fn v_shape_turns_clockwise_with_modules_inside() {
 fn mirror_beta_gives_mirror_path() {
     for beta in [0.3, 0.6, 0.9] {
         let a = run(&[&format!("control.beta={}pi", beta), "sim.duration_s=6"]);
-        let b = run(&[
-            &format!("control.beta={}pi", 2.0 - beta),
-            "sim.duration_s=6",
-        ]);
+        let b = run(&[&format!("control.beta={}pi", 2.0 - beta), "sim.duration_s=6"]);
         assert_eq!(a.run.samples.len(), b.run.samples.len());
         let mut worst: f64 = 0.0;
         for (sa, sb) in a.run.samples.iter().zip(&b.run.samples) {
             for (pa, pb) in sa.bodies.iter().zip(&sb.bodies) {
-                worst = worst
-                    .max((pa.pos.x - pb.pos.x).abs())
-                    .max((pa.pos.y + pb.pos.y).abs());
+                worst = worst.max((pa.pos.x - pb.pos.x).abs()).max((pa.pos.y + pb.pos.y).abs());
                 let sum = (pa.angle_rad + pb.angle_rad + PI).rem_euclid(2.0 * PI) - PI;
                 worst = worst.max(sum.abs());
             }
         }
-        assert!(
-            worst < 1e-3,
-            "beta {beta}pi: mirror paths differ by {worst}"
-        );
+        assert!(worst < 1e-3, "beta {beta}pi: mirror paths differ by {worst}");
         let (ta, tb) = (
             &a.summary.turn.as_ref().unwrap().metrics,
             &b.summary.turn.as_ref().unwrap().metrics,

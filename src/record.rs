@@ -1,0 +1,874 @@
+//! Rerun recordings of a run.
+//!
+//! Every simulating command can stream to a recording: a file (`--rrd FILE`), a viewer it
+//! spawns (`--spawn`) or one already running (`--connect [ADDR]`). Frames are taken at a
+//! configurable rate of simulated time (default 50 Hz) on the timelines `sim_time`
+//! (simulated seconds) and `step` (step index), buffered, and sent in columns every
+//! [`BATCH_FRAMES`] frames, so that recording costs little next to the simulation.
+//!
+//! Entity paths (fixed; `world/...` is the top view in metres, `plots/...` time series):
+//!
+//! | path | what |
+//! |---|---|
+//! | `meta` | static: scene, robot, ground and controller parameters (markdown) |
+//! | `meta/status` | static: `complete`, or `partial` with the error that stopped the run |
+//! | `world` | static: a y-flip (scale `(1, -1, 1)`) so the viewer's y-down 2D view shows +y up |
+//! | `world/walls` | static: corridor walls (line strips), when the scene has a corridor |
+//! | `world/robot/{module1,module2,link}` | body pose (transform: translation, rotation about z) |
+//! | `world/robot/{module1,module2}/track`, `.../arm`, `world/robot/link/body` | static boxes in body frame |
+//! | `world/robot/joints` | the two joint positions |
+//! | `world/paths/{body}/head`, `world/paths/{body}/NNNN` | the body's path: finished pieces and the growing end |
+//! | `world/turn/icr` | instant centre of rotation of the link (when turning) |
+//! | `world/turn/r1`, `world/turn/r2` | innermost and outermost radius the footprint sweeps about the icr |
+//! | `world/turn/kinematic_center`, `world/turn/paper_r1`, `world/turn/paper_r2` | the kinematic centre O (r0 from the link) and the paper's eqs. 20-21 radii about it |
+//! | `world/forces/{module1,module2}/{traction,resistance}`, `world/forces/link/resistance` | ground forces as arrows (`FORCE_SCALE_M_PER_N` m per N) |
+//! | `world/forces/{module1,module2}/patch` | patch element forces (with `--patch-forces`) |
+//! | `plots/beta/{command,target,measured}` | configuration angle (rad) |
+//! | `plots/joints/{q1,q2}`, `plots/joint_torque/{tau1,tau2}` | joint angles (rad), actuator torques (N m) |
+//! | `plots/tracks/{v1t,v2t}` | belt speeds (m/s) |
+//! | `plots/speed/link`, `plots/yaw_rate/link` | link speed (m/s), yaw rate (rad/s) |
+//! | `plots/radius/{v_over_omega,kinematic_r0}` | instantaneous turning radius of the link and r0 (m) |
+//! | `plots/energy/{track_work,joint_work,dissipated,kinetic_delta,slip,track_resistance,link_resistance,residual}` | ledger (J) |
+//! | `events` | text log: controller phases, actuator saturation, faults |
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector2;
+use rerun::blueprint::{
+    Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Tabs, TextDocumentView, TextLogView,
+    TimePanel, TimeSeriesView, Vertical,
+};
+use rerun::{
+    Angle, Arrows2D, Boxes2D, Ellipses2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder,
+    RotationAxisAngle, Scalars, SeriesLines, TextDocument, TextLog, TimeColumn, Transform3D,
+};
+
+use crate::error::{InputError, SimError};
+use crate::footprint::{instant_center, paper_swept_radii, robot_rects, swept_radii};
+use crate::model::Model;
+use crate::sim::{BODY_NAMES, Observer, Simulation, StepInfo};
+
+/// Frames buffered before they are sent.
+pub const BATCH_FRAMES: usize = 250;
+/// Arrow length per newton of force (m/N).
+pub const FORCE_SCALE_M_PER_N: f64 = 0.01;
+/// Points per path piece before a new piece starts.
+const PATH_PIECE: usize = 25;
+/// Yaw rates below this count as not turning (rad/s).
+const MIN_TURN_RATE: f64 = 0.02;
+/// Instant centres farther than this from the link are not drawn (m).
+const MAX_ICR_DISTANCE_M: f64 = 8.0;
+/// The viewer version this SDK speaks to.
+pub const VIEWER_VERSION: &str = "0.36.3";
+
+const COLORS: [[u8; 3]; 3] = [[31, 119, 180], [255, 127, 14], [44, 160, 44]];
+
+/// Where a recording goes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Sink {
+    /// An `.rrd` file, written under a temporary name and renamed when closed.
+    File(PathBuf),
+    /// A newly spawned viewer (the `rerun` executable on `PATH`).
+    Spawn,
+    /// A running viewer at a gRPC address (`rerun+http://HOST:PORT/proxy`).
+    Connect(String),
+}
+
+/// Recording settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordOptions {
+    /// Destination.
+    pub sink: Sink,
+    /// Frames per simulated second.
+    pub rate_hz: f64,
+    /// Also draw every patch element's force.
+    pub patch_forces: bool,
+}
+
+impl RecordOptions {
+    /// A file recording at 50 Hz.
+    pub fn file(path: impl Into<PathBuf>) -> Self {
+        Self {
+            sink: Sink::File(path.into()),
+            rate_hz: 50.0,
+            patch_forces: false,
+        }
+    }
+}
+
+/// Default address of a local viewer's gRPC server.
+pub const DEFAULT_CONNECT: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+type P2 = [f32; 2];
+
+fn p2(v: Vector2<f64>) -> P2 {
+    [v.x as f32, v.y as f32]
+}
+
+#[derive(Default)]
+struct Frames {
+    times: Vec<f64>,
+    steps: Vec<i64>,
+    poses: [Vec<([f32; 3], f32)>; 3],
+    joints: Vec<[P2; 2]>,
+    heads: [Vec<Vec<P2>>; 3],
+    icr: Vec<Option<P2>>,
+    /// Circles as (centre, radius).
+    r1: Vec<Option<(P2, f32)>>,
+    r2: Vec<Option<(P2, f32)>>,
+    kin_center: Vec<Option<P2>>,
+    paper_r1: Vec<Option<(P2, f32)>>,
+    paper_r2: Vec<Option<(P2, f32)>>,
+    /// Arrows: module1 traction, module1 resistance, module2 traction, module2
+    /// resistance, link resistance.
+    arrows: [Vec<(P2, P2)>; 5],
+    patch: [Vec<Vec<(P2, P2)>>; 2],
+    scalars: Vec<Vec<Option<f64>>>,
+}
+
+/// (entity path, series name) of every scalar, in the order of `Frames::scalars`.
+const SCALARS: [(&str, &str); 24] = [
+    ("plots/beta/command", "beta command (rad)"),
+    ("plots/beta/target", "beta target (rad)"),
+    ("plots/beta/measured", "beta measured (rad)"),
+    ("plots/joints/q1", "q1 (rad)"),
+    ("plots/joints/q2", "q2 (rad)"),
+    ("plots/joint_torque/tau1", "tau1 (N m)"),
+    ("plots/joint_torque/tau2", "tau2 (N m)"),
+    ("plots/tracks/v1t", "v1t (m/s)"),
+    ("plots/tracks/v2t", "v2t (m/s)"),
+    ("plots/speed/link", "link speed (m/s)"),
+    ("plots/yaw_rate/link", "link yaw rate (rad/s)"),
+    ("plots/radius/v_over_omega", "|v|/|omega| (m)"),
+    ("plots/radius/kinematic_r0", "kinematic r0 (m)"),
+    ("plots/energy/track_work", "track work (J)"),
+    ("plots/energy/joint_work", "joint work (J)"),
+    ("plots/energy/dissipated", "dissipated (J)"),
+    ("plots/energy/kinetic_delta", "kinetic energy change (J)"),
+    ("plots/energy/slip", "slip dissipation (J)"),
+    ("plots/energy/track_resistance", "track resistance loss (J)"),
+    ("plots/energy/link_resistance", "link resistance loss (J)"),
+    ("plots/energy/residual", "identity residual (J)"),
+    ("plots/tracks/f_long1", "F_long track 1 (N)"),
+    ("plots/tracks/f_long2", "F_long track 2 (N)"),
+    ("plots/joints/beta_error", "beta target - measured (rad)"),
+];
+
+/// A recording in progress; an [`Observer`] of the simulation.
+pub struct Recorder {
+    rec: RecordingStream,
+    tmp_path: Option<PathBuf>,
+    final_path: Option<PathBuf>,
+    model: Model,
+    every: u64,
+    patch_forces: bool,
+    frames: Frames,
+    pieces: [Vec<P2>; 3],
+    piece_index: [usize; 3],
+    saturated: [bool; 2],
+    frames_total: u64,
+    last_logged_step: Option<u64>,
+    error: Option<String>,
+}
+
+fn rr_err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+impl Recorder {
+    /// Opens the sink and logs the static data (metadata, robot boxes, styles, walls).
+    pub fn start(model: &Model, opts: &RecordOptions, walls: &[Vec<Vector2<f64>>]) -> Result<Self, InputError> {
+        if !(opts.rate_hz.is_finite() && opts.rate_hz > 0.0 && opts.rate_hz <= 1.0e4) {
+            return Err(InputError::Cli {
+                flag: "--log-hz".into(),
+                message: format!("must be a finite rate in (0, 10000] Hz, got {}", opts.rate_hz),
+            });
+        }
+        let builder = RecordingStreamBuilder::new("ameoba").default_enabled(true);
+        let (rec, tmp_path, final_path) = match &opts.sink {
+            Sink::File(path) => {
+                let tmp = temp_name(path);
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    if !dir.is_dir() {
+                        return Err(InputError::Io {
+                            path: path.clone(),
+                            message: format!("cannot write the recording: directory {} does not exist", dir.display()),
+                        });
+                    }
+                }
+                let rec = builder.save(&tmp).map_err(|e| InputError::Io {
+                    path: path.clone(),
+                    message: format!("cannot write the recording: {e}"),
+                })?;
+                (rec, Some(tmp), Some(path.clone()))
+            }
+            Sink::Spawn => {
+                let rec = builder.spawn().map_err(|e| InputError::Cli {
+                    flag: "--spawn".into(),
+                    message: format!(
+                        "cannot start a Rerun viewer ({e}); install the viewer matching this build with \
+                         `pip install rerun-sdk=={VIEWER_VERSION}` or \
+                         `cargo install rerun-cli --version {VIEWER_VERSION} --locked`, or record to a file with --rrd"
+                    ),
+                })?;
+                (rec, None, None)
+            }
+            Sink::Connect(addr) => {
+                check_listening(addr)?;
+                let rec = builder.connect_grpc_opts(addr.clone()).map_err(|e| InputError::Cli {
+                    flag: "--connect".into(),
+                    message: format!("cannot connect to a Rerun viewer at {addr}: {e}"),
+                })?;
+                (rec, None, None)
+            }
+        };
+        rec.set_log_time_enabled(false);
+        let every = ((1.0 / (opts.rate_hz * model.sim.dt_s)).round() as u64).max(1);
+        let mut r = Recorder {
+            rec,
+            tmp_path,
+            final_path,
+            model: model.clone(),
+            every,
+            patch_forces: opts.patch_forces,
+            frames: Frames {
+                scalars: vec![Vec::new(); SCALARS.len()],
+                ..Frames::default()
+            },
+            pieces: Default::default(),
+            piece_index: [0; 3],
+            saturated: [false; 2],
+            frames_total: 0,
+            last_logged_step: None,
+            error: None,
+        };
+        if let Err(e) = r.log_static(walls) {
+            r.error.get_or_insert(e);
+        }
+        Ok(r)
+    }
+
+    /// Steps between frames.
+    pub fn frame_every_steps(&self) -> u64 {
+        self.every
+    }
+
+    fn log_static(&mut self, walls: &[Vec<Vector2<f64>>]) -> Result<(), String> {
+        let m = &self.model;
+        let rec = &self.rec;
+        default_blueprint()
+            .send(
+                rec,
+                BlueprintActivation {
+                    make_active: true,
+                    make_default: true,
+                },
+            )
+            .map_err(rr_err)?;
+        rec.log_static("meta", &TextDocument::from_markdown(metadata_markdown(m)))
+            .map_err(rr_err)?;
+        // The viewer's 2D views draw +y downwards; flip `world` once so that the top view
+        // shows the simulation's frame with +y up (a clockwise turn looks clockwise).
+        // Everything below `world` is in simulation coordinates.
+        rec.log_static("world", &Transform3D::from_scale((1.0, -1.0, 1.0)))
+            .map_err(rr_err)?;
+        let r = &m.robot;
+        let a = r.arm_m();
+        let arm_c = (a - 0.5 * r.pitch_length_m) as f32;
+        for (i, side) in [(0usize, 1.0f32), (1, -1.0)] {
+            let name = BODY_NAMES[i];
+            rec.log_static(
+                format!("world/robot/{name}/track"),
+                &Boxes2D::from_half_sizes([(0.5 * r.track_length_m as f32, 0.5 * r.track_width_m as f32)])
+                    .with_colors([COLORS[i]])
+                    .with_labels([name]),
+            )
+            .map_err(rr_err)?;
+            rec.log_static(
+                format!("world/robot/{name}/arm"),
+                &Boxes2D::from_centers_and_half_sizes(
+                    [(side * arm_c, 0.0)],
+                    [(0.5 * r.pitch_length_m as f32, 0.5 * r.arm_width_m as f32)],
+                )
+                .with_colors([[120, 120, 120]]),
+            )
+            .map_err(rr_err)?;
+        }
+        rec.log_static(
+            "world/robot/link/body",
+            &Boxes2D::from_half_sizes([(0.5 * r.joint_spacing_m as f32, 0.5 * r.link_width_m as f32)])
+                .with_colors([COLORS[2]])
+                .with_labels(["link"]),
+        )
+        .map_err(rr_err)?;
+        rec.log_static(
+            "world/robot/joints",
+            &Points2D::update_fields().with_colors([[0, 0, 0]]).with_radii([0.012]),
+        )
+        .map_err(rr_err)?;
+        for (i, name) in BODY_NAMES.iter().enumerate() {
+            let style = LineStrips2D::update_fields()
+                .with_colors([COLORS[i]])
+                .with_radii([0.006]);
+            rec.log_static(format!("world/paths/{name}/head"), &style)
+                .map_err(rr_err)?;
+        }
+        let styles: [(&str, [u8; 3], f32); 6] = [
+            ("world/turn/r1", [148, 103, 189], 0.004),
+            ("world/turn/r2", [140, 86, 75], 0.004),
+            ("world/turn/paper_r1", [190, 190, 190], 0.003),
+            ("world/turn/paper_r2", [190, 190, 190], 0.003),
+            ("world/walls", [60, 60, 60], 0.01),
+            ("world/forces/link/resistance", [214, 39, 40], 0.004),
+        ];
+        for (path, color, radius) in styles {
+            if path.ends_with("resistance") {
+                rec.log_static(
+                    path,
+                    &Arrows2D::update_fields().with_colors([color]).with_radii([radius]),
+                )
+                .map_err(rr_err)?;
+            } else if path.starts_with("world/turn") {
+                rec.log_static(
+                    path,
+                    &Ellipses2D::update_fields()
+                        .with_colors([color])
+                        .with_line_radii([radius]),
+                )
+                .map_err(rr_err)?;
+            } else {
+                rec.log_static(
+                    path,
+                    &LineStrips2D::update_fields().with_colors([color]).with_radii([radius]),
+                )
+                .map_err(rr_err)?;
+            }
+        }
+        rec.log_static(
+            "world/turn/icr",
+            &Points2D::update_fields()
+                .with_colors([[214, 39, 40]])
+                .with_radii([0.02]),
+        )
+        .map_err(rr_err)?;
+        rec.log_static(
+            "world/turn/kinematic_center",
+            &Points2D::update_fields()
+                .with_colors([[150, 150, 150]])
+                .with_radii([0.015]),
+        )
+        .map_err(rr_err)?;
+        for (i, name) in ["module1", "module2"].iter().enumerate() {
+            rec.log_static(
+                format!("world/forces/{name}/traction"),
+                &Arrows2D::update_fields().with_colors([COLORS[i]]).with_radii([0.004]),
+            )
+            .map_err(rr_err)?;
+            rec.log_static(
+                format!("world/forces/{name}/resistance"),
+                &Arrows2D::update_fields()
+                    .with_colors([[214, 39, 40]])
+                    .with_radii([0.004]),
+            )
+            .map_err(rr_err)?;
+            rec.log_static(
+                format!("world/forces/{name}/patch"),
+                &Arrows2D::update_fields()
+                    .with_colors([[120, 120, 120]])
+                    .with_radii([0.002]),
+            )
+            .map_err(rr_err)?;
+        }
+        for (path, name) in SCALARS {
+            rec.log_static(path, &SeriesLines::new().with_names([name]))
+                .map_err(rr_err)?;
+        }
+        if !walls.is_empty() {
+            let strips: Vec<Vec<P2>> = walls.iter().map(|w| w.iter().map(|p| p2(*p)).collect()).collect();
+            rec.log_static("world/walls", &LineStrips2D::new(strips))
+                .map_err(rr_err)?;
+        }
+        Ok(())
+    }
+
+    fn event(&mut self, time_s: f64, step: u64, level: &str, text: String) {
+        self.rec.set_duration_secs("sim_time", time_s);
+        self.rec.set_time_sequence("step", step as i64);
+        if let Err(e) = self.rec.log("events", &TextLog::new(text).with_level(level)) {
+            self.error.get_or_insert(rr_err(e));
+        }
+    }
+
+    fn push_frame(&mut self, sim: &Simulation, info: &StepInfo) {
+        let m = &self.model;
+        let f = &mut self.frames;
+        f.times.push(info.time_s);
+        f.steps.push(info.step as i64);
+        let b = &info.bodies;
+        for i in 0..3 {
+            f.poses[i].push(([b[i].pos.x as f32, b[i].pos.y as f32, 0.0], b[i].angle_rad as f32));
+            let piece = &mut self.pieces[i];
+            piece.push(p2(b[i].pos));
+            f.heads[i].push(piece.clone());
+        }
+        let hd = 0.5 * m.robot.joint_spacing_m;
+        let h3 = b[2].heading();
+        f.joints.push([p2(b[2].pos - hd * h3), p2(b[2].pos + hd * h3)]);
+
+        let icr = instant_center(&b[2], MIN_TURN_RATE).filter(|c| (c - b[2].pos).norm() < MAX_ICR_DISTANCE_M);
+        f.icr.push(icr.map(p2));
+        match icr {
+            Some(c) => {
+                let (r1, r2) = swept_radii(&robot_rects(&m.robot, b), c);
+                f.r1.push(Some((p2(c), r1 as f32)));
+                f.r2.push(Some((p2(c), r2 as f32)));
+            }
+            None => {
+                f.r1.push(None);
+                f.r2.push(None);
+            }
+        }
+        let r0 = m.robot.kinematic_radius_m(info.beta_rad);
+        let turning_side = if info.beta_rad <= std::f64::consts::PI {
+            -1.0
+        } else {
+            1.0
+        };
+        if r0.is_finite() && r0 < MAX_ICR_DISTANCE_M {
+            let n3 = Vector2::new(-h3.y, h3.x);
+            let o = b[2].pos + turning_side * r0 * n3;
+            let (pr1, pr2) = paper_swept_radii(&m.robot, info.beta_rad, r0);
+            f.kin_center.push(Some(p2(o)));
+            f.paper_r1.push((pr1 > 0.0).then(|| (p2(o), pr1 as f32)));
+            f.paper_r2.push(Some((p2(o), pr2 as f32)));
+        } else {
+            f.kin_center.push(None);
+            f.paper_r1.push(None);
+            f.paper_r2.push(None);
+        }
+        let w = &info.wrenches;
+        let arrow = |origin: Vector2<f64>, force: Vector2<f64>| (p2(origin), p2(force * FORCE_SCALE_M_PER_N));
+        f.arrows[0].push(arrow(b[0].pos, w[0].traction_n));
+        f.arrows[1].push(arrow(b[0].pos, w[0].resistance_n));
+        f.arrows[2].push(arrow(b[1].pos, w[1].traction_n));
+        f.arrows[3].push(arrow(b[1].pos, w[1].resistance_n));
+        f.arrows[4].push(arrow(b[2].pos, w[2].resistance_n));
+        if self.patch_forces {
+            for i in 0..2 {
+                let v_t = if i == 0 {
+                    info.command.v1t_m_s
+                } else {
+                    info.command.v2t_m_s
+                };
+                let els = sim.ground().element_forces(&b[i], v_t);
+                f.patch[i].push(els.into_iter().map(|(p, fo)| arrow(p, fo)).collect());
+            }
+        }
+        let (mq1, mq2) = sim.joint_angles();
+        let speed = b[2].vel.norm();
+        let l = &info.ledger;
+        let values: [Option<f64>; 24] = [
+            Some(info.command.beta_rad),
+            Some(info.beta_target_rad),
+            Some(info.beta_rad),
+            Some(mq1),
+            Some(mq2),
+            Some(info.joint_torque_nm[0]),
+            Some(info.joint_torque_nm[1]),
+            Some(info.command.v1t_m_s),
+            Some(info.command.v2t_m_s),
+            Some(speed),
+            Some(b[2].omega_rad_s),
+            (b[2].omega_rad_s.abs() >= MIN_TURN_RATE)
+                .then(|| speed / b[2].omega_rad_s.abs())
+                .filter(|r| *r < MAX_ICR_DISTANCE_M),
+            r0.is_finite().then_some(r0).filter(|r| *r < MAX_ICR_DISTANCE_M),
+            Some(l.track_work_j.iter().sum()),
+            Some(l.joint_work_j.iter().sum()),
+            Some(l.dissipated_j()),
+            Some(l.kinetic_j - l.kinetic_start_j),
+            Some(l.slip_j),
+            Some(l.track_resistance_j),
+            Some(l.link_resistance_j),
+            Some(l.residual_j()),
+            Some(w[0].f_long_n),
+            Some(w[1].f_long_n),
+            Some(info.beta_target_rad - info.beta_rad),
+        ];
+        for (col, v) in f.scalars.iter_mut().zip(values) {
+            col.push(v);
+        }
+        self.frames_total += 1;
+        self.last_logged_step = Some(info.step);
+        // Finish path pieces; the next piece starts at the last point.
+        for i in 0..3 {
+            if self.pieces[i].len() >= PATH_PIECE {
+                let piece = std::mem::replace(&mut self.pieces[i], vec![p2(b[i].pos)]);
+                let path = format!("world/paths/{}/{:04}", BODY_NAMES[i], self.piece_index[i]);
+                self.piece_index[i] += 1;
+                let style = LineStrips2D::new([piece]).with_colors([COLORS[i]]).with_radii([0.006]);
+                self.rec.set_duration_secs("sim_time", info.time_s);
+                self.rec.set_time_sequence("step", info.step as i64);
+                if let Err(e) = self.rec.log(path, &style) {
+                    self.error.get_or_insert(rr_err(e));
+                }
+            }
+        }
+        if self.frames.times.len() >= BATCH_FRAMES {
+            self.flush_frames();
+        }
+    }
+
+    fn flush_frames(&mut self) {
+        if self.frames.times.is_empty() {
+            return;
+        }
+        let f = std::mem::replace(
+            &mut self.frames,
+            Frames {
+                scalars: vec![Vec::new(); SCALARS.len()],
+                ..Frames::default()
+            },
+        );
+        if let Err(e) = send_frames(&self.rec, f, self.patch_forces) {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    /// Sends what is buffered, marks the recording complete or partial, flushes and closes
+    /// it; a file is renamed to its final name only once everything is written.
+    /// Returns the path of the finished file, if any.
+    pub fn finish(mut self, fault: Option<&SimError>) -> Result<Option<PathBuf>, InputError> {
+        self.flush_frames();
+        let status = match fault {
+            None => "complete".to_owned(),
+            Some(e) => {
+                self.event(e.time_s, e.step, TextLogLevel_ERROR, e.to_string());
+                format!("partial: {e}")
+            }
+        };
+        if let Err(e) = self.rec.log_static("meta/status", &TextDocument::new(status)) {
+            self.error.get_or_insert(rr_err(e));
+        }
+        let flushed = self.rec.flush_blocking();
+        let Recorder {
+            rec,
+            tmp_path,
+            final_path,
+            error,
+            ..
+        } = self;
+        // Dropping the stream closes the file.
+        drop(rec);
+        let fail = |message: String| {
+            if let Some(t) = &tmp_path {
+                let _ = std::fs::remove_file(t);
+            }
+            match &final_path {
+                Some(p) => InputError::Io {
+                    path: p.clone(),
+                    message,
+                },
+                None => InputError::Cli {
+                    flag: "--connect/--spawn".into(),
+                    message,
+                },
+            }
+        };
+        if let Err(e) = flushed {
+            return Err(fail(format!("cannot flush the recording: {e}")));
+        }
+        if let Some(e) = error {
+            return Err(fail(format!("recording failed: {e}")));
+        }
+        match (&tmp_path, &final_path) {
+            (Some(tmp), Some(path)) => {
+                std::fs::rename(tmp, path).map_err(|e| fail(format!("cannot write the recording: {e}")))?;
+                Ok(Some(path.clone()))
+            }
+            _ => Ok(None),
+        }
+    }
+
+    /// Frames logged so far.
+    pub fn frames(&self) -> u64 {
+        self.frames_total
+    }
+}
+
+#[allow(non_upper_case_globals)]
+const TextLogLevel_ERROR: &str = rerun::TextLogLevel::ERROR;
+
+impl Observer for Recorder {
+    fn step(&mut self, sim: &Simulation, info: &StepInfo) {
+        let last = info.step == self.model.sim.steps;
+        if info.step % self.every == 0 || last {
+            self.push_frame(sim, info);
+        }
+        let max_torque = self.model.robot.joint.max_torque_nm;
+        for i in 0..2 {
+            let sat = info.joint_torque_nm[i].abs() >= max_torque * (1.0 - 1e-9);
+            if sat != self.saturated[i] {
+                self.saturated[i] = sat;
+                let text = if sat {
+                    format!("joint {} actuator saturated at {:.1} N m", i + 1, max_torque)
+                } else {
+                    format!("joint {} actuator back within its torque limit", i + 1)
+                };
+                self.event(info.time_s, info.step, rerun::TextLogLevel::WARN, text);
+            }
+        }
+    }
+
+    fn start(&mut self, sim: &Simulation) {
+        self.push_frame(sim, &sim.info_now());
+    }
+
+    fn phase(&mut self, time_s: f64, name: &str) {
+        let step = (time_s / self.model.sim.dt_s).round() as u64;
+        self.event(time_s, step, rerun::TextLogLevel::INFO, format!("phase: {name}"));
+    }
+}
+
+fn send_frames(rec: &RecordingStream, f: Frames, patch: bool) -> Result<(), String> {
+    let n = f.times.len();
+    let times = || {
+        [
+            TimeColumn::new_duration_secs("sim_time", f.times.iter().copied()),
+            TimeColumn::new_sequence("step", f.steps.iter().copied()),
+        ]
+    };
+    for (i, name) in BODY_NAMES.iter().enumerate() {
+        let tr = Transform3D::update_fields()
+            .with_many_translation(f.poses[i].iter().map(|(t, _)| *t))
+            .with_many_rotation_axis_angle(
+                f.poses[i]
+                    .iter()
+                    .map(|(_, a)| RotationAxisAngle::new([0.0, 0.0, 1.0], Angle::from_radians(*a))),
+            );
+        rec.send_columns(
+            format!("world/robot/{name}"),
+            times(),
+            tr.columns_of_unit_batches().map_err(rr_err)?,
+        )
+        .map_err(rr_err)?;
+        let heads = LineStrips2D::new(f.heads[i].iter().cloned());
+        rec.send_columns(
+            format!("world/paths/{name}/head"),
+            times(),
+            heads.columns_of_unit_batches().map_err(rr_err)?,
+        )
+        .map_err(rr_err)?;
+    }
+    let joints = Points2D::new(f.joints.iter().flatten().copied());
+    rec.send_columns(
+        "world/robot/joints",
+        times(),
+        joints.columns(std::iter::repeat_n(2, n)).map_err(rr_err)?,
+    )
+    .map_err(rr_err)?;
+    let opt_points = |v: &[Option<P2>]| {
+        let lens: Vec<usize> = v.iter().map(|p| usize::from(p.is_some())).collect();
+        (Points2D::new(v.iter().flatten().copied()), lens)
+    };
+    for (path, col) in [
+        ("world/turn/icr", &f.icr),
+        ("world/turn/kinematic_center", &f.kin_center),
+    ] {
+        let (pts, lens) = opt_points(col);
+        rec.send_columns(path, times(), pts.columns(lens).map_err(rr_err)?)
+            .map_err(rr_err)?;
+    }
+    for (path, col) in [
+        ("world/turn/r1", &f.r1),
+        ("world/turn/r2", &f.r2),
+        ("world/turn/paper_r1", &f.paper_r1),
+        ("world/turn/paper_r2", &f.paper_r2),
+    ] {
+        let lens: Vec<usize> = col.iter().map(|c| usize::from(c.is_some())).collect();
+        let circles = Ellipses2D::from_centers_and_half_sizes(
+            col.iter().flatten().map(|(c, _)| *c),
+            col.iter().flatten().map(|(_, r)| [*r, *r]),
+        );
+        rec.send_columns(path, times(), circles.columns(lens).map_err(rr_err)?)
+            .map_err(rr_err)?;
+    }
+    let arrow_paths = [
+        "world/forces/module1/traction",
+        "world/forces/module1/resistance",
+        "world/forces/module2/traction",
+        "world/forces/module2/resistance",
+        "world/forces/link/resistance",
+    ];
+    for (path, col) in arrow_paths.iter().zip(&f.arrows) {
+        let arrows = Arrows2D::from_vectors(col.iter().map(|(_, v)| *v)).with_origins(col.iter().map(|(o, _)| *o));
+        rec.send_columns(*path, times(), arrows.columns_of_unit_batches().map_err(rr_err)?)
+            .map_err(rr_err)?;
+    }
+    if patch {
+        for (i, name) in ["module1", "module2"].iter().enumerate() {
+            let lens: Vec<usize> = f.patch[i].iter().map(Vec::len).collect();
+            let all: Vec<(P2, P2)> = f.patch[i].iter().flatten().copied().collect();
+            let arrows = Arrows2D::from_vectors(all.iter().map(|(_, v)| *v)).with_origins(all.iter().map(|(o, _)| *o));
+            rec.send_columns(
+                format!("world/forces/{name}/patch"),
+                times(),
+                arrows.columns(lens).map_err(rr_err)?,
+            )
+            .map_err(rr_err)?;
+        }
+    }
+    for ((path, _), col) in SCALARS.iter().zip(&f.scalars) {
+        let lens: Vec<usize> = col.iter().map(|v| usize::from(v.is_some())).collect();
+        let s = Scalars::new(col.iter().flatten().copied());
+        rec.send_columns(*path, times(), s.columns(lens).map_err(rr_err)?)
+            .map_err(rr_err)?;
+    }
+    Ok(())
+}
+
+/// The default layout: the top view on the left, the key time series and the event log
+/// on the right, the time cursor following the latest data.
+fn default_blueprint() -> Blueprint {
+    let series = |name: &str, origin: &str| ContainerLike::from(TimeSeriesView::new(name).with_origin(origin));
+    let right = Vertical::new([
+        series("configuration angle beta (rad)", "plots/beta"),
+        ContainerLike::from(
+            TimeSeriesView::new("speed (m/s), yaw rate (rad/s)").with_contents(["plots/speed/**", "plots/yaw_rate/**"]),
+        ),
+        series("turning radius (m)", "plots/radius"),
+        series("energy ledger (J)", "plots/energy"),
+        ContainerLike::from(Tabs::new([
+            ContainerLike::from(TextLogView::new("events").with_origin("events")),
+            series("joint angles (rad)", "plots/joints"),
+            series("joint torques (N m)", "plots/joint_torque"),
+            series("tracks (m/s, N)", "plots/tracks"),
+            ContainerLike::from(TextDocumentView::new("scene").with_origin("meta")),
+        ])),
+    ])
+    .with_row_shares([1.0, 1.0, 1.0, 1.0, 1.2]);
+    let root = Horizontal::new([
+        ContainerLike::from(
+            Spatial2DView::new("top view (m), +y up")
+                .with_origin("/")
+                .with_contents(["+ /world/**"]),
+        ),
+        right.into(),
+    ])
+    .with_column_shares([1.4, 1.0]);
+    Blueprint::new(root).with_time_panel(
+        TimePanel::new()
+            .with_timeline("sim_time")
+            .with_play_state(rerun::blueprint::components::PlayState::Following),
+    )
+}
+
+fn temp_name(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map_or_else(|| "recording.rrd".into(), |n| n.to_string_lossy().into_owned());
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Checks that something listens at a gRPC viewer address before streaming to it, so a
+/// missing viewer is a clear error instead of a silent, buffered stream.
+fn check_listening(addr: &str) -> Result<(), InputError> {
+    let bad = |m: String| InputError::Cli {
+        flag: "--connect".into(),
+        message: m,
+    };
+    let rest = addr
+        .strip_prefix("rerun+http://")
+        .or_else(|| addr.strip_prefix("rerun+https://"))
+        .or_else(|| addr.strip_prefix("rerun://"))
+        .ok_or_else(|| bad(format!("`{addr}` is not a viewer address like {DEFAULT_CONNECT}")))?;
+    let host_port = rest.split('/').next().unwrap_or(rest);
+    use std::net::ToSocketAddrs;
+    let sockets: Vec<_> = host_port
+        .to_socket_addrs()
+        .map_err(|e| bad(format!("`{addr}`: cannot resolve {host_port}: {e}")))?
+        .collect();
+    let ok = sockets
+        .iter()
+        .any(|s| std::net::TcpStream::connect_timeout(s, std::time::Duration::from_millis(500)).is_ok());
+    if ok {
+        Ok(())
+    } else {
+        Err(bad(format!(
+            "no Rerun viewer is listening at {addr}; start one with `rerun` (viewer {VIEWER_VERSION}: \
+             `pip install rerun-sdk=={VIEWER_VERSION}`), or record to a file with --rrd"
+        )))
+    }
+}
+
+fn metadata_markdown(m: &Model) -> String {
+    use std::f64::consts::PI;
+    let r = &m.robot;
+    let g = &m.ground;
+    let control = match &m.control {
+        crate::control::ControlProgram::Constant(c) => format!(
+            "constant: beta = {:.4}pi, v1t = {} m/s, v2t = {} m/s",
+            c.beta_rad / PI,
+            c.v1t_m_s,
+            c.v2t_m_s
+        ),
+        crate::control::ControlProgram::Schedule(p) => {
+            let phases: Vec<String> = p
+                .iter()
+                .map(|ph| {
+                    format!(
+                        "{} ({:.2}-{:.2} s, beta {:.3}pi, v {}/{} m/s)",
+                        ph.name,
+                        ph.start_s,
+                        ph.end_s,
+                        ph.to.beta_rad / PI,
+                        ph.to.v1t_m_s,
+                        ph.to.v2t_m_s
+                    )
+                })
+                .collect();
+            format!("schedule: {}", phases.join("; "))
+        }
+    };
+    format!(
+        "# {}\n\nScene file: `{}`\n\n## Robot `{}`\n\n| parameter | value |\n|---|---|\n\
+         | track length l | {} m |\n| track width b | {} m |\n| pitch length p | {} m |\n| joint spacing d | {} m |\n\
+         | drive mass m1 = m2 | {} kg |\n| link mass m3 | {} kg |\n| inertias I1, I3 | {:.5}, {:.5} kg m^2 |\n\
+         | joint PID | kp {} N m/rad, ki {}, kd {} N m s/rad, limit {} N m |\n\n\
+         ## Ground `{:?}`\n\nmu_x {}, mu_y {}, mu_d {}, k {}, mu_r {}, link mu_y {}, g {} m/s^2, patch {} x {}, \
+         v_floor {} m/s, v_eps {} m/s\n\n## Control\n\n{}\n\n## Simulation\n\ndt {} s, {} steps ({} s), \
+         {} solver iterations\n",
+        m.name,
+        m.source_path.display(),
+        r.name,
+        r.track_length_m,
+        r.track_width_m,
+        r.pitch_length_m,
+        r.joint_spacing_m,
+        r.drive_mass_kg,
+        r.link_mass_kg,
+        r.drive_inertia_kg_m2,
+        r.link_inertia_kg_m2,
+        r.joint.kp_nm_rad,
+        r.joint.ki_nm_rad_s,
+        r.joint.kd_nm_s_rad,
+        r.joint.max_torque_nm,
+        g.kind,
+        g.mu_x,
+        g.mu_y,
+        g.mu_d,
+        g.k,
+        g.mu_r,
+        g.link_mu_y,
+        g.g_m_s2,
+        g.n_l,
+        g.n_b,
+        g.v_floor_m_s,
+        g.v_eps_m_s,
+        control,
+        m.sim.dt_s,
+        m.sim.steps,
+        m.sim.duration_s(),
+        m.sim.solver_iterations,
+    )
+}

@@ -1,0 +1,219 @@
+//! Rerun recordings: decoded back and checked for paths, timelines and row counts.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use ameoba::record::{RecordOptions, Recorder};
+
+use crate::common::{ameoba, temp_dir};
+
+/// Rows per temporal entity path, the timelines seen, and the static entity paths.
+pub struct Decoded {
+    pub rows: BTreeMap<String, usize>,
+    pub statics: Vec<String>,
+    pub timelines: Vec<String>,
+}
+
+pub fn decode(path: &Path) -> Decoded {
+    let mut f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let stores = rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::DEFAULT, &mut f)
+        .unwrap_or_else(|e| panic!("{} does not decode: {e:#}", path.display()));
+    let mut rows = BTreeMap::new();
+    let mut statics = Vec::new();
+    let mut timelines = std::collections::BTreeSet::new();
+    for (id, store) in &stores {
+        if id.kind() != rerun::external::re_log_types::StoreKind::Recording {
+            continue;
+        }
+        for chunk in store.iter_physical_chunks() {
+            let path = chunk.entity_path().to_string();
+            if chunk.is_static() {
+                statics.push(path);
+            } else {
+                *rows.entry(path).or_insert(0) += chunk.num_rows();
+                for t in chunk.timelines().keys() {
+                    timelines.insert(t.to_string());
+                }
+            }
+        }
+    }
+    statics.sort();
+    statics.dedup();
+    Decoded {
+        rows,
+        statics,
+        timelines: timelines.into_iter().collect(),
+    }
+}
+
+#[test]
+fn recording_has_the_documented_entities_and_rates() {
+    let dir = temp_dir("rrd");
+    let rrd = dir.join("fold.rrd");
+    let out = ameoba(&[
+        "run",
+        "scenes/prototype-fold-turn-unfold.toml",
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--set",
+        "sim.duration_s=4",
+        "--set",
+        "measure.fit_to_s=4",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "no temporary file left beside the recording: {names:?}");
+    let d = decode(&rrd);
+    for (p, n) in &d.rows {
+        eprintln!("{p}: {n}");
+    }
+    assert!(
+        d.timelines.contains(&"sim_time".to_string()) && d.timelines.contains(&"step".to_string()),
+        "{:?}",
+        d.timelines
+    );
+    // 4 s at 50 Hz: 200 frames plus the initial state.
+    for p in [
+        "/world/robot/module1",
+        "/world/robot/module2",
+        "/world/robot/link",
+        "/world/robot/joints",
+        "/world/paths/link/head",
+        "/world/turn/icr",
+        "/world/turn/r1",
+        "/world/forces/module1/traction",
+        "/world/forces/link/resistance",
+        "/plots/beta/measured",
+        "/plots/tracks/v2t",
+        "/plots/speed/link",
+        "/plots/energy/residual",
+    ] {
+        assert_eq!(d.rows.get(p).copied(), Some(201), "{p}: rows {:?}", d.rows.get(p));
+    }
+    // Finished path pieces of 50 frames each.
+    assert!(d.rows.contains_key("/world/paths/link/0000") && d.rows.contains_key("/world/paths/link/0003"));
+    // Phase events: straight, fold, turn (the run ends in the turn).
+    assert!(d.rows.get("/events").copied().unwrap_or(0) >= 3);
+    for p in [
+        "/meta",
+        "/meta/status",
+        "/world",
+        "/world/robot/module1/track",
+        "/world/robot/link/body",
+    ] {
+        assert!(d.statics.iter().any(|s| s == p), "static {p} missing: {:?}", d.statics);
+    }
+}
+
+#[test]
+fn logging_rate_is_configurable() {
+    let dir = temp_dir("rrd-rate");
+    let rrd = dir.join("r.rrd");
+    let out = ameoba(&[
+        "run",
+        "scenes/prototype-straight.toml",
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--log-hz",
+        "10",
+        "--set",
+        "sim.duration_s=3",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let d = decode(&rrd);
+    assert_eq!(d.rows.get("/plots/speed/link").copied(), Some(31));
+}
+
+/// A run that diverges mid-way: the recording holds what happened up to the fault,
+/// decodes, and says it is partial.
+#[test]
+fn aborted_run_leaves_a_complete_partial_recording() {
+    // A turn at beta = pi/2 for 1 s, then an unfold to a straight line. The joint
+    // damping gain is set far beyond the explicit limit behind the compile step's back,
+    // with no torque limit: harmless while folded (the modules' mass adds to the link's
+    // inertia), explosive near beta = pi where the light link swings alone, so the guard
+    // stops the run soon after 1 s.
+    let text = r#"
+[robot]
+preset = "prototype"
+[control]
+type = "schedule"
+[[control.phase]]
+name = "turn"
+duration_s = 1.0
+beta = "pi/2"
+v_t_m_s = 1.0
+[[control.phase]]
+name = "unfold"
+duration_s = 2.0
+beta = "pi"
+[sim]
+duration_s = 3.0
+"#;
+    let mut m = ameoba::model::from_str("abort.toml", text, &[]).unwrap();
+    m.robot.joint.kd_nm_s_rad = 11.0;
+    m.robot.joint.max_torque_nm = 1e9;
+    let dir = temp_dir("rrd-abort");
+    let rrd = dir.join("abort.rrd");
+    let mut rec = Recorder::start(&m, &RecordOptions::file(&rrd), &[]).unwrap();
+    let o = ameoba::cli::run_model_with(m, &mut rec);
+    let fault = o.fault.as_ref().expect("the guard must stop the run");
+    eprintln!("{fault}");
+    assert!(
+        fault.time_s > 1.0 && fault.time_s < 2.5,
+        "stopped at {} s",
+        fault.time_s
+    );
+    let written = rec.finish(o.fault.as_ref()).unwrap();
+    assert_eq!(written.as_deref(), Some(rrd.as_path()));
+    let d = decode(&rrd);
+    let rows = d.rows["/plots/speed/link"];
+    let expect = (fault.time_s * 50.0) as usize + 1;
+    assert!(
+        rows.abs_diff(expect) <= 1,
+        "rows {rows} for a fault at {} s",
+        fault.time_s
+    );
+    assert!(d.statics.iter().any(|s| s == "/meta/status"));
+    assert!(
+        d.rows.get("/events").copied().unwrap_or(0) >= 3,
+        "phase events and the error event"
+    );
+}
+
+#[test]
+fn bad_input_writes_no_recording() {
+    let dir = temp_dir("rrd-bad");
+    let rrd = dir.join("bad.rrd");
+    let out = ameoba(&[
+        "run",
+        "scenes/prototype-straight.toml",
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--set",
+        "control.beta=7",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "no file, not even a temporary one"
+    );
+}
+
+#[test]
+fn connect_without_a_viewer_is_a_clear_error() {
+    // Port 9 (discard) is not a Rerun viewer on this machine.
+    let out = ameoba(&[
+        "run",
+        "scenes/prototype-straight.toml",
+        "--connect",
+        "rerun+http://127.0.0.1:9/proxy",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--connect") && err.contains("no Rerun viewer"), "{err}");
+}
