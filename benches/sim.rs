@@ -10,7 +10,6 @@ use std::hint::black_box;
 
 use ameoba::ground::{BodyState, GroundModel, GroundParams, LumpedModel, PatchModel};
 use ameoba::model::from_str;
-use ameoba::scene::GroundKind;
 use ameoba::sim::{NoObserver, Simulation};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
@@ -67,20 +66,7 @@ fn recording_overhead(c: &mut Criterion) {
 }
 
 fn ground_eval(c: &mut Criterion) {
-    let params = GroundParams {
-        kind: GroundKind::Patch,
-        mu_x: 0.2,
-        mu_y: 0.25,
-        mu_d: 0.5,
-        k: 3.5,
-        mu_r: 0.25,
-        link_mu_y: 0.25,
-        g_m_s2: 9.81,
-        n_l: 20,
-        n_b: 4,
-        v_floor_m_s: 0.05,
-        v_eps_m_s: 0.01,
-    };
+    let params = GroundParams::default();
     let state = BodyState {
         pos: Vector2::new(0.3, -0.2),
         angle_rad: 0.4,

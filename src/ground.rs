@@ -42,6 +42,28 @@ pub struct GroundParams {
     pub v_eps_m_s: f64,
 }
 
+impl Default for GroundParams {
+    /// Model A with the ground measured in the paper (section 5): `mu_x = 0.2`,
+    /// `mu_y = 0.25`, `mu_d = 0.5`, `k = 3.5`; `mu_r` and the link's `mu_y` equal `mu_y`;
+    /// a 20 x 4 patch, `v_floor = 0.05 m/s`, `v_eps = 0.01 m/s`, `g = 9.81 m/s^2`.
+    fn default() -> Self {
+        Self {
+            kind: crate::scene::GroundKind::Patch,
+            mu_x: 0.2,
+            mu_y: 0.25,
+            mu_d: 0.5,
+            k: 3.5,
+            mu_r: 0.25,
+            link_mu_y: 0.25,
+            g_m_s2: 9.81,
+            n_l: 20,
+            n_b: 4,
+            v_floor_m_s: 0.05,
+            v_eps_m_s: 0.01,
+        }
+    }
+}
+
 /// Planar state of one body's centre of mass, world frame, f64.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BodyState {

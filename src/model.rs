@@ -357,20 +357,26 @@ fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Result<Robot, 
 
 fn compile_ground(cx: &Ctx, spec: &SceneSpec) -> Result<GroundParams, InputError> {
     let g = &spec.ground;
-    let mu_y = cx.range("ground.mu_y", g.mu_y.unwrap_or(0.25), 0.0, 5.0, false, "")?;
+    let d = GroundParams::default();
+    let mu_y = cx.range("ground.mu_y", g.mu_y.unwrap_or(d.mu_y), 0.0, 5.0, false, "")?;
     Ok(GroundParams {
-        kind: g.model.unwrap_or(GroundKind::Patch),
-        mu_x: cx.range("ground.mu_x", g.mu_x.unwrap_or(0.2), 0.0, 5.0, false, "")?,
+        kind: g.model.unwrap_or(d.kind),
+        mu_x: cx.range("ground.mu_x", g.mu_x.unwrap_or(d.mu_x), 0.0, 5.0, false, "")?,
         mu_y,
-        mu_d: cx.positive("ground.mu_d", g.mu_d.unwrap_or(0.5), 5.0, "")?,
-        k: cx.positive("ground.k", g.k.unwrap_or(3.5), 100.0, "")?,
+        mu_d: cx.positive("ground.mu_d", g.mu_d.unwrap_or(d.mu_d), 5.0, "")?,
+        k: cx.positive("ground.k", g.k.unwrap_or(d.k), 100.0, "")?,
         mu_r: cx.range("ground.mu_r", g.mu_r.unwrap_or(mu_y), 0.0, 5.0, false, "")?,
         link_mu_y: cx.range("ground.link_mu_y", g.link_mu_y.unwrap_or(mu_y), 0.0, 5.0, false, "")?,
-        g_m_s2: cx.positive("ground.g_m_s2", g.g_m_s2.unwrap_or(9.81), 100.0, " m/s^2")?,
-        n_l: cx.count("ground.n_l", g.n_l.unwrap_or(20), 1, 1000)?,
-        n_b: cx.count("ground.n_b", g.n_b.unwrap_or(4), 1, 100)?,
-        v_floor_m_s: cx.positive("ground.v_floor_m_s", g.v_floor_m_s.unwrap_or(0.05), 10.0, " m/s")?,
-        v_eps_m_s: cx.positive("ground.v_eps_m_s", g.v_eps_m_s.unwrap_or(0.01), 1.0, " m/s")?,
+        g_m_s2: cx.positive("ground.g_m_s2", g.g_m_s2.unwrap_or(d.g_m_s2), 100.0, " m/s^2")?,
+        n_l: cx.count("ground.n_l", g.n_l.unwrap_or(d.n_l as i64), 1, 1000)?,
+        n_b: cx.count("ground.n_b", g.n_b.unwrap_or(d.n_b as i64), 1, 100)?,
+        v_floor_m_s: cx.positive(
+            "ground.v_floor_m_s",
+            g.v_floor_m_s.unwrap_or(d.v_floor_m_s),
+            10.0,
+            " m/s",
+        )?,
+        v_eps_m_s: cx.positive("ground.v_eps_m_s", g.v_eps_m_s.unwrap_or(d.v_eps_m_s), 1.0, " m/s")?,
     })
 }
 

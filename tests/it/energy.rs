@@ -2,7 +2,6 @@
 //! `track work + joint work = delta KE + ground dissipation`.
 
 use ameoba::ground::{BodyState, GroundModel, GroundParams, PatchModel};
-use ameoba::scene::GroundKind;
 use nalgebra::Vector2;
 
 use crate::common::run;
@@ -55,20 +54,7 @@ fn identity_closes_through_a_fold_with_joint_work() {
 /// resistance power are consistent with the forces it returns.
 #[test]
 fn identity_closes_to_roundoff_for_an_exact_integration() {
-    let params = GroundParams {
-        kind: GroundKind::Patch,
-        mu_x: 0.2,
-        mu_y: 0.25,
-        mu_d: 0.5,
-        k: 3.5,
-        mu_r: 0.25,
-        link_mu_y: 0.25,
-        g_m_s2: 9.81,
-        n_l: 20,
-        n_b: 4,
-        v_floor_m_s: 0.05,
-        v_eps_m_s: 0.01,
-    };
+    let params = GroundParams::default();
     let (m, l, b) = (3.5, 0.352, 0.146);
     let i = m * l * l / 12.0;
     let model = PatchModel::new(params, l, b, m * 9.81, 3.0 * 9.81);

@@ -6,20 +6,14 @@ use nalgebra::Vector2;
 
 fn params(n_l: usize, n_b: usize) -> GroundParams {
     GroundParams {
-        kind: GroundKind::Patch,
-        mu_x: 0.2,
-        mu_y: 0.25,
-        mu_d: 0.5,
-        k: 3.5,
         mu_r: 0.5,
-        link_mu_y: 0.25,
-        g_m_s2: 9.81,
         n_l,
         n_b,
         // Tiny floor: with the belt stopped every element slides at full friction,
         // which is the Coulomb field eq. 3 integrates.
         v_floor_m_s: 1e-7,
         v_eps_m_s: 1e-9,
+        ..GroundParams::default()
     }
 }
 
