@@ -54,7 +54,7 @@ fn recording_overhead(c: &mut Criterion) {
     let path = std::env::temp_dir().join(format!("ameoba-bench-{}.rrd", std::process::id()));
     g.bench_function("rrd_50hz", |b| {
         b.iter(|| {
-            let mut rec = ameoba::record::Recorder::start(&model, &ameoba::record::RecordOptions::file(&path), &[])
+            let mut rec = ameoba::record::Recorder::start(&model, &ameoba::record::RecordOptions::file(&path))
                 .expect("recording starts");
             let o = ameoba::cli::run_model_with(model.clone(), &mut rec);
             rec.finish(o.fault.as_ref()).expect("recording finishes");

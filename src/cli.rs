@@ -26,6 +26,439 @@ pub struct Cli {
 pub enum Command {
     /// Run a scene headless and print its summary.
     Run(RunArgs),
+    /// Run scenes and check their [expect] tables (exit 1 on any failure).
+    Check(CheckArgs),
+    /// Safe-turn analysis of a corner: the paper's eqs. 20-23 and the exact footprint.
+    Safety(SafetyArgs),
+    /// Compare the analytic safe-turn verdicts with simulated manoeuvres over a grid.
+    Validate(ValidateArgs),
+    /// Measure steady-turn radii over a beta grid and write a calibration file.
+    Calibrate(CalibrateArgs),
+}
+
+/// `ameoba check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// Scene files or directories (every `*.toml` below them).
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+}
+
+/// `ameoba safety`.
+#[derive(Debug, clap::Args)]
+pub struct SafetyArgs {
+    /// Robot preset.
+    #[arg(long, default_value = "prototype")]
+    pub robot: String,
+    /// Override a robot field, e.g. `--set robot.track_width_m=0.15`.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
+    /// Width of segment 1, B1 (m).
+    #[arg(long)]
+    pub b1: f64,
+    /// Width of segment 2, B2 (m) [default: B1].
+    #[arg(long)]
+    pub b2: Option<f64>,
+    /// Turn angle alpha (rad or pi multiple, e.g. `pi/2`).
+    #[arg(long)]
+    pub alpha: String,
+    /// Configuration angle beta (rad or pi multiple, in (0, pi)).
+    #[arg(long)]
+    pub beta: String,
+    /// Offset of the link centre from inner wall 1 (m) [default: B1/2].
+    #[arg(long)]
+    pub d1: Option<f64>,
+    /// Offset from inner wall 2 (m) [default: B2/2].
+    #[arg(long)]
+    pub d2: Option<f64>,
+    /// Turning radius of the link centre (m) [default: the kinematic r0(beta)].
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `ameoba validate`.
+#[derive(Debug, clap::Args)]
+pub struct ValidateArgs {
+    /// Robot preset.
+    #[arg(long, default_value = "prototype")]
+    pub robot: String,
+    /// Ground model of the simulations.
+    #[arg(long, default_value = "patch")]
+    pub ground: String,
+    /// Corridor widths B1 = B2 (m): `lo:hi:step` or a list `a,b,c`.
+    #[arg(long, default_value = "0.20:0.75:0.05")]
+    pub widths: String,
+    /// Turn angles: range or list, pi multiples allowed.
+    #[arg(long, default_value = "pi/6,pi/3,pi/2,2pi/3")]
+    pub alphas: String,
+    /// Configuration angles: range or list, pi multiples allowed.
+    #[arg(long, default_value = "0.05pi:0.95pi:0.05pi")]
+    pub betas: String,
+    /// Offsets d1 = d2 as fractions of the width: range or list.
+    #[arg(long, default_value = "0.5")]
+    pub d1_fracs: String,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write every grid point to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// How many disagreements to list.
+    #[arg(long, default_value_t = 20)]
+    pub show: usize,
+}
+
+/// `ameoba calibrate`.
+#[derive(Debug, clap::Args)]
+pub struct CalibrateArgs {
+    /// Robot preset.
+    #[arg(long, default_value = "prototype")]
+    pub robot: String,
+    /// Ground model.
+    #[arg(long, default_value = "patch")]
+    pub ground: String,
+    /// Belt speed (m/s).
+    #[arg(long, default_value_t = 1.0)]
+    pub v_t: f64,
+    /// Configuration angles: range or list, pi multiples allowed.
+    #[arg(long, default_value = "0.05pi:0.95pi:0.05pi")]
+    pub betas: String,
+    /// Output calibration file (TOML).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// Parses `lo:hi:step` (inclusive) or `a,b,c`; items are numbers or pi multiples.
+pub fn parse_values(flag: &str, text: &str) -> Result<Vec<f64>, InputError> {
+    let bad = |m: String| InputError::Cli {
+        flag: flag.into(),
+        message: m,
+    };
+    let one = |t: &str| crate::angle::parse_angle(t.trim()).map_err(|m| bad(m));
+    let parts: Vec<&str> = text.split(':').collect();
+    let out = match parts.as_slice() {
+        [lo, hi, step] => {
+            let (lo, hi, step) = (one(lo)?, one(hi)?, one(step)?);
+            if !(step > 0.0) || hi < lo {
+                return Err(bad(format!("`{text}`: need lo <= hi and step > 0")));
+            }
+            let n = ((hi - lo) / step + 1e-9).floor() as usize;
+            if n > 100_000 {
+                return Err(bad(format!("`{text}` has more than 100000 values")));
+            }
+            (0..=n).map(|k| lo + k as f64 * step).collect()
+        }
+        [_] => text.split(',').map(one).collect::<Result<Vec<_>, _>>()?,
+        _ => return Err(bad(format!("`{text}` is neither `lo:hi:step` nor a list `a,b,c`"))),
+    };
+    if out.is_empty() {
+        return Err(bad("no values".into()));
+    }
+    Ok(out)
+}
+
+fn scene_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+            .map(|e| e.map(|e| e.path()))
+            .collect::<Result<_, _>>()?;
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                walk(&p, out)?;
+            } else if p.extension().is_some_and(|e| e == "toml") {
+                out.push(p);
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            walk(p, &mut out).map_err(|e| InputError::Io {
+                path: p.clone(),
+                message: format!("cannot list: {e}"),
+            })?;
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
+fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
+    let files = scene_files(&args.paths)?;
+    let (mut passed, mut failed, mut bad) = (0, 0, 0);
+    for f in &files {
+        match run_scene(f, &[]) {
+            Err(e) => {
+                bad += 1;
+                println!("ERROR {}: {e}", f.display());
+            }
+            Ok(o) => {
+                let fails: Vec<&crate::summary::ExpectResult> =
+                    o.summary.expectations.iter().filter(|e| !e.ok).collect();
+                if let Some(fault) = &o.fault {
+                    failed += 1;
+                    println!("FAIL  {}: {fault}", f.display());
+                } else if fails.is_empty() {
+                    passed += 1;
+                    println!("ok    {} ({} expectations)", f.display(), o.summary.expectations.len());
+                } else {
+                    failed += 1;
+                    for e in fails {
+                        println!(
+                            "FAIL  {}: expect.{} = {}, expected {}",
+                            f.display(),
+                            e.field,
+                            e.measured.as_deref().unwrap_or("n/a"),
+                            e.expected
+                        );
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "{passed} passed, {failed} failed{}",
+        if bad > 0 {
+            format!(", {bad} with bad input")
+        } else {
+            String::new()
+        }
+    );
+    Ok(ExitCode::from(if bad > 0 {
+        2
+    } else if failed > 0 {
+        1
+    } else {
+        0
+    }))
+}
+
+fn cmd_safety(args: &SafetyArgs) -> Result<ExitCode, Error> {
+    let robot = crate::validate::robot_of(&args.robot, &args.set)?;
+    let bad = |flag: &str, m: String| InputError::Cli {
+        flag: flag.into(),
+        message: m,
+    };
+    let angle = |flag: &str, t: &str| crate::angle::parse_angle(t).map_err(|m| bad(flag, m));
+    let alpha = angle("--alpha", &args.alpha)?;
+    let beta = angle("--beta", &args.beta)?;
+    if !(alpha > 0.0 && alpha < std::f64::consts::PI) {
+        return Err(bad(
+            "--alpha",
+            format!("{alpha:.4} rad must be in (0, pi) (the analysis turns right; a left turn is its mirror)"),
+        )
+        .into());
+    }
+    if !(beta > 0.0 && beta < std::f64::consts::PI) {
+        return Err(bad("--beta", format!("{beta:.4} rad must be in (0, pi)")).into());
+    }
+    let b2 = args.b2.unwrap_or(args.b1);
+    let min_w = robot.track_width_m.max(robot.link_width_m);
+    for (flag, w) in [("--b1", args.b1), ("--b2", b2)] {
+        if !(w.is_finite() && w >= min_w && w <= 100.0) {
+            return Err(bad(
+                flag,
+                format!("{w} m: allowed [{min_w}, 100] m (the robot is {min_w} m wide)"),
+            )
+            .into());
+        }
+    }
+    let d1 = args.d1.unwrap_or(0.5 * args.b1);
+    let d2 = args.d2.unwrap_or(0.5 * b2);
+    for (flag, d, w) in [("--d1", d1, args.b1), ("--d2", d2, b2)] {
+        if !(d > 0.0 && d < w) {
+            return Err(bad(flag, format!("{d} m must be inside the corridor, (0, {w}) m")).into());
+        }
+    }
+    let radius = args.radius.unwrap_or_else(|| robot.kinematic_radius_m(beta));
+    if !(radius.is_finite() && radius > 0.0 && radius < 1e3) {
+        return Err(bad("--radius", format!("{radius} m must be in (0, 1000) m")).into());
+    }
+    let case = crate::safety::TurnCase {
+        b1_m: args.b1,
+        b2_m: b2,
+        alpha_rad: alpha,
+        beta_rad: beta,
+        d1_m: d1,
+        d2_m: d2,
+        radius_m: radius,
+    };
+    let a = crate::safety::analyse(&robot, &case).map_err(|m| bad("--b1", m))?;
+    if args.json {
+        println!("{}", serde_json::to_string(&a).unwrap_or_default());
+    } else {
+        print!("{}", a.human());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
+    let robot = crate::validate::robot_of(&args.robot, &[])?;
+    if !["patch", "lumped"].contains(&args.ground.as_str()) {
+        return Err(InputError::Cli {
+            flag: "--ground".into(),
+            message: format!("`{}`: allowed patch, lumped", args.ground),
+        }
+        .into());
+    }
+    let grid = crate::validate::Grid {
+        widths_m: parse_values("--widths", &args.widths)?,
+        alphas_rad: parse_values("--alphas", &args.alphas)?,
+        betas_rad: parse_values("--betas", &args.betas)?,
+        d1_fracs: parse_values("--d1-fracs", &args.d1_fracs)?,
+    };
+    let min_w = robot.track_width_m.max(robot.link_width_m);
+    if let Some(w) = grid.widths_m.iter().find(|w| !(**w >= min_w && **w <= 100.0)) {
+        return Err(InputError::Cli {
+            flag: "--widths".into(),
+            message: format!("{w} m: allowed [{min_w}, 100] m"),
+        }
+        .into());
+    }
+    if let Some(a) = grid
+        .alphas_rad
+        .iter()
+        .find(|a| !(**a > 0.0 && **a < std::f64::consts::PI))
+    {
+        return Err(InputError::Cli {
+            flag: "--alphas".into(),
+            message: format!("{a:.4} rad: allowed (0, pi)"),
+        }
+        .into());
+    }
+    if let Some(b) = grid
+        .betas_rad
+        .iter()
+        .find(|b| !(**b > 0.0 && **b < std::f64::consts::PI))
+    {
+        return Err(InputError::Cli {
+            flag: "--betas".into(),
+            message: format!("{b:.4} rad: allowed (0, pi)"),
+        }
+        .into());
+    }
+    if let Some(f) = grid.d1_fracs.iter().find(|f| !(**f > 0.0 && **f < 1.0)) {
+        return Err(InputError::Cli {
+            flag: "--d1-fracs".into(),
+            message: format!("{f}: allowed (0, 1)"),
+        }
+        .into());
+    }
+    let cases = grid.cases(&robot);
+    let t0 = std::time::Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| InputError::Cli {
+            flag: "--threads".into(),
+            message: e.to_string(),
+        })?;
+    let rows = pool.install(|| crate::validate::validate(&args.robot, &args.ground, &robot, &cases));
+    let secs = t0.elapsed().as_secs_f64();
+    use crate::validate::Confusion;
+    let paper = Confusion::of(rows.iter().map(|r| (r.analysis.paper.safe, r.sim.safe)));
+    let exact = Confusion::of(rows.iter().map(|r| (r.analysis.exact.safe, r.sim.safe)));
+    let swept = Confusion::of(rows.iter().map(|r| (r.analysis.swept.safe, r.sim.safe)));
+    println!(
+        "validate: {} cases ({} widths x {} alphas x {} betas x {} offsets), robot {}, ground {}, {:.1} s on {} threads",
+        rows.len(),
+        grid.widths_m.len(),
+        grid.alphas_rad.len(),
+        grid.betas_rad.len(),
+        grid.d1_fracs.len(),
+        args.robot,
+        args.ground,
+        secs,
+        pool.current_num_threads()
+    );
+    print!(
+        "{}{}{}",
+        paper.table("paper"),
+        exact.table("exact"),
+        swept.table("swept")
+    );
+    let mut shown = 0;
+    println!("disagreements (analytic verdict vs simulation):");
+    for r in &rows {
+        let a = &r.analysis;
+        if (a.paper.safe != r.sim.safe || a.exact.safe != r.sim.safe) && shown < args.show {
+            shown += 1;
+            let c = &a.case;
+            println!(
+                "  B {:.2} alpha {:.3}pi beta {:.2}pi d1 {:.3}: paper {} (in {:+.3} out {:+.3} fold {:+.3}), exact {} (in {:+.3} out {:+.3} fold {:+.3}), swept {:+.3}; sim {} ({} contacts{}, min clearance {:.3} m{})",
+                c.b1_m,
+                c.alpha_rad / std::f64::consts::PI,
+                c.beta_rad / std::f64::consts::PI,
+                c.d1_m,
+                if a.paper.safe { "safe" } else { "unsafe" },
+                a.paper.inner.margin_m,
+                a.paper.outer.margin_m,
+                a.paper.fold.margin_m,
+                if a.exact.safe { "safe" } else { "unsafe" },
+                a.exact.inner.margin_m,
+                a.exact.outer.margin_m,
+                a.exact.fold.margin_m,
+                a.swept.clearance_m,
+                if r.sim.safe { "safe" } else { "unsafe" },
+                r.sim.contacts,
+                r.sim
+                    .first_contact
+                    .as_deref()
+                    .map_or(String::new(), |b| format!(", first {b}")),
+                r.sim.min_clearance_m,
+                if r.sim.completed { "" } else { ", incomplete" }
+            );
+        }
+    }
+    if let Some(path) = &args.csv {
+        let text = crate::validate::csv(&rows);
+        write_atomic(path, |w| w.write_all(text.as_bytes()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_calibrate(args: &CalibrateArgs) -> Result<ExitCode, Error> {
+    let _ = crate::validate::robot_of(&args.robot, &[])?;
+    if !["patch", "lumped"].contains(&args.ground.as_str()) {
+        return Err(InputError::Cli {
+            flag: "--ground".into(),
+            message: format!("`{}`: allowed patch, lumped", args.ground),
+        }
+        .into());
+    }
+    if !(args.v_t.is_finite() && args.v_t > 0.0 && args.v_t <= 10.0) {
+        return Err(InputError::Cli {
+            flag: "--v-t".into(),
+            message: format!("{} m/s: allowed (0, 10]", args.v_t),
+        }
+        .into());
+    }
+    let betas = parse_values("--betas", &args.betas)?;
+    if let Some(b) = betas.iter().find(|b| !(**b > 0.0 && **b < std::f64::consts::PI)) {
+        return Err(InputError::Cli {
+            flag: "--betas".into(),
+            message: format!("{b:.4} rad: allowed (0, pi)"),
+        }
+        .into());
+    }
+    let cal = crate::validate::calibrate(&args.robot, &args.ground, args.v_t, &betas)?;
+    let text = toml::to_string(&cal).map_err(|e| InputError::Io {
+        path: args.out.clone(),
+        message: e.to_string(),
+    })?;
+    write_atomic(&args.out, |w| w.write_all(text.as_bytes()))?;
+    for (b, r) in cal.beta_rad.iter().zip(&cal.radius_m) {
+        println!("beta {:.3}pi  r {:.4} m", b / std::f64::consts::PI, r);
+    }
+    println!("wrote {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
 }
 
 /// `ameoba run`.
@@ -140,7 +573,7 @@ fn cmd_run(args: &RunArgs) -> Result<ExitCode, Error> {
     let o = match args.record.options() {
         None => run_model(model),
         Some(opts) => {
-            let mut rec = crate::record::Recorder::start(&model, &opts, &[])?;
+            let mut rec = crate::record::Recorder::start(&model, &opts)?;
             let o = run_model_with(model, &mut rec);
             // Flush the recording (complete, or marked partial) before reporting.
             rec.finish(o.fault.as_ref())?;
@@ -185,6 +618,10 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
     };
     let result = match &cli.command {
         Command::Run(a) => cmd_run(a),
+        Command::Check(a) => cmd_check(a),
+        Command::Safety(a) => cmd_safety(a),
+        Command::Validate(a) => cmd_validate(a),
+        Command::Calibrate(a) => cmd_calibrate(a),
     };
     match result {
         Ok(code) => code,

@@ -65,6 +65,15 @@ pub enum ControlProgram {
     Constant(Command),
     /// Phases in time order; after the last one its end inputs are held.
     Schedule(Vec<Phase>),
+    /// The closed-loop corner manoeuvre; `arm_m`, `d_m` of the robot for its steering law.
+    Turn {
+        /// The plan.
+        plan: crate::manoeuvre::TurnPlan,
+        /// Joint to track centre distance a (m).
+        arm_m: f64,
+        /// Joint spacing d (m).
+        d_m: f64,
+    },
 }
 
 impl ControlProgram {
@@ -76,6 +85,9 @@ impl ControlProgram {
                 phases: p.clone(),
                 current: 0,
             }),
+            ControlProgram::Turn { plan, arm_m, d_m } => {
+                Box::new(crate::manoeuvre::TurnController::new(plan.clone(), *arm_m, *d_m))
+            }
         }
     }
 
@@ -87,6 +99,7 @@ impl ControlProgram {
                 Ramp::Step => ph.to.beta_rad,
                 Ramp::Linear => ph.from.beta_rad,
             }),
+            ControlProgram::Turn { .. } => std::f64::consts::PI,
         }
     }
 }

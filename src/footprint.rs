@@ -38,10 +38,65 @@ impl Rect {
         Vector2::new(u.max(0.0), v.max(0.0)).norm()
     }
 
+    /// Distance from the segment `a`-`b` to the rectangle (0 when they touch or cross).
+    pub fn distance_to_segment(&self, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+        let c = self.corners();
+        let edges = [(c[0], c[1]), (c[1], c[2]), (c[2], c[3]), (c[3], c[0])];
+        if self.distance_to(a) == 0.0 || edges.iter().any(|(p, q)| segments_intersect(a, b, *p, *q)) {
+            return 0.0;
+        }
+        let d_ends = self.distance_to(a).min(self.distance_to(b));
+        let d_corners = c
+            .iter()
+            .map(|p| crate::corridor::point_segment_distance(*p, a, b))
+            .fold(f64::INFINITY, f64::min);
+        d_ends.min(d_corners)
+    }
+
+    /// The rectangle moved by a rotation of `angle` about `center`.
+    pub fn rotated_about(&self, center: Vector2<f64>, angle_rad: f64) -> Rect {
+        let (s, c) = angle_rad.sin_cos();
+        let rot = |v: Vector2<f64>| Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y);
+        Rect {
+            center: center + rot(self.center - center),
+            axis: rot(self.axis),
+            half: self.half,
+        }
+    }
+
     /// Largest distance from `p` to a point of the rectangle (a corner).
     pub fn max_distance_to(&self, p: Vector2<f64>) -> f64 {
         self.corners().iter().map(|c| (c - p).norm()).fold(0.0, f64::max)
     }
+}
+
+fn segments_intersect(a: Vector2<f64>, b: Vector2<f64>, c: Vector2<f64>, d: Vector2<f64>) -> bool {
+    let cross = |o: Vector2<f64>, p: Vector2<f64>, q: Vector2<f64>| (p - o).x * (q - o).y - (p - o).y * (q - o).x;
+    let (d1, d2, d3, d4) = (cross(c, d, a), cross(c, d, b), cross(a, b, c), cross(a, b, d));
+    (d1 * d2 <= 0.0) && (d3 * d4 <= 0.0)
+}
+
+/// The footprint at configuration `beta` with the link centre at `pos` and heading
+/// `heading_rad`, from the robot's layout (no simulation).
+pub fn footprint_at(robot: &Robot, beta_rad: f64, pos: Vector2<f64>, heading_rad: f64) -> [Rect; 5] {
+    let lay = robot.layout(beta_rad);
+    let (s, c) = heading_rad.sin_cos();
+    let rot = |v: Vector2<f64>| Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y);
+    let body = |p: Vector2<f64>, h: Vector2<f64>| BodyState {
+        pos: pos + rot(p),
+        angle_rad: heading_rad + h.y.atan2(h.x),
+        ..BodyState::default()
+    };
+    let bodies = [
+        body(lay.c1, lay.h1),
+        body(lay.c2, lay.h2),
+        BodyState {
+            pos,
+            angle_rad: heading_rad,
+            ..BodyState::default()
+        },
+    ];
+    robot_rects(robot, &bodies)
 }
 
 /// The five rectangles of the footprint: track 1, arm 1, track 2, arm 2, link; from the
@@ -117,6 +172,23 @@ mod tests {
         assert_eq!(r.distance_to(Vector2::new(1.0, 1.0)), 0.0);
         assert!((r.distance_to(Vector2::new(2.5, 3.0)) - 2f64.sqrt()).abs() < 1e-12);
         assert!((r.max_distance_to(Vector2::new(0.0, 0.0)) - (1.5f64.powi(2) + 4.0).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rect_segment_distance() {
+        let r = Rect {
+            center: Vector2::zeros(),
+            axis: Vector2::new(1.0, 0.0),
+            half: Vector2::new(1.0, 0.5),
+        };
+        assert!((r.distance_to_segment(Vector2::new(-3.0, 1.5), Vector2::new(3.0, 1.5)) - 1.0).abs() < 1e-12);
+        assert_eq!(
+            r.distance_to_segment(Vector2::new(0.0, -3.0), Vector2::new(0.0, 3.0)),
+            0.0
+        );
+        // A segment pointing at a corner.
+        let d = r.distance_to_segment(Vector2::new(2.0, 1.5), Vector2::new(5.0, 4.5));
+        assert!((d - 2f64.sqrt()).abs() < 1e-12, "{d}");
     }
 
     #[test]

@@ -10,15 +10,20 @@
 
 pub mod angle;
 pub mod cli;
+pub mod contact;
 pub mod control;
+pub mod corridor;
 pub mod error;
 pub mod fit;
 pub mod footprint;
 pub mod ground;
+pub mod manoeuvre;
 pub mod model;
 pub mod output;
 pub mod record;
 pub mod robot;
+pub mod safety;
 pub mod scene;
 pub mod sim;
 pub mod summary;
+pub mod validate;

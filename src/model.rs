@@ -63,8 +63,16 @@ pub enum Quantity {
     FinalYM,
     /// Final link heading (rad).
     FinalHeadingRad,
-    /// Energy identity relative residual (upper bound only).
+    /// Heading change from start to end (rad).
+    HeadingChangeRad,
+    /// Energy identity relative residual.
     IdentityResidual,
+    /// Number of wall contacts.
+    Collisions,
+    /// Minimum clearance to the walls (m).
+    MinClearanceM,
+    /// The body that touched a wall first.
+    FirstContact,
 }
 
 impl Quantity {
@@ -77,23 +85,42 @@ impl Quantity {
             Quantity::FinalXM => "final_x_m",
             Quantity::FinalYM => "final_y_m",
             Quantity::FinalHeadingRad => "final_heading_rad",
+            Quantity::HeadingChangeRad => "heading_change_rad",
             Quantity::IdentityResidual => "max_identity_residual",
+            Quantity::Collisions => "collision",
+            Quantity::MinClearanceM => "min_clearance_m",
+            Quantity::FirstContact => "first_contact",
         }
     }
 }
 
-/// One compiled expectation: `|measured - value| <= tol` (or `measured <= value` for
-/// upper bounds).
+/// How an expectation judges its quantity.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Criterion {
+    /// `|measured - value| <= tol`.
+    Near {
+        /// Expected value.
+        value: f64,
+        /// Allowed deviation (the larger of abs_tol and rel_tol |value|).
+        tol: f64,
+    },
+    /// `measured <= bound`.
+    AtMost(f64),
+    /// `measured >= bound`.
+    AtLeast(f64),
+    /// `min <= measured <= max`.
+    Within(f64, f64),
+    /// The measured name equals this.
+    Is(String),
+}
+
+/// One compiled expectation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expectation {
     /// What is compared.
     pub quantity: Quantity,
-    /// Expected value (or upper bound).
-    pub value: f64,
-    /// Allowed absolute deviation (the larger of abs_tol and rel_tol |value|).
-    pub tol: f64,
-    /// True for a pure upper bound.
-    pub upper_bound: bool,
+    /// How.
+    pub criterion: Criterion,
 }
 
 /// A compiled scene: everything a run needs, validated.
@@ -119,6 +146,8 @@ pub struct Model {
     pub fit_to_s: f64,
     /// Expectations.
     pub expect: Vec<Expectation>,
+    /// Corridor walls, if the scene has a corridor.
+    pub corridor: Option<crate::corridor::Corridor>,
 }
 
 struct Ctx<'a> {
@@ -409,9 +438,138 @@ fn speed(cx: &Ctx, field: &str, v: f64) -> Result<f64, InputError> {
     cx.range(field, v, -10.0, 10.0, false, " m/s")
 }
 
-fn compile_control(cx: &Ctx, spec: &SceneSpec, robot: &Robot) -> Result<(ControlProgram, f64), InputError> {
+/// Compiled controller, its initial beta, and (for manoeuvres) a default initial pose
+/// `(x, y, heading)`.
+type CompiledControl = (ControlProgram, f64, Option<[f64; 3]>);
+
+fn compile_turn(
+    cx: &Ctx,
+    spec: &SceneSpec,
+    robot: &Robot,
+    corridor: Option<&crate::corridor::Corridor>,
+    scene_dir: &Path,
+) -> Result<CompiledControl, InputError> {
+    use crate::manoeuvre::{Calibration, RadiusModel, TurnPlan};
     let c = &spec.control;
+    for (f, set) in [
+        ("v1t_m_s", c.v1t_m_s.is_some()),
+        ("v2t_m_s", c.v2t_m_s.is_some()),
+        ("phase", !c.phase.is_empty()),
+    ] {
+        if set {
+            return Err(cx.err(
+                &format!("control.{f}"),
+                "a turn manoeuvre takes beta, v_t_m_s, corner, d1_m, d2_m, radius_model",
+            ));
+        }
+    }
+    let Some(corr) = corridor.filter(|k| !k.corners.is_empty()) else {
+        return Err(cx.err(
+            "control.type",
+            "a turn manoeuvre needs a [corridor] segment chain with at least one corner (two [[corridor.segment]] tables)",
+        ));
+    };
+    let n = corr.corners.len() as i64;
+    let k = cx.count("control.corner", c.corner.unwrap_or(0), 0, n - 1)?;
+    let (seg1, seg2, corner) = (corr.segments[k], corr.segments[k + 1], corr.corners[k]);
+    let beta = cx
+        .required(
+            "control.beta",
+            c.beta,
+            "the turn's configuration angle, in (0, pi) (e.g. \"0.6pi\")",
+        )?
+        .rad;
+    let (lo, _) = beta_range(robot);
+    if !(beta > lo.max(0.0) && beta < PI) {
+        return Err(cx.err(
+            "control.beta",
+            format!(
+                "beta = {:.4}pi must be in ({:.3}pi, pi): the fold of the V (left turns fold to the mirror V by themselves)",
+                beta / PI,
+                lo / PI
+            ),
+        ));
+    }
+    let v = cx.positive("control.v_t_m_s", c.v_t_m_s.unwrap_or(1.0), 10.0, " m/s")?;
+    let d1 = c.d1_m.unwrap_or(0.5 * seg1.width_m);
+    let d1 = cx.range("control.d1_m", d1, 0.0, seg1.width_m, true, " m (within segment 1)")?;
+    let d2 = c.d2_m.unwrap_or(0.5 * seg2.width_m);
+    let d2 = cx.range("control.d2_m", d2, 0.0, seg2.width_m, true, " m (within segment 2)")?;
+    let model = match c.radius_model.as_deref().unwrap_or("kinematic") {
+        "kinematic" => {
+            if c.calibration.is_some() {
+                return Err(cx.err("control.calibration", "only used with radius_model = \"calibrated\""));
+            }
+            RadiusModel::Kinematic
+        }
+        "calibrated" => {
+            let f = cx.required(
+                "control.calibration",
+                c.calibration.as_ref(),
+                "the calibration file written by `ameoba calibrate`",
+            )?;
+            let path = scene_dir.join(f);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| cx.err("control.calibration", format!("cannot read {}: {e}", path.display())))?;
+            let cal: Calibration = toml::from_str(&text)
+                .map_err(|e| cx.err("control.calibration", format!("{}: {}", path.display(), e.message())))?;
+            cal.to_model()
+                .map_err(|m| cx.err("control.calibration", format!("{}: {m}", path.display())))?
+        }
+        other => {
+            return Err(cx.err(
+                "control.radius_model",
+                format!("unknown `{other}`; allowed: kinematic, calibrated"),
+            ));
+        }
+    };
+    let radius = model.radius_m(beta, robot.kinematic_radius_m(beta));
+    let plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, radius);
+    // Start on segment 1's path, 1 m before the turn, but with the whole robot inside.
+    let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
+    let along_turn = seg1.along_m(plan.turn_start);
+    if along_turn < half_length {
+        return Err(cx.err(
+            "corridor.segment",
+            format!(
+                "segment {k} is too short: the planned turn starts {along_turn:.3} m from its start, the robot needs {half_length:.3} m behind it",
+            ),
+        ));
+    }
+    let along0 = (along_turn - 1.0).max(half_length + 0.02).min(along_turn);
+    let lateral = plan.inner_side * (0.5 * seg1.width_m - d1);
+    let p0 = seg1.start + along0 * seg1.dir() + lateral * seg1.left();
+    let program = ControlProgram::Turn {
+        plan,
+        arm_m: robot.arm_m(),
+        d_m: robot.joint_spacing_m,
+    };
+    Ok((program, PI, Some([p0.x, p0.y, seg1.heading_rad])))
+}
+
+fn compile_control(
+    cx: &Ctx,
+    spec: &SceneSpec,
+    robot: &Robot,
+    corridor: Option<&crate::corridor::Corridor>,
+    scene_dir: &Path,
+) -> Result<CompiledControl, InputError> {
+    let c = &spec.control;
+    if c.kind != ControlKind::Turn {
+        for (f, set) in [
+            ("corner", c.corner.is_some()),
+            ("d1_m", c.d1_m.is_some()),
+            ("d2_m", c.d2_m.is_some()),
+            ("radius_model", c.radius_model.is_some()),
+            ("calibration", c.calibration.is_some()),
+        ] {
+            if set {
+                return Err(cx.err(&format!("control.{f}"), "only used with control.type = \"turn\""));
+            }
+        }
+    }
     match c.kind {
+        ControlKind::Turn => compile_turn(cx, spec, robot, corridor, scene_dir),
         ControlKind::Constant => {
             if !c.phase.is_empty() {
                 return Err(cx.err(
@@ -448,6 +606,7 @@ fn compile_control(cx: &Ctx, spec: &SceneSpec, robot: &Robot) -> Result<(Control
                     v2t_m_s: v2,
                 }),
                 initial,
+                None,
             ))
         }
         ControlKind::Schedule => {
@@ -508,7 +667,7 @@ fn compile_control(cx: &Ctx, spec: &SceneSpec, robot: &Robot) -> Result<(Control
                 t += dur;
                 prev = to;
             }
-            Ok((ControlProgram::Schedule(phases), initial))
+            Ok((ControlProgram::Schedule(phases), initial, None))
         }
     }
 }
@@ -518,7 +677,8 @@ fn compile_expect(cx: &Ctx, spec: &SceneSpec) -> Result<Vec<Expectation>, InputE
         return Ok(Vec::new());
     };
     let mut out = Vec::new();
-    let items: [(Quantity, &Option<Tolerance>); 6] = [
+    let items: [(Quantity, &Option<Tolerance>); 7] = [
+        (Quantity::HeadingChangeRad, &e.heading_change_rad),
         (Quantity::RadiusM, &e.radius_m),
         (Quantity::OmegaRadS, &e.omega_rad_s),
         (Quantity::SpeedMS, &e.speed_m_s),
@@ -544,21 +704,128 @@ fn compile_expect(cx: &Ctx, spec: &SceneSpec) -> Result<Vec<Expectation>, InputE
         let tol = rel.map_or(0.0, |r| r * value.abs()).max(abs.unwrap_or(0.0));
         out.push(Expectation {
             quantity: q,
-            value,
-            tol,
-            upper_bound: false,
+            criterion: Criterion::Near { value, tol },
         });
     }
     if let Some(m) = e.max_identity_residual {
         let v = cx.positive("expect.max_identity_residual", m, 1.0, " (relative)")?;
         out.push(Expectation {
             quantity: Quantity::IdentityResidual,
-            value: v,
-            tol: 0.0,
-            upper_bound: true,
+            criterion: Criterion::AtMost(v),
+        });
+    }
+    let walls_needed = |field: &str| -> Result<(), InputError> {
+        if spec.corridor.is_none() {
+            Err(cx.err(field, "needs a [corridor]: without walls there is nothing to touch"))
+        } else {
+            Ok(())
+        }
+    };
+    if let Some(c) = e.collision {
+        walls_needed("expect.collision")?;
+        let criterion = if c {
+            Criterion::AtLeast(1.0)
+        } else {
+            Criterion::AtMost(0.0)
+        };
+        out.push(Expectation {
+            quantity: Quantity::Collisions,
+            criterion,
+        });
+    }
+    if let Some(b) = &e.first_contact {
+        walls_needed("expect.first_contact")?;
+        if !crate::sim::BODY_NAMES.contains(&b.as_str()) {
+            return Err(cx.err(
+                "expect.first_contact",
+                format!("unknown body `{b}`; allowed: module1, module2, link"),
+            ));
+        }
+        out.push(Expectation {
+            quantity: Quantity::FirstContact,
+            criterion: Criterion::Is(b.clone()),
+        });
+    }
+    if let Some(b) = &e.min_clearance_m {
+        walls_needed("expect.min_clearance_m")?;
+        let lo = b
+            .min
+            .map(|v| cx.range("expect.min_clearance_m.min", v, 0.0, 1e3, false, " m"))
+            .transpose()?;
+        let hi = b
+            .max
+            .map(|v| cx.range("expect.min_clearance_m.max", v, 0.0, 1e3, false, " m"))
+            .transpose()?;
+        let criterion = match (lo, hi) {
+            (Some(l), Some(h)) if l <= h => Criterion::Within(l, h),
+            (Some(_), Some(_)) => return Err(cx.err("expect.min_clearance_m", "min must not exceed max")),
+            (Some(l), None) => Criterion::AtLeast(l),
+            (None, Some(h)) => Criterion::AtMost(h),
+            (None, None) => return Err(cx.err("expect.min_clearance_m", "give min, max or both (m)")),
+        };
+        out.push(Expectation {
+            quantity: Quantity::MinClearanceM,
+            criterion,
         });
     }
     Ok(out)
+}
+
+fn compile_corridor(
+    cx: &Ctx,
+    spec: &crate::corridor::CorridorSpec,
+    robot: &Robot,
+    scene_dir: &Path,
+) -> Result<crate::corridor::Corridor, InputError> {
+    use crate::corridor::{Corridor, Wall};
+    use nalgebra::Vector2;
+    let kinds = [!spec.segment.is_empty(), !spec.wall.is_empty(), spec.file.is_some()];
+    if kinds.iter().filter(|k| **k).count() != 1 {
+        return Err(cx.err(
+            "corridor",
+            "give exactly one of: [[corridor.segment]] tables (a segment chain), [[corridor.wall]] polylines, or corridor.file",
+        ));
+    }
+    let fail = |(field, msg): (String, String)| cx.err(&field, msg);
+    if !spec.segment.is_empty() {
+        let start = spec.start.unwrap_or([0.0, 0.0]);
+        if !(start[0].is_finite() && start[1].is_finite()) {
+            return Err(cx.err("corridor.start", "must be two finite numbers [x, y] in metres"));
+        }
+        let min_width = robot.track_width_m.max(robot.link_width_m);
+        return Corridor::chain(
+            Vector2::new(start[0], start[1]),
+            spec.heading.map_or(0.0, |a| a.rad),
+            &spec.segment,
+            spec.ends.unwrap_or_default(),
+            min_width,
+        )
+        .map_err(fail);
+    }
+    if spec.ends.is_some() || spec.start.is_some() || spec.heading.is_some() {
+        return Err(cx.err("corridor.ends", "start, heading and ends apply to segment chains only"));
+    }
+    if let Some(f) = &spec.file {
+        let path = scene_dir.join(f);
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            cx.err(
+                "corridor.file",
+                format!("cannot read corridor file {}: {e}", path.display()),
+            )
+        })?;
+        let walls = Corridor::parse_wall_file(&text, &path).map_err(|m| cx.err("corridor.file", m))?;
+        return Corridor::from_walls(walls, "corridor.file").map_err(fail);
+    }
+    let walls = spec
+        .wall
+        .iter()
+        .enumerate()
+        .map(|(i, w)| Wall {
+            name: w.name.clone().unwrap_or_else(|| format!("wall {i}")),
+            points: w.points.iter().map(|p| Vector2::new(p[0], p[1])).collect(),
+        })
+        .collect();
+    Corridor::from_walls(walls, "corridor.wall").map_err(fail)
 }
 
 /// Explicit-integration limits of the time step: each stiff term of the ground model
@@ -623,7 +890,12 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
     let scene_dir = source.path.parent().unwrap_or(Path::new("."));
     let robot = compile_robot(&cx, &spec.robot, scene_dir)?;
     let ground = compile_ground(&cx, spec)?;
-    let (control, initial_beta) = compile_control(&cx, spec, &robot)?;
+    let corridor = spec
+        .corridor
+        .as_ref()
+        .map(|c| compile_corridor(&cx, c, &robot, scene_dir))
+        .transpose()?;
+    let (control, initial_beta, default_pose) = compile_control(&cx, spec, &robot, corridor.as_ref(), scene_dir)?;
 
     let s = &spec.sim;
     let dt = cx.range("sim.dt_s", s.dt_s.unwrap_or(0.001), 0.0, 0.01, true, " s")?;
@@ -658,11 +930,25 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
 
     let i = &spec.initial;
     let initial = InitialPose {
-        x_m: cx.range("initial.x_m", i.x_m.unwrap_or(0.0), -1e4, 1e4, false, " m")?,
-        y_m: cx.range("initial.y_m", i.y_m.unwrap_or(0.0), -1e4, 1e4, false, " m")?,
+        x_m: cx.range(
+            "initial.x_m",
+            i.x_m.or(default_pose.map(|p| p[0])).unwrap_or(0.0),
+            -1e4,
+            1e4,
+            false,
+            " m",
+        )?,
+        y_m: cx.range(
+            "initial.y_m",
+            i.y_m.or(default_pose.map(|p| p[1])).unwrap_or(0.0),
+            -1e4,
+            1e4,
+            false,
+            " m",
+        )?,
         heading_rad: cx.range(
             "initial.heading",
-            i.heading.map_or(0.0, |a| a.rad),
+            i.heading.map(|a| a.rad).or(default_pose.map(|p| p[2])).unwrap_or(0.0),
             -4.0 * PI,
             4.0 * PI,
             false,
@@ -708,6 +994,7 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
         fit_from_s: fit_from,
         fit_to_s: fit_to,
         expect,
+        corridor,
     })
 }
 

@@ -29,7 +29,8 @@
 //! | `plots/speed/link`, `plots/yaw_rate/link` | link speed (m/s), yaw rate (rad/s) |
 //! | `plots/radius/{v_over_omega,kinematic_r0}` | instantaneous turning radius of the link and r0 (m) |
 //! | `plots/energy/{track_work,joint_work,dissipated,kinetic_delta,slip,track_resistance,link_resistance,residual}` | ledger (J) |
-//! | `events` | text log: controller phases, actuator saturation, faults |
+//! | `plots/clearance/min` | clearance of the robot to the nearest wall (m), with a corridor |
+//! | `events` | text log: controller phases, wall contacts, actuator saturation, faults |
 
 use std::path::{Path, PathBuf};
 
@@ -127,7 +128,7 @@ struct Frames {
 }
 
 /// (entity path, series name) of every scalar, in the order of `Frames::scalars`.
-const SCALARS: [(&str, &str); 24] = [
+const SCALARS: [(&str, &str); 25] = [
     ("plots/beta/command", "beta command (rad)"),
     ("plots/beta/target", "beta target (rad)"),
     ("plots/beta/measured", "beta measured (rad)"),
@@ -152,6 +153,7 @@ const SCALARS: [(&str, &str); 24] = [
     ("plots/tracks/f_long1", "F_long track 1 (N)"),
     ("plots/tracks/f_long2", "F_long track 2 (N)"),
     ("plots/joints/beta_error", "beta target - measured (rad)"),
+    ("plots/clearance/min", "clearance to the nearest wall (m)"),
 ];
 
 /// A recording in progress; an [`Observer`] of the simulation.
@@ -166,6 +168,7 @@ pub struct Recorder {
     pieces: [Vec<P2>; 3],
     piece_index: [usize; 3],
     saturated: [bool; 2],
+    contacts_seen: usize,
     frames_total: u64,
     last_logged_step: Option<u64>,
     error: Option<String>,
@@ -177,7 +180,12 @@ fn rr_err(e: impl std::fmt::Display) -> String {
 
 impl Recorder {
     /// Opens the sink and logs the static data (metadata, robot boxes, styles, walls).
-    pub fn start(model: &Model, opts: &RecordOptions, walls: &[Vec<Vector2<f64>>]) -> Result<Self, InputError> {
+    pub fn start(model: &Model, opts: &RecordOptions) -> Result<Self, InputError> {
+        let walls: Vec<Vec<Vector2<f64>>> = model
+            .corridor
+            .iter()
+            .flat_map(|c| c.walls.iter().map(|w| w.points.clone()))
+            .collect();
         if !(opts.rate_hz.is_finite() && opts.rate_hz > 0.0 && opts.rate_hz <= 1.0e4) {
             return Err(InputError::Cli {
                 flag: "--log-hz".into(),
@@ -238,11 +246,12 @@ impl Recorder {
             pieces: Default::default(),
             piece_index: [0; 3],
             saturated: [false; 2],
+            contacts_seen: 0,
             frames_total: 0,
             last_logged_step: None,
             error: None,
         };
-        if let Err(e) = r.log_static(walls) {
+        if let Err(e) = r.log_static(&walls) {
             r.error.get_or_insert(e);
         }
         Ok(r)
@@ -467,7 +476,8 @@ impl Recorder {
         let (mq1, mq2) = sim.joint_angles();
         let speed = b[2].vel.norm();
         let l = &info.ledger;
-        let values: [Option<f64>; 24] = [
+        let clearance = sim.clearance_now().map(|c| c[0].min(c[1]).min(c[2]));
+        let values: [Option<f64>; 25] = [
             Some(info.command.beta_rad),
             Some(info.beta_target_rad),
             Some(info.beta_rad),
@@ -494,6 +504,7 @@ impl Recorder {
             Some(w[0].f_long_n),
             Some(w[1].f_long_n),
             Some(info.beta_target_rad - info.beta_rad),
+            clearance,
         ];
         for (col, v) in f.scalars.iter_mut().zip(values) {
             col.push(v);
@@ -604,6 +615,31 @@ impl Observer for Recorder {
         let last = info.step == self.model.sim.steps;
         if info.step % self.every == 0 || last {
             self.push_frame(sim, info);
+        }
+        if let Some(m) = sim.contacts() {
+            let new: Vec<crate::contact::ContactEvent> = m.events[self.contacts_seen..].to_vec();
+            self.contacts_seen = m.events.len();
+            for e in new {
+                let text = match e.kind {
+                    crate::contact::ContactKind::Start => format!(
+                        "contact: {} {} touches {} at ({:.3}, {:.3}) m, penetration {:.2} mm",
+                        e.body,
+                        e.part,
+                        e.wall,
+                        e.point_m[0],
+                        e.point_m[1],
+                        e.penetration_m * 1e3
+                    ),
+                    crate::contact::ContactKind::End => format!(
+                        "contact ends: {} {} leaves {} (deepest {:.2} mm)",
+                        e.body,
+                        e.part,
+                        e.wall,
+                        e.penetration_m * 1e3
+                    ),
+                };
+                self.event(e.time_s, e.step, rerun::TextLogLevel::WARN, text);
+            }
         }
         let max_torque = self.model.robot.joint.max_torque_nm;
         for i in 0..2 {
@@ -829,6 +865,22 @@ fn metadata_markdown(m: &Model) -> String {
                 .collect();
             format!("schedule: {}", phases.join("; "))
         }
+        crate::control::ControlProgram::Turn { plan, .. } => format!(
+            "turn manoeuvre: alpha = {:.4}pi, beta = {:.4}pi, v_t = {} m/s, d1 = {:.3} m, d2 = {:.3} m, \
+             planned radius {:.4} m about ({:.3}, {:.3}) m, turn from ({:.3}, {:.3}) to ({:.3}, {:.3}) m",
+            plan.corner.alpha_rad / PI,
+            plan.beta_rad / PI,
+            plan.v_t_m_s,
+            plan.d1_m,
+            plan.d2_m,
+            plan.radius_m,
+            plan.center.x,
+            plan.center.y,
+            plan.turn_start.x,
+            plan.turn_start.y,
+            plan.turn_end.x,
+            plan.turn_end.y
+        ),
     };
     format!(
         "# {}\n\nScene file: `{}`\n\n## Robot `{}`\n\n| parameter | value |\n|---|---|\n\

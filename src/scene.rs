@@ -39,6 +39,8 @@ pub struct SceneSpec {
     pub measure: MeasureSpec,
     /// Optional expectations; a failed one makes `ameoba run` exit with code 1.
     pub expect: Option<ExpectSpec>,
+    /// Optional corridor walls.
+    pub corridor: Option<crate::corridor::CorridorSpec>,
 }
 
 /// Robot parameters: `preset` (a robot in `assets/robots/`) or `file` (a robot file
@@ -143,6 +145,9 @@ pub struct GroundSpec {
 pub enum ControlKind {
     /// Constant inputs: `beta`, `v1t_m_s`, `v2t_m_s` (or `v_t_m_s` for both).
     Constant,
+    /// The closed-loop corner manoeuvre (needs a segment-chain corridor): `beta`,
+    /// `v_t_m_s`, `corner`, `d1_m`, `d2_m`, `radius_model`.
+    Turn,
     /// Piecewise-constant or ramped phases: `[[control.phase]]`.
     Schedule,
 }
@@ -165,6 +170,17 @@ pub struct ControlSpec {
     /// Phases of a schedule, in order.
     #[serde(default)]
     pub phase: Vec<PhaseSpec>,
+    /// Turn: index of the corridor corner (default 0).
+    pub corner: Option<i64>,
+    /// Turn: offset of the link centre from the inner wall before the turn (m; default
+    /// half the width).
+    pub d1_m: Option<f64>,
+    /// Turn: offset from the inner wall after the turn (m; default half the width).
+    pub d2_m: Option<f64>,
+    /// Turn: `kinematic` (default) or `calibrated`.
+    pub radius_model: Option<String>,
+    /// Turn: calibration file for `radius_model = "calibrated"`, relative to the scene.
+    pub calibration: Option<String>,
 }
 
 /// How a phase moves from the previous phase's values to its own.
@@ -266,6 +282,24 @@ pub struct ExpectSpec {
     pub final_heading_rad: Option<Tolerance>,
     /// Upper bound of the energy identity's relative residual.
     pub max_identity_residual: Option<f64>,
+    /// Whether the robot touches a wall (`true`) or not (`false`).
+    pub collision: Option<bool>,
+    /// Which body touches a wall first (`module1`, `module2`, `link`).
+    pub first_contact: Option<String>,
+    /// Bounds on the minimum clearance to the walls over the run (m).
+    pub min_clearance_m: Option<Bounds>,
+    /// Heading change of the link from start to end (rad; e.g. -pi/2 for a right turn).
+    pub heading_change_rad: Option<Tolerance>,
+}
+
+/// Lower and/or upper bounds.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Lower bound.
+    pub min: Option<f64>,
+    /// Upper bound.
+    pub max: Option<f64>,
 }
 
 /// Where a scene came from: its path, its text and the overrides applied to it, so that

@@ -11,6 +11,7 @@
 use nalgebra::Vector2;
 use rapier2d::prelude::*;
 
+use crate::contact::{Clearance, ContactEvent, ContactMonitor};
 use crate::control::{Command, Controller, Observation};
 use crate::error::SimError;
 use crate::ground::{BodyState, GroundModel, LumpedModel, PatchModel, Wrench};
@@ -158,6 +159,7 @@ pub struct Simulation {
     joint_integral: [f64; 2],
     ledger: Ledger,
     last_phase: Option<String>,
+    monitor: Option<ContactMonitor>,
 }
 
 fn state_of(rb: &RigidBody) -> BodyState {
@@ -219,7 +221,7 @@ impl Simulation {
                 .friction(0.0)
                 .collision_groups(groups)
                 .build();
-            colliders.insert_with_parent(track, hnd, &mut bodies);
+            let track_h = colliders.insert_with_parent(track, hnd, &mut bodies);
             let arm_x = joint_side * (a - 0.5 * r.pitch_length_m);
             let arm = ColliderBuilder::cuboid(0.5 * r.pitch_length_m as f32, 0.5 * r.arm_width_m as f32)
                 .translation(Vector::new(arm_x as f32, 0.0))
@@ -227,11 +229,11 @@ impl Simulation {
                 .friction(0.0)
                 .collision_groups(groups)
                 .build();
-            colliders.insert_with_parent(arm, hnd, &mut bodies);
-            hnd
+            let arm_h = colliders.insert_with_parent(arm, hnd, &mut bodies);
+            (hnd, track_h, arm_h)
         };
-        let m1 = make_drive(lay.c1, lay.h1, 1.0);
-        let m2 = make_drive(lay.c2, lay.h2, -1.0);
+        let (m1, m1_track, m1_arm) = make_drive(lay.c1, lay.h1, 1.0);
+        let (m2, m2_track, m2_arm) = make_drive(lay.c2, lay.h2, -1.0);
         let link = bodies.insert(
             RigidBodyBuilder::dynamic()
                 .translation(v2(origin))
@@ -249,7 +251,21 @@ impl Simulation {
             .friction(0.0)
             .collision_groups(groups)
             .build();
-        colliders.insert_with_parent(link_col, link, &mut bodies);
+        let link_h = colliders.insert_with_parent(link_col, link, &mut bodies);
+        let monitor = model.corridor.as_ref().map(|corridor| {
+            let parts = vec![
+                (m1_track, 0, "track"),
+                (m1_arm, 0, "arm"),
+                (m2_track, 1, "track"),
+                (m2_arm, 1, "arm"),
+                (link_h, 2, "link"),
+            ];
+            let drive_r = (0.25 * r.track_length_m.powi(2) + 0.25 * r.track_width_m.powi(2))
+                .sqrt()
+                .max((a.powi(2) + 0.25 * r.arm_width_m.powi(2)).sqrt());
+            let link_r = (0.25 * r.joint_spacing_m.powi(2) + 0.25 * r.link_width_m.powi(2)).sqrt();
+            ContactMonitor::new(corridor, &mut colliders, parts, [drive_r, drive_r, link_r])
+        });
 
         let mut impulse_joints = ImpulseJointSet::new();
         let lim = r.joint.limit_rad as f32;
@@ -314,6 +330,7 @@ impl Simulation {
             joint_integral: [0.0; 2],
             ledger: Ledger::default(),
             last_phase: None,
+            monitor,
         };
         let ke = sim.kinetic_energy_j();
         sim.ledger.kinetic_start_j = ke;
@@ -339,6 +356,16 @@ impl Simulation {
     /// Energy ledger so far.
     pub fn ledger(&self) -> &Ledger {
         &self.ledger
+    }
+
+    /// The wall contact monitor, when the scene has a corridor.
+    pub fn contacts(&self) -> Option<&ContactMonitor> {
+        self.monitor.as_ref()
+    }
+
+    /// Current clearance of each body to the walls (m), when the scene has a corridor.
+    pub fn clearance_now(&self) -> Option<[f64; 3]> {
+        self.monitor.as_ref().map(|m| m.clearance_now(&self.colliders))
     }
 
     /// The ground model.
@@ -500,10 +527,17 @@ impl Simulation {
             &mut self.soft_bodies,
             &mut self.ccd,
             &(),
-            &(),
+            match &self.monitor {
+                Some(m) => m.collector() as &dyn EventHandler,
+                None => &(),
+            },
         );
         self.step += 1;
         let post = self.states();
+        let time = self.time_s();
+        if let Some(m) = &mut self.monitor {
+            m.after_step(&self.narrow_phase, &self.colliders, time, self.step, dt, &post);
+        }
 
         // Energy ledger, trapezoid between pre- and post-step velocities.
         let l = &mut self.ledger;
@@ -567,6 +601,10 @@ pub struct Run {
     pub steps: u64,
     /// Simulated time (s).
     pub duration_s: f64,
+    /// Wall contact events (empty without a corridor).
+    pub contacts: Vec<ContactEvent>,
+    /// Minimum clearance of each body to the walls (`None` without a corridor).
+    pub min_clearance: Option<Clearance>,
 }
 
 struct Recorder<'a> {
@@ -639,6 +677,8 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
                 ledger: *sim.ledger(),
                 steps: sim.steps(),
                 duration_s: sim.time_s(),
+                contacts: sim.contacts().map_or_else(Vec::new, |m| m.events.clone()),
+                min_clearance: sim.contacts().map(|m| m.min_clearance()),
             };
             return Err((e, partial));
         }
@@ -649,5 +689,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         ledger: *sim.ledger(),
         steps: sim.steps(),
         duration_s: sim.time_s(),
+        contacts: sim.contacts().map_or_else(Vec::new, |m| m.events.clone()),
+        min_clearance: sim.contacts().map(|m| m.min_clearance()),
     })
 }

@@ -70,12 +70,12 @@ pub struct FinalPose {
 pub struct ExpectResult {
     /// Field of `[expect]`.
     pub field: &'static str,
-    /// Expected value (or bound).
-    pub expected: f64,
-    /// Allowed deviation.
-    pub tol: f64,
-    /// Measured value (`None` when not measurable, e.g. the radius of a straight run).
-    pub measured: Option<f64>,
+    /// What was expected, as text (`0.56 +- 0.084`, `<= 0`, `module1`).
+    pub expected: String,
+    /// What was measured, as text (`None` when not measurable).
+    pub measured: Option<String>,
+    /// The measured number, for numeric quantities.
+    pub measured_value: Option<f64>,
     /// Whether it passed.
     pub ok: bool,
 }
@@ -102,6 +102,12 @@ pub struct Summary {
     pub expectations: Vec<ExpectResult>,
     /// Controller phases entered: `(start time s, name)`.
     pub phases: Vec<(f64, String)>,
+    /// Heading of the link at the start (rad).
+    pub initial_heading_rad: f64,
+    /// Wall contact starts and ends (empty without a corridor).
+    pub collisions: Vec<crate::contact::ContactEvent>,
+    /// Minimum clearance of each body to the walls (absent without a corridor).
+    pub min_clearance_m: Option<crate::contact::Clearance>,
 }
 
 /// Turn metrics plus the kinematic radius for comparison.
@@ -168,27 +174,55 @@ impl Summary {
             final_pose,
             expectations: Vec::new(),
             phases: run.phases.clone(),
+            collisions: run.contacts.clone(),
+            min_clearance_m: run.min_clearance,
+            initial_heading_rad: run
+                .samples
+                .first()
+                .map_or(model.initial.heading_rad, |s| s.bodies[2].angle_rad),
         };
-        s.expectations = model
-            .expect
-            .iter()
-            .map(|e| {
-                let measured = s.measure(e.quantity);
-                let ok = match measured {
-                    None => false,
-                    Some(m) if e.upper_bound => m <= e.value,
-                    Some(m) => (m - e.value).abs() <= e.tol,
-                };
-                ExpectResult {
-                    field: e.quantity.name(),
-                    expected: e.value,
-                    tol: e.tol,
-                    measured,
-                    ok: ok && !partial,
-                }
-            })
-            .collect();
+        s.expectations = model.expect.iter().map(|e| s.check(e, partial)).collect();
         s
+    }
+
+    fn check(&self, e: &crate::model::Expectation, partial: bool) -> ExpectResult {
+        use crate::model::Criterion;
+        let value = self.measure(e.quantity);
+        let (expected, measured, ok) = match &e.criterion {
+            Criterion::Is(name) => {
+                let first = self
+                    .collisions
+                    .iter()
+                    .find(|c| c.kind == crate::contact::ContactKind::Start)
+                    .map(|c| c.body.to_owned());
+                let ok = first.as_deref() == Some(name.as_str());
+                (name.clone(), Some(first.unwrap_or_else(|| "no contact".into())), ok)
+            }
+            c => {
+                let ok = value.is_some_and(|m| match c {
+                    Criterion::Near { value, tol } => (m - value).abs() <= *tol,
+                    Criterion::AtMost(b) => m <= *b,
+                    Criterion::AtLeast(b) => m >= *b,
+                    Criterion::Within(lo, hi) => m >= *lo && m <= *hi,
+                    Criterion::Is(_) => false,
+                });
+                let expected = match c {
+                    Criterion::Near { value, tol } => format!("{value} +- {tol:.4}"),
+                    Criterion::AtMost(b) => format!("<= {b}"),
+                    Criterion::AtLeast(b) => format!(">= {b}"),
+                    Criterion::Within(lo, hi) => format!("in [{lo}, {hi}]"),
+                    Criterion::Is(n) => n.clone(),
+                };
+                (expected, value.map(|m| format!("{m:.5}")), ok)
+            }
+        };
+        ExpectResult {
+            field: e.quantity.name(),
+            expected,
+            measured,
+            measured_value: value,
+            ok: ok && !partial,
+        }
     }
 
     fn measure(&self, q: Quantity) -> Option<f64> {
@@ -201,6 +235,15 @@ impl Summary {
             Quantity::FinalYM => Some(self.final_pose.y_m),
             Quantity::FinalHeadingRad => Some(self.final_pose.heading_rad),
             Quantity::IdentityResidual => Some(self.energy.identity_residual),
+            Quantity::HeadingChangeRad => Some(self.final_pose.heading_rad - self.initial_heading_rad),
+            Quantity::Collisions => Some(
+                self.collisions
+                    .iter()
+                    .filter(|c| c.kind == crate::contact::ContactKind::Start)
+                    .count() as f64,
+            ),
+            Quantity::MinClearanceM => self.min_clearance_m.map(|c| c.overall),
+            Quantity::FirstContact => None,
         }
     }
 
@@ -290,14 +333,43 @@ impl Summary {
             f.heading_rad,
             f.beta_rad / PI
         );
+        if let Some(c) = &self.min_clearance_m {
+            let starts: Vec<&crate::contact::ContactEvent> = self
+                .collisions
+                .iter()
+                .filter(|e| e.kind == crate::contact::ContactKind::Start)
+                .collect();
+            let _ = writeln!(
+                o,
+                "walls   min clearance {:.4} m (module1 {:.4}, module2 {:.4}, link {:.4}); {} contact{}",
+                c.overall,
+                c.module1,
+                c.module2,
+                c.link,
+                starts.len(),
+                if starts.len() == 1 { "" } else { "s" }
+            );
+            for e in starts.iter().take(5) {
+                let _ = writeln!(
+                    o,
+                    "        t = {:.3} s: {} {} touches {} at ({:.3}, {:.3}) m, penetration {:.2} mm",
+                    e.time_s,
+                    e.body,
+                    e.part,
+                    e.wall,
+                    e.point_m[0],
+                    e.point_m[1],
+                    e.penetration_m * 1e3
+                );
+            }
+        }
         for x in &self.expectations {
             let _ = writeln!(
                 o,
-                "expect  {} = {} vs {} ± {:.4}: {}",
+                "expect  {} = {}, expected {}: {}",
                 x.field,
-                x.measured.map_or("n/a".into(), |m| format!("{m:.5}")),
+                x.measured.as_deref().unwrap_or("n/a"),
                 x.expected,
-                x.tol,
                 if x.ok { "ok" } else { "FAILED" }
             );
         }

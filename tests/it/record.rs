@@ -158,7 +158,7 @@ duration_s = 3.0
     m.robot.joint.max_torque_nm = 1e9;
     let dir = temp_dir("rrd-abort");
     let rrd = dir.join("abort.rrd");
-    let mut rec = Recorder::start(&m, &RecordOptions::file(&rrd), &[]).unwrap();
+    let mut rec = Recorder::start(&m, &RecordOptions::file(&rrd)).unwrap();
     let o = ameoba::cli::run_model_with(m, &mut rec);
     let fault = o.fault.as_ref().expect("the guard must stop the run");
     eprintln!("{fault}");
