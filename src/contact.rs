@@ -17,6 +17,11 @@ use crate::corridor::Corridor;
 use crate::ground::BodyState;
 use crate::sim::{BODY_NAMES, ROBOT_GROUP, WALL_GROUP};
 
+/// A pair touches when its deepest contact point is closer than this (m). rapier keeps
+/// speculative contact points up to its prediction distance (2 cm) and resting contacts
+/// settle within a fraction of a millimetre of zero, on either side.
+pub const TOUCH_M: f32 = 1e-3;
+
 /// Start or end of a contact.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -65,6 +70,7 @@ pub struct Clearance {
 struct Active {
     robot: ColliderHandle,
     wall: ColliderHandle,
+    touching: bool,
     max_penetration: f64,
     last_point: [f64; 2],
 }
@@ -178,17 +184,41 @@ impl ContactMonitor {
         self.walls.iter().find(|(w, _)| *w == h).map(|(_, n)| n.as_str())
     }
 
+    /// Penetration, deepest point and whether the pair touches (closer than
+    /// [`TOUCH_M`]), from a parry contact query on the current poses. (The manifolds of
+    /// the narrow phase are recycled between steps while bodies move little, so their
+    /// distances can be stale.)
     fn deepest(
-        narrow: &NarrowPhase,
+        _narrow: &NarrowPhase,
         colliders: &ColliderSet,
         robot: ColliderHandle,
         wall: ColliderHandle,
-    ) -> Option<(f64, [f64; 2])> {
-        let pair = narrow.contact_pair(robot, wall)?;
-        let (_, contact) = pair.find_deepest_contact()?;
-        let owner = if pair.collider1 == robot { robot } else { wall };
-        let p = colliders[owner].position() * contact.local_p1;
-        Some(((-contact.dist).max(0.0) as f64, [p.x as f64, p.y as f64]))
+    ) -> Option<(f64, [f64; 2], bool)> {
+        let (c, w) = (&colliders[robot], &colliders[wall]);
+        match parry2d::query::contact(c.position(), c.shape(), w.position(), w.shape(), TOUCH_M) {
+            Ok(Some(k)) => Some((
+                (-k.dist).max(0.0) as f64,
+                [k.point1.x as f64, k.point1.y as f64],
+                k.dist <= TOUCH_M,
+            )),
+            Ok(None) => Some((0.0, [f64::NAN; 2], false)),
+            Err(_) => None,
+        }
+    }
+
+    fn push_event(&mut self, kind: ContactKind, c: &Active, time_s: f64, step: u64) {
+        let Some((body, part)) = self.part(c.robot) else { return };
+        let wall = self.wall_name(c.wall).unwrap_or("?").to_owned();
+        self.events.push(ContactEvent {
+            kind,
+            time_s,
+            step,
+            body: BODY_NAMES[body],
+            part,
+            wall,
+            point_m: c.last_point,
+            penetration_m: c.max_penetration,
+        });
     }
 
     /// After a physics step: turns collision events into contact records, tracks
@@ -202,51 +232,57 @@ impl ContactMonitor {
         dt: f64,
         states: &[BodyState; 3],
     ) {
+        // rapier reports a pair as soon as a contact point lies within its prediction
+        // distance; a contact here is a real touch: the deepest point within TOUCH_M.
         while let Ok(ev) = self.rx.try_recv() {
             let (a, b) = (ev.collider1(), ev.collider2());
             let (robot, wall) = if self.part(a).is_some() { (a, b) } else { (b, a) };
-            let (Some((body, part)), Some(wall_name)) = (self.part(robot), self.wall_name(wall).map(str::to_owned))
-            else {
+            if self.part(robot).is_none() || self.wall_name(wall).is_none() {
                 continue;
-            };
-            if ev.started() {
-                let (pen, point) = Self::deepest(narrow, colliders, robot, wall).unwrap_or((0.0, [f64::NAN; 2]));
-                self.active.push(Active {
+            }
+            let known = self.active.iter().position(|c| c.robot == robot && c.wall == wall);
+            match (ev.started(), known) {
+                (true, None) => self.active.push(Active {
                     robot,
                     wall,
-                    max_penetration: pen,
-                    last_point: point,
-                });
-                self.events.push(ContactEvent {
-                    kind: ContactKind::Start,
-                    time_s,
-                    step,
-                    body: BODY_NAMES[body],
-                    part,
-                    wall: wall_name,
-                    point_m: point,
-                    penetration_m: pen,
-                });
-            } else if let Some(i) = self.active.iter().position(|c| c.robot == robot && c.wall == wall) {
-                let c = self.active.swap_remove(i);
-                self.events.push(ContactEvent {
-                    kind: ContactKind::End,
-                    time_s,
-                    step,
-                    body: BODY_NAMES[body],
-                    part,
-                    wall: wall_name,
-                    point_m: c.last_point,
-                    penetration_m: c.max_penetration,
-                });
+                    touching: false,
+                    max_penetration: 0.0,
+                    last_point: [f64::NAN; 2],
+                }),
+                (false, Some(i)) => {
+                    let c = self.active.swap_remove(i);
+                    if c.touching {
+                        self.push_event(ContactKind::End, &c, time_s, step);
+                    }
+                }
+                _ => {}
             }
         }
         for k in 0..self.active.len() {
             let (r, w) = (self.active[k].robot, self.active[k].wall);
-            if let Some((pen, point)) = Self::deepest(narrow, colliders, r, w) {
+            let Some((pen, point, touching)) = Self::deepest(narrow, colliders, r, w) else {
+                continue;
+            };
+            let was = self.active[k].touching;
+            {
                 let c = &mut self.active[k];
-                c.max_penetration = c.max_penetration.max(pen);
-                c.last_point = point;
+                if touching {
+                    c.max_penetration = if was { c.max_penetration.max(pen) } else { pen };
+                    c.last_point = point;
+                }
+                c.touching = touching;
+            }
+            if touching != was {
+                let c = &self.active[k];
+                let kind = if touching { ContactKind::Start } else { ContactKind::End };
+                let ev = Active {
+                    robot: c.robot,
+                    wall: c.wall,
+                    touching,
+                    max_penetration: c.max_penetration,
+                    last_point: c.last_point,
+                };
+                self.push_event(kind, &ev, time_s, step);
             }
         }
         for i in 0..3 {
@@ -265,6 +301,7 @@ impl ContactMonitor {
     pub fn ongoing(&self) -> Vec<(&'static str, &'static str, String)> {
         self.active
             .iter()
+            .filter(|c| c.touching)
             .filter_map(|c| {
                 let (b, p) = self.part(c.robot)?;
                 Some((BODY_NAMES[b], p, self.wall_name(c.wall)?.to_owned()))

@@ -976,6 +976,24 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
         " s (after fit_from_s, within the run)",
     )?;
 
+    if let Some(c) = &corridor {
+        let pos = nalgebra::Vector2::new(initial.x_m, initial.y_m);
+        let rects = crate::footprint::footprint_at(&robot, initial.beta_rad, pos, initial.heading_rad);
+        let parts = ["module1 track", "module1 arm", "module2 track", "module2 arm", "link"];
+        for (rect, part) in rects.iter().zip(parts) {
+            for w in &c.walls {
+                if w.points.windows(2).any(|e| rect.distance_to_segment(e[0], e[1]) <= 0.0) {
+                    return Err(cx.err(
+                        "initial",
+                        format!(
+                            "the robot's initial footprint ({part}) overlaps `{}`; move the robot ([initial] x_m, y_m, heading, beta) or change the corridor",
+                            w.name
+                        ),
+                    ));
+                }
+            }
+        }
+    }
     let expect = compile_expect(&cx, spec)?;
     let name = spec.name.clone().unwrap_or_else(|| {
         source

@@ -3,6 +3,7 @@
 mod bad_input;
 mod cli;
 mod common;
+mod corridor;
 mod determinism;
 mod energy;
 mod patch;
