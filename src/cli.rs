@@ -34,6 +34,49 @@ pub enum Command {
     Validate(ValidateArgs),
     /// Measure steady-turn radii over a beta grid and write a calibration file.
     Calibrate(CalibrateArgs),
+    /// Energy-optimal turn through a corner (eq. 30), or the whole Table 2 with --table.
+    Optimize(OptimizeArgs),
+}
+
+/// `ameoba optimize`.
+#[derive(Debug, clap::Args)]
+pub struct OptimizeArgs {
+    /// Robot preset.
+    #[arg(long, default_value = "prototype")]
+    pub robot: String,
+    /// Ground model of the simulations.
+    #[arg(long, default_value = "patch")]
+    pub ground: String,
+    /// Width before the corner, B1 (m) (not with --table).
+    #[arg(long, required_unless_present = "table")]
+    pub b1: Option<f64>,
+    /// Width after the corner, B2 (m) [default: B1].
+    #[arg(long)]
+    pub b2: Option<f64>,
+    /// Turn angle alpha (rad or pi multiple) (not with --table).
+    #[arg(long, required_unless_present = "table")]
+    pub alpha: Option<String>,
+    /// Belt speed (m/s), fixed as in the paper.
+    #[arg(long, default_value_t = 1.0)]
+    pub v_t: f64,
+    /// Beta grid: range or list, pi multiples allowed.
+    #[arg(long, default_value = "0.05pi:0.95pi:0.05pi")]
+    pub betas: String,
+    /// Offsets d1 = d2 as fractions of the width: range or list.
+    #[arg(long, default_value = "0.5,0.65")]
+    pub offsets: String,
+    /// Golden-section refinement steps of beta after the grid.
+    #[arg(long, default_value_t = 6)]
+    pub refine: usize,
+    /// Reproduce Table 2: B = 0.20..0.75 m by 0.05, alpha in {pi/6, pi/3, pi/2, 2pi/3}.
+    #[arg(long)]
+    pub table: bool,
+    /// Directory for table2.csv and table2.md (with --table).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print JSON (single corner).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `ameoba check`.
@@ -424,6 +467,184 @@ fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn describe_best(o: &crate::optimize::Optimum) -> String {
+    match (&o.best, &o.why_none) {
+        (Some(b), _) => format!(
+            "beta {:.4}pi, d1 {:.3} m, d2 {:.3} m: transform {:.3} J + turn {:.3} J = {:.3} J, {:.2} s, clearance {:.3} m (exact analysis: {}, paper: {})",
+            b.beta_rad / std::f64::consts::PI,
+            b.d1_m,
+            b.d2_m,
+            b.transform_j,
+            b.turn_j,
+            b.total_j,
+            b.time_s,
+            b.min_clearance_m,
+            if b.exact_safe { "safe" } else { "unsafe" },
+            if b.paper_safe { "safe" } else { "unsafe" }
+        ),
+        (None, Some(w)) => format!("no safe manoeuvre: {w}"),
+        (None, None) => "no safe manoeuvre".into(),
+    }
+}
+
+fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
+    use crate::optimize::{Corner, Search, optimize, paper_table};
+    use std::f64::consts::PI;
+    let bad = |flag: &str, m: String| InputError::Cli {
+        flag: flag.into(),
+        message: m,
+    };
+    let robot = crate::validate::robot_of(&args.robot, &[])?;
+    if !["patch", "lumped"].contains(&args.ground.as_str()) {
+        return Err(bad("--ground", format!("`{}`: allowed patch, lumped", args.ground)).into());
+    }
+    if !(args.v_t.is_finite() && args.v_t > 0.0 && args.v_t <= 10.0) {
+        return Err(bad("--v-t", format!("{} m/s: allowed (0, 10]", args.v_t)).into());
+    }
+    let search = Search {
+        betas_rad: parse_values("--betas", &args.betas)?,
+        offset_fracs: parse_values("--offsets", &args.offsets)?,
+        refine_steps: args.refine,
+    };
+    if let Some(b) = search.betas_rad.iter().find(|b| !(**b > 0.0 && **b < PI)) {
+        return Err(bad("--betas", format!("{b:.4} rad: allowed (0, pi)")).into());
+    }
+    if let Some(f) = search.offset_fracs.iter().find(|f| !(**f > 0.0 && **f < 1.0)) {
+        return Err(bad("--offsets", format!("{f}: allowed (0, 1)")).into());
+    }
+    let min_w = robot.track_width_m.max(robot.link_width_m);
+    let corner = |b1: f64, b2: f64, alpha: f64| Corner {
+        robot: args.robot.clone(),
+        ground: args.ground.clone(),
+        b1_m: b1,
+        b2_m: b2,
+        alpha_rad: alpha,
+        v_t_m_s: args.v_t,
+    };
+    if !args.table {
+        let b1 = args.b1.unwrap_or(0.0);
+        let b2 = args.b2.unwrap_or(b1);
+        for (flag, w) in [("--b1", b1), ("--b2", b2)] {
+            if !(w.is_finite() && w >= min_w && w <= 100.0) {
+                return Err(bad(
+                    flag,
+                    format!("{w} m: allowed [{min_w}, 100] m (the robot is {min_w} m wide)"),
+                )
+                .into());
+            }
+        }
+        let alpha = crate::angle::parse_angle(args.alpha.as_deref().unwrap_or("")).map_err(|m| bad("--alpha", m))?;
+        if !(alpha > 0.0 && alpha < PI) {
+            return Err(bad("--alpha", format!("{alpha:.4} rad: allowed (0, pi)")).into());
+        }
+        let t0 = std::time::Instant::now();
+        let o = optimize(&corner(b1, b2, alpha), &search)?;
+        if args.json {
+            println!("{}", serde_json::to_string(&o).unwrap_or_default());
+        } else {
+            println!(
+                "corner  B1 {b1} m, B2 {b2} m, alpha {:.4}pi, v_t {} m/s: {} candidates simulated in {:.1} s",
+                alpha / PI,
+                args.v_t,
+                o.evaluated.len(),
+                t0.elapsed().as_secs_f64()
+            );
+            println!("optimum {}", describe_best(&o));
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    // Table 2.
+    let widths: Vec<f64> = (0..12).map(|k| 0.20 + 0.05 * k as f64).collect();
+    let alphas = [PI / 6.0, PI / 3.0, PI / 2.0, 2.0 * PI / 3.0];
+    let cells: Vec<(f64, f64)> = widths
+        .iter()
+        .flat_map(|b| alphas.iter().map(move |a| (*b, *a)))
+        .collect();
+    let t0 = std::time::Instant::now();
+    let results: Vec<(crate::optimize::Optimum, f64)> = {
+        use rayon::prelude::*;
+        cells
+            .par_iter()
+            .map(|(b, a)| {
+                let t = std::time::Instant::now();
+                let o = optimize(&corner(*b, *b, *a), &search);
+                (o, t.elapsed().as_secs_f64())
+            })
+            .map(|(o, t)| o.map(|o| (o, t)))
+            .collect::<Result<_, _>>()?
+    };
+    let total_s = t0.elapsed().as_secs_f64();
+    let paper = paper_table();
+    let mut csv = String::from(
+        "B_m,alpha_rad,beta_pi,d1_m,d2_m,transform_j,turn_j,total_j,time_s,min_clearance_m,paper_beta_pi,why_none,cell_s\n",
+    );
+    let mut md = String::from(
+        "| B (m) | pi/6 ours | pi/6 paper | pi/3 ours | pi/3 paper | pi/2 ours | pi/2 paper | 2pi/3 ours | 2pi/3 paper |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let (mut feas_match, mut within, mut both_feasible) = (0, 0, 0);
+    for (row, b) in widths.iter().enumerate() {
+        let prow = paper
+            .iter()
+            .find(|(pb, _)| (pb - b).abs() < 1e-6)
+            .map(|(_, v)| *v)
+            .unwrap_or([None; 4]);
+        md.push_str(&format!("| {b:.2} |"));
+        for (k, a) in alphas.iter().enumerate() {
+            let (o, secs) = &results[row * 4 + k];
+            let ours = o.best.as_ref().map(|e| e.beta_rad / PI);
+            let theirs = prow[k];
+            if ours.is_some() == theirs.is_some() {
+                feas_match += 1;
+            }
+            if let (Some(x), Some(y)) = (ours, theirs) {
+                both_feasible += 1;
+                if (x - y).abs() <= 0.05 + 1e-9 {
+                    within += 1;
+                }
+            }
+            let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}pi"));
+            md.push_str(&format!(" {} | {} |", fmt(ours), fmt(theirs)));
+            let e = o.best.as_ref();
+            csv.push_str(&format!(
+                "{b:.2},{a},{},{},{},{},{},{},{},{},{},{},{secs:.2}\n",
+                ours.map_or(String::new(), |v| v.to_string()),
+                e.map_or(String::new(), |e| e.d1_m.to_string()),
+                e.map_or(String::new(), |e| e.d2_m.to_string()),
+                e.map_or(String::new(), |e| e.transform_j.to_string()),
+                e.map_or(String::new(), |e| e.turn_j.to_string()),
+                e.map_or(String::new(), |e| e.total_j.to_string()),
+                e.map_or(String::new(), |e| e.time_s.to_string()),
+                e.map_or(String::new(), |e| e.min_clearance_m.to_string()),
+                theirs.map_or(String::new(), |v| v.to_string()),
+                o.why_none.as_deref().unwrap_or("").replace(',', ";"),
+            ));
+        }
+        md.push('\n');
+    }
+    let n_cells = results.len();
+    let summary = format!(
+        "{feas_match} of {n_cells} cells match the paper's feasibility; {within} of the {both_feasible} cells feasible in both have an optimal beta within 0.05pi of the paper's. Whole table {total_s:.1} s, {:.2} s per cell on average ({} threads).",
+        total_s / n_cells as f64,
+        rayon::current_num_threads()
+    );
+    md.push_str(&format!("\n{summary}\n"));
+    print!("{md}");
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).map_err(|e| InputError::Io {
+            path: dir.clone(),
+            message: format!("cannot create: {e}"),
+        })?;
+        write_atomic(&dir.join("table2.csv"), |w| w.write_all(csv.as_bytes()))?;
+        write_atomic(&dir.join("table2.md"), |w| w.write_all(md.as_bytes()))?;
+        println!(
+            "wrote {} and {}",
+            dir.join("table2.csv").display(),
+            dir.join("table2.md").display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn cmd_calibrate(args: &CalibrateArgs) -> Result<ExitCode, Error> {
     let _ = crate::validate::robot_of(&args.robot, &[])?;
     if !["patch", "lumped"].contains(&args.ground.as_str()) {
@@ -622,6 +843,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Safety(a) => cmd_safety(a),
         Command::Validate(a) => cmd_validate(a),
         Command::Calibrate(a) => cmd_calibrate(a),
+        Command::Optimize(a) => cmd_optimize(a),
     };
     match result {
         Ok(code) => code,

@@ -19,6 +19,7 @@ pub mod footprint;
 pub mod ground;
 pub mod manoeuvre;
 pub mod model;
+pub mod optimize;
 pub mod output;
 pub mod record;
 pub mod robot;

@@ -204,7 +204,7 @@ pub fn preset(name: &str) -> Option<RobotSpec> {
 
 fn overlay(base: RobotSpec, top: &RobotSpec) -> RobotSpec {
     macro_rules! pick {
-        ($($f:ident),*) => { RobotSpec { preset: None, file: None, $($f: top.$f.clone().or(base.$f),)* joint: None } };
+        ($($f:ident),*) => { RobotSpec { preset: None, file: None, $($f: top.$f.clone().or(base.$f),)* joint: None, drive: None } };
     }
     let mut out = pick!(
         name,
@@ -228,6 +228,13 @@ fn overlay(base: RobotSpec, top: &RobotSpec) -> RobotSpec {
         max_torque_nm: tj.max_torque_nm.or(bj.max_torque_nm),
         limit: tj.limit.or(bj.limit),
         max_fold_rate_rad_s: tj.max_fold_rate_rad_s.or(bj.max_fold_rate_rad_s),
+    });
+    let bd = base.drive.unwrap_or_default();
+    let td = top.drive.clone().unwrap_or_default();
+    out.drive = Some(crate::scene::DriveSpec {
+        efficiency: td.efficiency.or(bd.efficiency),
+        internal_loss_torque_nm: td.internal_loss_torque_nm.or(bd.internal_loss_torque_nm),
+        sprocket_radius_m: td.sprocket_radius_m.or(bd.sprocket_radius_m),
     });
     out
 }
@@ -381,6 +388,26 @@ fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Result<Robot, 
         drive_inertia_kg_m2: i1,
         link_inertia_kg_m2: i3,
         joint,
+        drive: {
+            let d = r.drive.clone().unwrap_or_default();
+            crate::robot::DriveParams {
+                efficiency: cx.positive("robot.drive.efficiency", d.efficiency.unwrap_or(1.0), 1.0, "")?,
+                internal_loss_torque_nm: cx.range(
+                    "robot.drive.internal_loss_torque_nm",
+                    d.internal_loss_torque_nm.unwrap_or(0.0),
+                    0.0,
+                    100.0,
+                    false,
+                    " N m",
+                )?,
+                sprocket_radius_m: cx.positive(
+                    "robot.drive.sprocket_radius_m",
+                    d.sprocket_radius_m.unwrap_or(0.04),
+                    1.0,
+                    " m",
+                )?,
+            }
+        },
     })
 }
 

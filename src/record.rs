@@ -28,7 +28,7 @@
 //! | `plots/tracks/{v1t,v2t}` | belt speeds (m/s) |
 //! | `plots/speed/link`, `plots/yaw_rate/link` | link speed (m/s), yaw rate (rad/s) |
 //! | `plots/radius/{v_over_omega,kinematic_r0}` | instantaneous turning radius of the link and r0 (m) |
-//! | `plots/energy/{track_work,joint_work,dissipated,kinetic_delta,slip,track_resistance,link_resistance,residual}` | ledger (J) |
+//! | `plots/energy/{track_work,joint_work,dissipated,kinetic_delta,slip,track_resistance,link_resistance,residual,electrical,internal_loss}` | ledger (J) |
 //! | `plots/clearance/min` | clearance of the robot to the nearest wall (m), with a corridor |
 //! | `events` | text log: controller phases, wall contacts, actuator saturation, faults |
 
@@ -128,7 +128,7 @@ struct Frames {
 }
 
 /// (entity path, series name) of every scalar, in the order of `Frames::scalars`.
-const SCALARS: [(&str, &str); 25] = [
+const SCALARS: [(&str, &str); 27] = [
     ("plots/beta/command", "beta command (rad)"),
     ("plots/beta/target", "beta target (rad)"),
     ("plots/beta/measured", "beta measured (rad)"),
@@ -154,6 +154,8 @@ const SCALARS: [(&str, &str); 25] = [
     ("plots/tracks/f_long2", "F_long track 2 (N)"),
     ("plots/joints/beta_error", "beta target - measured (rad)"),
     ("plots/clearance/min", "clearance to the nearest wall (m)"),
+    ("plots/energy/electrical", "motor energy drawn (J)"),
+    ("plots/energy/internal_loss", "internal drive loss (J)"),
 ];
 
 /// A recording in progress; an [`Observer`] of the simulation.
@@ -477,7 +479,7 @@ impl Recorder {
         let speed = b[2].vel.norm();
         let l = &info.ledger;
         let clearance = sim.clearance_now().map(|c| c[0].min(c[1]).min(c[2]));
-        let values: [Option<f64>; 25] = [
+        let values: [Option<f64>; 27] = [
             Some(info.command.beta_rad),
             Some(info.beta_target_rad),
             Some(info.beta_rad),
@@ -505,6 +507,8 @@ impl Recorder {
             Some(w[1].f_long_n),
             Some(info.beta_target_rad - info.beta_rad),
             clearance,
+            Some(l.electrical_j(m.robot.drive.efficiency)),
+            Some(l.internal_loss_j),
         ];
         for (col, v) in f.scalars.iter_mut().zip(values) {
             col.push(v);

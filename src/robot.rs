@@ -60,6 +60,20 @@ pub struct Robot {
     pub link_inertia_kg_m2: f64,
     /// Joint actuators.
     pub joint: JointParams,
+    /// Drive train (efficiency, internal losses).
+    pub drive: DriveParams,
+}
+
+/// Drive train parameters of the energy model (section 4.2, eqs. 25 and 28).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriveParams {
+    /// Mechanical transmission efficiency eta, in (0, 1].
+    pub efficiency: f64,
+    /// Internal friction torque of a track drive tau_ci (N m), measured by spinning the
+    /// lifted robot; its loss is `tau_ci |sigma|` with sigma = v_t / sprocket radius.
+    pub internal_loss_torque_nm: f64,
+    /// Drive sprocket radius (m).
+    pub sprocket_radius_m: f64,
 }
 
 /// Positions and headings of the modules in the link frame for one beta.
@@ -145,6 +159,11 @@ mod tests {
                 max_torque_nm: 30.0,
                 limit_rad: 0.55 * PI,
                 max_fold_rate_rad_s: 0.0,
+            },
+            drive: DriveParams {
+                efficiency: 1.0,
+                internal_loss_torque_nm: 0.0,
+                sprocket_radius_m: 0.04,
             },
         }
     }

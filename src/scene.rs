@@ -77,6 +77,20 @@ pub struct RobotSpec {
     pub link_inertia_kg_m2: Option<f64>,
     /// Joint actuators.
     pub joint: Option<JointSpec>,
+    /// Drive train: `{ efficiency, internal_loss_torque_nm, sprocket_radius_m }`.
+    pub drive: Option<DriveSpec>,
+}
+
+/// Drive train of the energy model.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DriveSpec {
+    /// Transmission efficiency eta in (0, 1] (default 1).
+    pub efficiency: Option<f64>,
+    /// Internal friction torque tau_ci of a track drive (N m, default 0).
+    pub internal_loss_torque_nm: Option<f64>,
+    /// Drive sprocket radius (m, default 0.04).
+    pub sprocket_radius_m: Option<f64>,
 }
 
 /// Joint actuator (PD position control with a torque limit) and joint limits.

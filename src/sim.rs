@@ -48,9 +48,40 @@ pub struct Ledger {
     pub kinetic_start_j: f64,
     /// Kinetic energy now.
     pub kinetic_j: f64,
+    /// Positive part of each motor's mechanical work (tracks 1, 2, joints 1, 2): what a
+    /// motor without regeneration draws.
+    pub motor_positive_work_j: [f64; 4],
+    /// Internal drive losses of eq. 28, `integral tau_ci |sigma| dt` over both tracks.
+    pub internal_loss_j: f64,
 }
 
 impl Ledger {
+    /// Energy drawn by the motors (J): positive mechanical work plus internal losses,
+    /// over the drive efficiency eta (eq. 25, no regeneration).
+    pub fn electrical_j(&self, efficiency: f64) -> f64 {
+        (self.motor_positive_work_j.iter().sum::<f64>() + self.internal_loss_j) / efficiency
+    }
+
+    /// The change from `earlier` to `self` of every accumulated term.
+    pub fn since(&self, earlier: &Ledger) -> Ledger {
+        let d2 = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
+        let mut m = [0.0; 4];
+        for (k, v) in m.iter_mut().enumerate() {
+            *v = self.motor_positive_work_j[k] - earlier.motor_positive_work_j[k];
+        }
+        Ledger {
+            track_work_j: d2(self.track_work_j, earlier.track_work_j),
+            joint_work_j: d2(self.joint_work_j, earlier.joint_work_j),
+            slip_j: self.slip_j - earlier.slip_j,
+            track_resistance_j: self.track_resistance_j - earlier.track_resistance_j,
+            link_resistance_j: self.link_resistance_j - earlier.link_resistance_j,
+            kinetic_start_j: earlier.kinetic_j,
+            kinetic_j: self.kinetic_j,
+            motor_positive_work_j: m,
+            internal_loss_j: self.internal_loss_j - earlier.internal_loss_j,
+        }
+    }
+
     /// Total energy put in by the motors (J).
     pub fn input_j(&self) -> f64 {
         self.track_work_j.iter().sum::<f64>() + self.joint_work_j.iter().sum::<f64>()
@@ -541,11 +572,17 @@ impl Simulation {
 
         // Energy ledger, trapezoid between pre- and post-step velocities.
         let l = &mut self.ledger;
+        let drive = &self.model.robot.drive;
         for i in 0..2 {
-            l.track_work_j[i] += w[i].track_power_w() * dt;
+            let track = w[i].track_power_w() * dt;
+            l.track_work_j[i] += track;
             let qdot_pre = pre[i].omega_rad_s - pre[2].omega_rad_s;
             let qdot_post = post[i].omega_rad_s - post[2].omega_rad_s;
-            l.joint_work_j[i] += tau[i] * 0.5 * (qdot_pre + qdot_post) * dt;
+            let joint = tau[i] * 0.5 * (qdot_pre + qdot_post) * dt;
+            l.joint_work_j[i] += joint;
+            l.motor_positive_work_j[i] += track.max(0.0);
+            l.motor_positive_work_j[2 + i] += joint.max(0.0);
+            l.internal_loss_j += drive.internal_loss_torque_nm * (w[i].v_t_m_s / drive.sprocket_radius_m).abs() * dt;
         }
         for i in 0..3 {
             let (slip_post, res_post) = w[i].dissipation_at(post[i].vel, post[i].omega_rad_s);
@@ -595,6 +632,8 @@ pub struct Run {
     pub samples: Vec<Sample>,
     /// Names of the controller's phases in order of entry, with their start times.
     pub phases: Vec<(f64, String)>,
+    /// The energy ledger at the start of each phase (aligned with `phases`).
+    pub phase_ledgers: Vec<Ledger>,
     /// Final energy ledger.
     pub ledger: Ledger,
     /// Steps taken.
@@ -611,6 +650,10 @@ struct Recorder<'a> {
     every: u64,
     samples: Vec<Sample>,
     phases: Vec<(f64, String)>,
+    /// The ledger when each phase began.
+    phase_ledgers: Vec<Ledger>,
+    /// The ledger after the last step.
+    ledger: Ledger,
     last_step: u64,
     extra: &'a mut dyn Observer,
 }
@@ -626,15 +669,18 @@ impl Observer for Recorder<'_> {
                 phase: self.phases.len().saturating_sub(1),
             });
         }
+        self.ledger = info.ledger;
         self.extra.step(sim, info);
     }
 
     fn start(&mut self, sim: &Simulation) {
+        self.ledger = *sim.ledger();
         self.extra.start(sim);
     }
 
     fn phase(&mut self, time_s: f64, name: &str) {
         self.phases.push((time_s, name.to_owned()));
+        self.phase_ledgers.push(self.ledger);
         self.extra.phase(time_s, name);
     }
 }
@@ -665,6 +711,8 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         every: model.sim.record_every,
         samples: vec![first],
         phases: Vec::new(),
+        phase_ledgers: Vec::new(),
+        ledger: Ledger::default(),
         last_step: model.sim.steps,
         extra: observer,
     };
@@ -674,6 +722,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
             let partial = Run {
                 samples: rec.samples,
                 phases: rec.phases,
+                phase_ledgers: rec.phase_ledgers,
                 ledger: *sim.ledger(),
                 steps: sim.steps(),
                 duration_s: sim.time_s(),
@@ -686,6 +735,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
     Ok(Run {
         samples: rec.samples,
         phases: rec.phases,
+        phase_ledgers: rec.phase_ledgers,
         ledger: *sim.ledger(),
         steps: sim.steps(),
         duration_s: sim.time_s(),

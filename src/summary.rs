@@ -50,6 +50,49 @@ pub struct EnergyFacts {
     pub identity_residual: f64,
     /// `work - dKE - dissipated` (J).
     pub identity_residual_j: f64,
+    /// Internal drive losses, eq. 28 (J).
+    pub internal_loss_j: f64,
+    /// Energy drawn by the motors: positive mechanical work plus internal losses, over
+    /// the efficiency (J).
+    pub electrical_j: f64,
+    /// Per controller phase.
+    pub phases: Vec<PhaseEnergy>,
+    /// For runs with `fold`, `turn` and `unfold` phases: the manoeuvre's energy split.
+    pub manoeuvre: Option<ManoeuvreEnergy>,
+}
+
+/// Energy of one controller phase.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PhaseEnergy {
+    /// Phase name.
+    pub name: String,
+    /// Start (s).
+    pub start_s: f64,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// Track work (J).
+    pub track_work_j: f64,
+    /// Joint work (J).
+    pub joint_work_j: f64,
+    /// Ground dissipation (J).
+    pub dissipated_j: f64,
+    /// Energy drawn by the motors (J).
+    pub electrical_j: f64,
+}
+
+/// The energy of a turn manoeuvre (eq. 30): transformation plus turn.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ManoeuvreEnergy {
+    /// Fold and unfold: motor energy, joints and any track work meanwhile (J).
+    pub transform_j: f64,
+    /// The turn itself (J).
+    pub turn_j: f64,
+    /// Transformation plus turn (J).
+    pub total_j: f64,
+    /// Time from the start of the fold to the end of the unfold (s).
+    pub time_s: f64,
+    /// Joint work of the transformation alone (J).
+    pub transform_joint_work_j: f64,
 }
 
 /// Pose of the link at the end.
@@ -154,7 +197,49 @@ impl Summary {
             kinetic_delta_j: l.kinetic_j - l.kinetic_start_j,
             identity_residual: l.relative_residual(),
             identity_residual_j: l.residual_j(),
+            internal_loss_j: l.internal_loss_j,
+            electrical_j: l.electrical_j(model.robot.drive.efficiency),
+            phases: Vec::new(),
+            manoeuvre: None,
         };
+        let mut energy = energy;
+        let eta = model.robot.drive.efficiency;
+        for (k, ((start, name), at)) in run.phases.iter().zip(&run.phase_ledgers).enumerate() {
+            let (end_s, end_l) = match (run.phases.get(k + 1), run.phase_ledgers.get(k + 1)) {
+                (Some((t, _)), Some(l2)) => (*t, *l2),
+                _ => (run.duration_s, *l),
+            };
+            let d = end_l.since(at);
+            energy.phases.push(PhaseEnergy {
+                name: name.clone(),
+                start_s: *start,
+                duration_s: end_s - start,
+                track_work_j: d.track_work_j.iter().sum(),
+                joint_work_j: d.joint_work_j.iter().sum(),
+                dissipated_j: d.dissipated_j(),
+                electrical_j: d.electrical_j(eta),
+            });
+        }
+        let sum = |names: &[&str], f: fn(&PhaseEnergy) -> f64| {
+            energy
+                .phases
+                .iter()
+                .filter(|p| names.contains(&p.name.as_str()))
+                .map(f)
+                .sum::<f64>()
+        };
+        let has = |n: &str| energy.phases.iter().any(|p| p.name == n);
+        if has("fold") && has("turn") && has("unfold") {
+            let transform = sum(&["fold", "unfold"], |p| p.electrical_j);
+            let turn = sum(&["turn"], |p| p.electrical_j);
+            energy.manoeuvre = Some(ManoeuvreEnergy {
+                transform_j: transform,
+                turn_j: turn,
+                total_j: transform + turn,
+                time_s: sum(&["fold", "turn", "unfold"], |p| p.duration_s),
+                transform_joint_work_j: sum(&["fold", "unfold"], |p| p.joint_work_j),
+            });
+        }
         let mut s = Summary {
             scene: model.name.clone(),
             robot: model.robot.name.clone(),
@@ -324,6 +409,13 @@ impl Summary {
             "        identity residual {:.3e} (relative), {:.3e} J",
             e.identity_residual, e.identity_residual_j
         );
+        if let Some(m) = &e.manoeuvre {
+            let _ = writeln!(
+                o,
+                "        manoeuvre: transform {:.3} J (joints {:.3} J) + turn {:.3} J = {:.3} J in {:.2} s; motors drew {:.3} J over the run",
+                m.transform_j, m.transform_joint_work_j, m.turn_j, m.total_j, m.time_s, e.electrical_j
+            );
+        }
         let f = &self.final_pose;
         let _ = writeln!(
             o,
