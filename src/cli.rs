@@ -68,6 +68,9 @@ pub struct OptimizeArgs {
     /// Golden-section refinement steps of beta after the grid.
     #[arg(long, default_value_t = 6)]
     pub refine: usize,
+    /// Fold modes to consider: `stopped`, `driving` or both.
+    #[arg(long, default_value = "stopped,driving")]
+    pub fold: String,
     /// Reproduce Table 2: B = 0.20..0.75 m by 0.05, alpha in {pi/6, pi/3, pi/2, 2pi/3}.
     #[arg(long)]
     pub table: bool,
@@ -470,7 +473,8 @@ fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
 fn describe_best(o: &crate::optimize::Optimum) -> String {
     match (&o.best, &o.why_none) {
         (Some(b), _) => format!(
-            "beta {:.4}pi, d1 {:.3} m, d2 {:.3} m: transform {:.3} J + turn {:.3} J = {:.3} J, {:.2} s, clearance {:.3} m (exact analysis: {}, paper: {})",
+            "fold {:?}, beta {:.4}pi, d1 {:.3} m, d2 {:.3} m: transform {:.3} J + turn {:.3} J = {:.3} J, {:.2} s, clearance {:.3} m (exact analysis: {}, paper: {})",
+            b.fold,
             b.beta_rad / std::f64::consts::PI,
             b.d1_m,
             b.d2_m,
@@ -505,6 +509,18 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
         betas_rad: parse_values("--betas", &args.betas)?,
         offset_fracs: parse_values("--offsets", &args.offsets)?,
         refine_steps: args.refine,
+        fold_modes: args
+            .fold
+            .split(',')
+            .map(|m| match m.trim() {
+                "stopped" => Ok(crate::manoeuvre::FoldMode::Stopped),
+                "driving" => Ok(crate::manoeuvre::FoldMode::Driving),
+                other => Err(bad(
+                    "--fold",
+                    format!("`{other}`: allowed stopped, driving (comma-separated)"),
+                )),
+            })
+            .collect::<Result<_, _>>()?,
     };
     if let Some(b) = search.betas_rad.iter().find(|b| !(**b > 0.0 && **b < PI)) {
         return Err(bad("--betas", format!("{b:.4} rad: allowed (0, pi)")).into());
@@ -576,7 +592,7 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     let total_s = t0.elapsed().as_secs_f64();
     let paper = paper_table();
     let mut csv = String::from(
-        "B_m,alpha_rad,beta_pi,d1_m,d2_m,transform_j,turn_j,total_j,time_s,min_clearance_m,paper_beta_pi,why_none,cell_s\n",
+        "B_m,alpha_rad,fold,beta_pi,d1_m,d2_m,transform_j,turn_j,total_j,time_s,min_clearance_m,paper_beta_pi,why_none,cell_s\n",
     );
     let mut md = String::from(
         "| B (m) | pi/6 ours | pi/6 paper | pi/3 ours | pi/3 paper | pi/2 ours | pi/2 paper | 2pi/3 ours | 2pi/3 paper |\n|---|---|---|---|---|---|---|---|---|\n",
@@ -606,7 +622,8 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
             md.push_str(&format!(" {} | {} |", fmt(ours), fmt(theirs)));
             let e = o.best.as_ref();
             csv.push_str(&format!(
-                "{b:.2},{a},{},{},{},{},{},{},{},{},{},{},{secs:.2}\n",
+                "{b:.2},{a},{},{},{},{},{},{},{},{},{},{},{},{secs:.2}\n",
+                e.map_or(String::new(), |e| format!("{:?}", e.fold).to_lowercase()),
                 ours.map_or(String::new(), |v| v.to_string()),
                 e.map_or(String::new(), |e| e.d1_m.to_string()),
                 e.map_or(String::new(), |e| e.d2_m.to_string()),

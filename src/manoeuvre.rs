@@ -80,6 +80,23 @@ pub struct TurnPlan {
     pub turn_end: Vector2<f64>,
     /// Distance before the end of segment 2 where the run stops (m).
     pub stop_before_end_m: f64,
+    /// How the robot folds and unfolds.
+    pub fold: FoldMode,
+    /// Rate of the commanded beta during folds (rad/s), for timing a driving fold.
+    pub fold_rate_rad_s: f64,
+}
+
+/// How the robot transforms around the turn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FoldMode {
+    /// Stop, fold with the tracks stopped, turn, stop, unfold with the tracks stopped
+    /// (the paper's sequence): the modules swing against sliding friction.
+    Stopped,
+    /// Fold while driving, centred on the planned turn start; unfold while driving,
+    /// started early by the heading the unfold itself will turn. With the belts running,
+    /// slip is measured against the belt speed, so the swing meets a nearly viscous force.
+    Driving,
 }
 
 fn intersect(p: Vector2<f64>, u: Vector2<f64>, q: Vector2<f64>, v: Vector2<f64>) -> Vector2<f64> {
@@ -127,7 +144,21 @@ impl TurnPlan {
             turn_start,
             turn_end,
             stop_before_end_m: 0.6,
+            fold: FoldMode::Stopped,
+            fold_rate_rad_s: 2.0,
         }
+    }
+
+    /// The same plan with another fold mode and fold rate.
+    pub fn with_fold(mut self, fold: FoldMode, fold_rate_rad_s: f64) -> Self {
+        self.fold = fold;
+        self.fold_rate_rad_s = fold_rate_rad_s;
+        self
+    }
+
+    /// Duration of a fold from pi to the plan's beta at the fold rate (s).
+    pub fn fold_time_s(&self) -> f64 {
+        (PI - self.beta_rad).abs() / self.fold_rate_rad_s.max(1e-6)
     }
 
     /// Lateral target of the link centre on a segment: `d` from its inner wall.
@@ -229,6 +260,23 @@ impl TurnController {
         PI + (2.0 * self.steer_arm_m * kappa).clamp(-MAX_STEER, MAX_STEER)
     }
 
+    /// Heading still to turn (rad, positive while turning towards the goal). The turn
+    /// counts from the segment heading, so that an approach that ended slightly crooked
+    /// still leaves along segment 2.
+    fn remaining_heading(&self, heading: f64) -> f64 {
+        let goal = self.plan.seg1.heading_rad + self.plan.corner.alpha_rad;
+        let start = self.heading_start.unwrap_or(heading);
+        let goal = start + wrap(goal - start);
+        (goal - heading) * self.plan.inner_side
+    }
+
+    /// Heading a driving unfold will still turn: the yaw rate falls about linearly to
+    /// zero over the unfold.
+    fn unfold_lead(&self, obs: &Observation) -> f64 {
+        let t_u = (PI - obs.beta_rad).abs() / self.plan.fold_rate_rad_s.max(1e-6);
+        0.5 * obs.link.omega_rad_s.abs() * t_u
+    }
+
     fn enter(&mut self, phase: TurnPhase, t: f64) {
         self.phase = phase;
         self.phase_start_s = t;
@@ -269,20 +317,35 @@ impl Controller for TurnController {
             match self.phase {
                 TurnPhase::Approach => {
                     let seg = self.plan.seg1;
-                    let remaining = seg.along_m(self.plan.turn_start) - seg.along_m(obs.link.pos);
+                    let driving = self.plan.fold == FoldMode::Driving;
+                    // A driving fold starts half its duration early, centred on the plan.
+                    let lead = if driving {
+                        0.5 * v * self.plan.fold_time_s()
+                    } else {
+                        0.0
+                    };
+                    let remaining = seg.along_m(self.plan.turn_start) - lead - seg.along_m(obs.link.pos);
                     if remaining <= STOP_M {
+                        self.heading_start = Some(heading);
                         self.enter(TurnPhase::Fold, t);
                         continue;
                     }
-                    let f = (remaining / SLOW_M).clamp(CRAWL, 1.0);
+                    let f = if driving {
+                        1.0
+                    } else {
+                        (remaining / SLOW_M).clamp(CRAWL, 1.0)
+                    };
                     return drive(self.hold_path(&seg, self.plan.d1_m, obs, heading), f);
                 }
                 TurnPhase::Fold | TurnPhase::Unfold => {
-                    let target = if self.phase == TurnPhase::Fold {
-                        self.plan.beta_rad
-                    } else {
-                        PI
-                    };
+                    let folding = self.phase == TurnPhase::Fold;
+                    let target = if folding { self.plan.beta_rad } else { PI };
+                    let driving = self.plan.fold == FoldMode::Driving;
+                    if driving && folding && self.remaining_heading(heading) <= self.unfold_lead(obs) {
+                        // A small turn can be done by the fold alone.
+                        self.enter(TurnPhase::Unfold, t);
+                        continue;
+                    }
                     // Settled: within 0.01 rad and slower than 0.05 rad/s for 0.1 s (or
                     // 10 s passed: a fold that cannot finish does not stall the run).
                     if (obs.beta_rad - target).abs() < 0.01 && beta_rate < 0.05 {
@@ -290,30 +353,32 @@ impl Controller for TurnController {
                     } else {
                         self.settled_since_s = None;
                     }
-                    let settled = self.settled_since_s.is_some_and(|s| t - s >= 0.1) || t - self.phase_start_s > 10.0;
+                    let settle = if driving { 0.0 } else { 0.1 };
+                    let settled =
+                        self.settled_since_s.is_some_and(|s| t - s >= settle) || t - self.phase_start_s > 10.0;
                     if settled {
-                        if self.phase == TurnPhase::Fold {
-                            self.heading_start = Some(heading);
+                        if folding {
                             self.enter(TurnPhase::Turn, t);
                         } else {
                             self.enter(TurnPhase::Depart, t);
                         }
                         continue;
                     }
-                    return stop(target);
+                    return if driving { drive(target, 1.0) } else { stop(target) };
                 }
                 TurnPhase::Turn => {
-                    // The turn counts from the segment heading, so that an approach that
-                    // ended slightly crooked still leaves along segment 2.
-                    let goal = self.plan.seg1.heading_rad + self.plan.corner.alpha_rad;
-                    let start = self.heading_start.unwrap_or(heading);
-                    let goal = start + wrap(goal - start);
-                    let remaining = (goal - heading) * self.plan.inner_side;
-                    if remaining <= STOP_RAD {
+                    let remaining = self.remaining_heading(heading);
+                    let driving = self.plan.fold == FoldMode::Driving;
+                    let lead = if driving { self.unfold_lead(obs) } else { 0.0 };
+                    if remaining <= STOP_RAD + lead {
                         self.enter(TurnPhase::Unfold, t);
                         continue;
                     }
-                    let f = (remaining / SLOW_RAD).clamp(CRAWL, 1.0);
+                    let f = if driving {
+                        1.0
+                    } else {
+                        (remaining / SLOW_RAD).clamp(CRAWL, 1.0)
+                    };
                     return drive(self.plan.beta_rad, f);
                 }
                 TurnPhase::Depart => {

@@ -551,7 +551,17 @@ fn compile_turn(
         }
     };
     let radius = model.radius_m(beta, robot.kinematic_radius_m(beta));
-    let plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, radius);
+    let fold = match c.fold.as_deref().unwrap_or("stopped") {
+        "stopped" => crate::manoeuvre::FoldMode::Stopped,
+        "driving" => crate::manoeuvre::FoldMode::Driving,
+        other => return Err(cx.err("control.fold", format!("unknown `{other}`; allowed: stopped, driving"))),
+    };
+    let rate = if robot.joint.max_fold_rate_rad_s > 0.0 {
+        robot.joint.max_fold_rate_rad_s
+    } else {
+        2.0
+    };
+    let plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, radius).with_fold(fold, rate);
     // Start on segment 1's path, 1 m before the turn, but with the whole robot inside.
     let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
     let along_turn = seg1.along_m(plan.turn_start);
@@ -589,6 +599,7 @@ fn compile_control(
             ("d2_m", c.d2_m.is_some()),
             ("radius_model", c.radius_model.is_some()),
             ("calibration", c.calibration.is_some()),
+            ("fold", c.fold.is_some()),
         ] {
             if set {
                 return Err(cx.err(&format!("control.{f}"), "only used with control.type = \"turn\""));

@@ -20,6 +20,7 @@ use serde::Serialize;
 use crate::cli::run_model;
 use crate::contact::ContactKind;
 use crate::error::InputError;
+use crate::manoeuvre::FoldMode;
 use crate::model::from_str;
 use crate::robot::Robot;
 use crate::safety::{TurnCase, analyse};
@@ -45,6 +46,8 @@ pub struct Corner {
 /// One simulated candidate.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Evaluation {
+    /// Fold mode.
+    pub fold: FoldMode,
     /// Configuration angle (rad).
     pub beta_rad: f64,
     /// Offset before the corner (m).
@@ -93,6 +96,8 @@ pub struct Search {
     pub offset_fracs: Vec<f64>,
     /// Golden-section refinement steps after the grid (0 = grid only).
     pub refine_steps: usize,
+    /// Fold modes to consider.
+    pub fold_modes: Vec<FoldMode>,
 }
 
 impl Default for Search {
@@ -101,11 +106,12 @@ impl Default for Search {
             betas_rad: (1..=19).map(|k| k as f64 * 0.05 * PI).collect(),
             offset_fracs: vec![0.5, 0.65],
             refine_steps: 6,
+            fold_modes: vec![FoldMode::Stopped, FoldMode::Driving],
         }
     }
 }
 
-fn evaluate(robot: &Robot, c: &Corner, beta: f64, frac: f64) -> Evaluation {
+fn evaluate(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, frac: f64) -> Evaluation {
     let (d1, d2) = (frac * c.b1_m, frac * c.b2_m);
     let case = TurnCase {
         b1_m: c.b1_m,
@@ -118,6 +124,7 @@ fn evaluate(robot: &Robot, c: &Corner, beta: f64, frac: f64) -> Evaluation {
     };
     let analysis = analyse(robot, &case).ok();
     let mut e = Evaluation {
+        fold,
         beta_rad: beta,
         d1_m: d1,
         d2_m: d2,
@@ -137,8 +144,14 @@ fn evaluate(robot: &Robot, c: &Corner, beta: f64, frac: f64) -> Evaluation {
         e.reason = Some("does not fit at this offset in line configuration".into());
         return e;
     }
-    let text =
-        turn_scene(&c.robot, &c.ground, &case, None).replace("v_t_m_s = 1.0", &format!("v_t_m_s = {}", c.v_t_m_s));
+    let fold_name = match fold {
+        FoldMode::Stopped => "stopped",
+        FoldMode::Driving => "driving",
+    };
+    let text = turn_scene(&c.robot, &c.ground, &case, None).replace(
+        "v_t_m_s = 1.0",
+        &format!("v_t_m_s = {}\nfold = \"{fold_name}\"", c.v_t_m_s),
+    );
     let model = match from_str("optimize.toml", &text, &[]) {
         Ok(m) => m,
         Err(err) => {
@@ -175,31 +188,41 @@ fn evaluate(robot: &Robot, c: &Corner, beta: f64, frac: f64) -> Evaluation {
 /// Finds the least-energy safe manoeuvre for a corner.
 pub fn optimize(corner: &Corner, search: &Search) -> Result<Optimum, InputError> {
     let robot = crate::validate::robot_of(&corner.robot, &[])?;
-    let grid: Vec<(f64, f64)> = search
-        .offset_fracs
+    let grid: Vec<(FoldMode, f64, f64)> = search
+        .fold_modes
         .iter()
-        .flat_map(|f| search.betas_rad.iter().map(move |b| (*b, *f)))
+        .flat_map(|m| {
+            search
+                .offset_fracs
+                .iter()
+                .flat_map(move |f| search.betas_rad.iter().map(move |b| (*m, *b, *f)))
+        })
         .collect();
-    let mut evaluated: Vec<Evaluation> = grid.par_iter().map(|(b, f)| evaluate(&robot, corner, *b, *f)).collect();
+    let mut evaluated: Vec<Evaluation> = grid
+        .par_iter()
+        .map(|(m, b, f)| evaluate(&robot, corner, *m, *b, *f))
+        .collect();
     let best_grid = evaluated
         .iter()
         .filter(|e| e.safe)
         .min_by(|a, b| a.total_j.total_cmp(&b.total_j))
         .cloned();
     if let Some(g) = &best_grid {
-        // Golden section on beta within one grid step either side, at the best offset.
+        // Golden section on beta within one grid step either side, at the best offset
+        // and fold mode.
         let step = search
             .betas_rad
             .windows(2)
             .map(|w| w[1] - w[0])
             .fold(0.05 * PI, f64::min);
-        let frac = g.d1_m / corner.b1_m;
+        let (mode, frac) = (g.fold, g.d1_m / corner.b1_m);
+        let ev = |b: f64| evaluate(&robot, corner, mode, b, frac);
         let (mut lo, mut hi) = ((g.beta_rad - step).max(1e-3), (g.beta_rad + step).min(PI - 1e-3));
         let phi = 0.5 * (5f64.sqrt() - 1.0);
         let mut x1 = hi - phi * (hi - lo);
         let mut x2 = lo + phi * (hi - lo);
-        let mut f1 = evaluate(&robot, corner, x1, frac);
-        let mut f2 = evaluate(&robot, corner, x2, frac);
+        let mut f1 = ev(x1);
+        let mut f2 = ev(x2);
         for _ in 0..search.refine_steps {
             if f1.total_j <= f2.total_j {
                 hi = x2;
@@ -207,14 +230,14 @@ pub fn optimize(corner: &Corner, search: &Search) -> Result<Optimum, InputError>
                 evaluated.push(f2);
                 f2 = f1;
                 x1 = hi - phi * (hi - lo);
-                f1 = evaluate(&robot, corner, x1, frac);
+                f1 = ev(x1);
             } else {
                 lo = x1;
                 x1 = x2;
                 evaluated.push(f1);
                 f1 = f2;
                 x2 = lo + phi * (hi - lo);
-                f2 = evaluate(&robot, corner, x2, frac);
+                f2 = ev(x2);
             }
         }
         evaluated.push(f1);

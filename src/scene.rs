@@ -195,6 +195,8 @@ pub struct ControlSpec {
     pub radius_model: Option<String>,
     /// Turn: calibration file for `radius_model = "calibrated"`, relative to the scene.
     pub calibration: Option<String>,
+    /// Turn: `stopped` (default: fold and unfold with the tracks stopped) or `driving`.
+    pub fold: Option<String>,
 }
 
 /// How a phase moves from the previous phase's values to its own.

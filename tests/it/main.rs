@@ -6,6 +6,7 @@ mod common;
 mod corridor;
 mod determinism;
 mod energy;
+mod optimize;
 mod patch;
 mod radius;
 mod record;

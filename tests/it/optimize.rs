@@ -1,0 +1,144 @@
+//! Energy of manoeuvres and the energy-optimal turn.
+
+use std::f64::consts::PI;
+
+use ameoba::manoeuvre::FoldMode;
+use ameoba::optimize::{Corner, Search, optimize};
+
+use crate::common::run;
+
+#[test]
+fn phase_energies_partition_the_run() {
+    let text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
+    let o = ameoba::cli::run_model(ameoba::model::from_str("w.toml", &text, &[]).unwrap());
+    let e = &o.summary.energy;
+    let names: Vec<&str> = e.phases.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["approach", "fold", "turn", "unfold", "depart", "done"]);
+    let track: f64 = e.phases.iter().map(|p| p.track_work_j).sum();
+    let joint: f64 = e.phases.iter().map(|p| p.joint_work_j).sum();
+    let elec: f64 = e.phases.iter().map(|p| p.electrical_j).sum();
+    assert!((track - e.track_work_j).abs() < 1e-9 && (joint - e.joint_work_j).abs() < 1e-9);
+    assert!((elec - e.electrical_j).abs() < 1e-9);
+    let m = e.manoeuvre.as_ref().unwrap();
+    let fold_unfold: f64 = e
+        .phases
+        .iter()
+        .filter(|p| p.name == "fold" || p.name == "unfold")
+        .map(|p| p.electrical_j)
+        .sum();
+    assert!((m.transform_j - fold_unfold).abs() < 1e-12 && m.turn_j > 0.0);
+    // With the tracks stopped, the fold's energy is joint work.
+    assert!(m.transform_joint_work_j > 0.9 * m.transform_j, "{m:?}");
+}
+
+#[test]
+fn internal_losses_and_efficiency_follow_eqs_25_and_28() {
+    // tau_ci = 0.1 N m, sprocket 0.04 m, both belts at 1 m/s for 5 s:
+    // 2 x 0.1 x (1 / 0.04) x 5 = 25 J.
+    let o = run(&[
+        "control.beta=pi",
+        "sim.duration_s=5",
+        "robot.drive.internal_loss_torque_nm=0.1",
+        "robot.drive.sprocket_radius_m=0.04",
+        "robot.drive.efficiency=0.8",
+    ]);
+    let e = &o.summary.energy;
+    assert!((e.internal_loss_j - 25.0).abs() < 1e-6, "{}", e.internal_loss_j);
+    // Driving straight, every motor's work is positive: drawn = (work + losses) / eta.
+    assert!(
+        (e.electrical_j - (e.track_work_j + e.joint_work_j.max(0.0) + 25.0) / 0.8).abs() < 1e-3,
+        "{e:?}"
+    );
+}
+
+#[test]
+fn folding_while_driving_costs_less_joint_work() {
+    // MODEL.md section 8: with the belts running a slow swing meets a nearly viscous
+    // force instead of full Coulomb friction.
+    let text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
+    let stopped = ameoba::cli::run_model(ameoba::model::from_str("w.toml", &text, &[]).unwrap());
+    let driving =
+        ameoba::cli::run_model(ameoba::model::from_str("w.toml", &text, &["control.fold=driving".into()]).unwrap());
+    let (s, d) = (
+        stopped.summary.energy.manoeuvre.unwrap(),
+        driving.summary.energy.manoeuvre.unwrap(),
+    );
+    eprintln!(
+        "transform joint work: stopped {:.3} J, driving {:.3} J",
+        s.transform_joint_work_j, d.transform_joint_work_j
+    );
+    assert!(d.transform_joint_work_j < 0.7 * s.transform_joint_work_j);
+    assert!(driving.summary.collisions.is_empty());
+    assert!(
+        d.time_s < s.time_s,
+        "driving folds are quicker: {} vs {} s",
+        d.time_s,
+        s.time_s
+    );
+}
+
+#[test]
+fn optimizer_winner_replays_without_contact_and_impossible_corner_says_why() {
+    let corner = Corner {
+        robot: "prototype".into(),
+        ground: "patch".into(),
+        b1_m: 0.65,
+        b2_m: 0.65,
+        alpha_rad: PI / 3.0,
+        v_t_m_s: 1.0,
+    };
+    let search = Search {
+        betas_rad: vec![0.5 * PI, 0.6 * PI, 0.7 * PI],
+        offset_fracs: vec![0.5],
+        refine_steps: 2,
+        fold_modes: vec![FoldMode::Stopped, FoldMode::Driving],
+    };
+    let o = optimize(&corner, &search).unwrap();
+    let best = o.best.clone().expect("a 0.65 m corner has a safe turn");
+    assert!(o.evaluated.iter().filter(|e| e.safe).all(|e| e.total_j >= best.total_j));
+    // Replay the winner as its own scene.
+    let case = ameoba::safety::TurnCase {
+        b1_m: 0.65,
+        b2_m: 0.65,
+        alpha_rad: PI / 3.0,
+        beta_rad: best.beta_rad,
+        d1_m: best.d1_m,
+        d2_m: best.d2_m,
+        radius_m: ameoba::validate::robot_of("prototype", &[])
+            .unwrap()
+            .kinematic_radius_m(best.beta_rad),
+    };
+    let fold = if best.fold == FoldMode::Driving {
+        "driving"
+    } else {
+        "stopped"
+    };
+    let text = ameoba::validate::turn_scene("prototype", "patch", &case, None)
+        .replace("v_t_m_s = 1.0", &format!("v_t_m_s = 1.0\nfold = \"{fold}\""));
+    let replay = ameoba::cli::run_model(ameoba::model::from_str("replay.toml", &text, &[]).unwrap());
+    assert!(replay.summary.collisions.is_empty(), "{:?}", replay.summary.collisions);
+    let m = replay.summary.energy.manoeuvre.unwrap();
+    assert!(
+        (m.total_j - best.total_j).abs() < 1e-9,
+        "deterministic replay: {} vs {}",
+        m.total_j,
+        best.total_j
+    );
+
+    let narrow = Corner {
+        b1_m: 0.25,
+        b2_m: 0.25,
+        ..corner
+    };
+    let o = optimize(
+        &narrow,
+        &Search {
+            refine_steps: 0,
+            ..search
+        },
+    )
+    .unwrap();
+    assert!(o.best.is_none());
+    let why = o.why_none.unwrap();
+    assert!(why.contains("touches") || why.contains("fit"), "{why}");
+}
