@@ -36,6 +36,34 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// Energy-optimal turn through a corner (eq. 30), or the whole Table 2 with --table.
     Optimize(OptimizeArgs),
+    /// Compare turning strategies on one corner: optimal, fixed beta, skid, differential.
+    Compare(CompareArgs),
+}
+
+/// `ameoba compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// Robot preset.
+    #[arg(long, default_value = "prototype")]
+    pub robot: String,
+    /// Width before the corner (m).
+    #[arg(long)]
+    pub b1: f64,
+    /// Width after (m) [default: B1].
+    #[arg(long)]
+    pub b2: Option<f64>,
+    /// Turn angle (rad or pi multiple).
+    #[arg(long)]
+    pub alpha: String,
+    /// The fixed configuration angle of the non-optimised strategies.
+    #[arg(long, default_value = "2pi/3")]
+    pub beta: String,
+    /// v2t / v1t during the turn of the differential strategy, in [-1, 1].
+    #[arg(long, default_value_t = 0.5)]
+    pub v2_ratio: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `ameoba optimize`.
@@ -662,6 +690,72 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn cmd_compare(args: &CompareArgs) -> Result<ExitCode, Error> {
+    use std::f64::consts::PI;
+    let bad = |flag: &str, m: String| InputError::Cli {
+        flag: flag.into(),
+        message: m,
+    };
+    let robot = crate::validate::robot_of(&args.robot, &[])?;
+    let b2 = args.b2.unwrap_or(args.b1);
+    let min_w = robot.track_width_m.max(robot.link_width_m);
+    for (flag, w) in [("--b1", args.b1), ("--b2", b2)] {
+        if !(w.is_finite() && w >= min_w && w <= 100.0) {
+            return Err(bad(flag, format!("{w} m: allowed [{min_w}, 100] m")).into());
+        }
+    }
+    let alpha = crate::angle::parse_angle(&args.alpha).map_err(|m| bad("--alpha", m))?;
+    if !(alpha > 0.0 && alpha < PI) {
+        return Err(bad("--alpha", format!("{alpha:.4} rad: allowed (0, pi)")).into());
+    }
+    let beta = crate::angle::parse_angle(&args.beta).map_err(|m| bad("--beta", m))?;
+    if !(beta > 0.0 && beta < PI) {
+        return Err(bad("--beta", format!("{beta:.4} rad: allowed (0, pi)")).into());
+    }
+    if !(args.v2_ratio >= -1.0 && args.v2_ratio <= 1.0) {
+        return Err(bad("--v2-ratio", format!("{}: allowed [-1, 1]", args.v2_ratio)).into());
+    }
+    let corner = crate::optimize::Corner {
+        robot: args.robot.clone(),
+        ground: "patch".into(),
+        b1_m: args.b1,
+        b2_m: b2,
+        alpha_rad: alpha,
+        v_t_m_s: 1.0,
+    };
+    let rows = crate::optimize::compare(&corner, beta, args.v2_ratio, &crate::optimize::Search::default())?;
+    if args.json {
+        println!("{}", serde_json::to_string(&rows).unwrap_or_default());
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "corner B1 {} m, B2 {b2} m, alpha {:.4}pi, v_t 1 m/s",
+        args.b1,
+        alpha / PI
+    );
+    println!(
+        "| strategy | beta | d1 (m) | safe | transform (J) | turn (J) | total (J) | time (s) | clearance (m) | note |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for s in &rows {
+        let r = &s.result;
+        println!(
+            "| {} | {:.3}pi | {:.3} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {} |",
+            s.name,
+            r.beta_rad / PI,
+            r.d1_m,
+            if r.safe { "yes" } else { "no" },
+            r.transform_j,
+            r.turn_j,
+            r.transform_j + r.turn_j,
+            r.time_s,
+            r.min_clearance_m,
+            r.reason.as_deref().unwrap_or("")
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn cmd_calibrate(args: &CalibrateArgs) -> Result<ExitCode, Error> {
     let _ = crate::validate::robot_of(&args.robot, &[])?;
     if !["patch", "lumped"].contains(&args.ground.as_str()) {
@@ -861,6 +955,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Validate(a) => cmd_validate(a),
         Command::Calibrate(a) => cmd_calibrate(a),
         Command::Optimize(a) => cmd_optimize(a),
+        Command::Compare(a) => cmd_compare(a),
     };
     match result {
         Ok(code) => code,

@@ -84,6 +84,8 @@ pub struct TurnPlan {
     pub fold: FoldMode,
     /// Rate of the commanded beta during folds (rad/s), for timing a driving fold.
     pub fold_rate_rad_s: f64,
+    /// Track 2's belt speed over track 1's during the turn phase (1 = equal).
+    pub turn_v2t_ratio: f64,
 }
 
 /// How the robot transforms around the turn.
@@ -146,6 +148,7 @@ impl TurnPlan {
             stop_before_end_m: 0.6,
             fold: FoldMode::Stopped,
             fold_rate_rad_s: 2.0,
+            turn_v2t_ratio: 1.0,
         }
     }
 
@@ -379,7 +382,9 @@ impl Controller for TurnController {
                     } else {
                         (remaining / SLOW_RAD).clamp(CRAWL, 1.0)
                     };
-                    return drive(self.plan.beta_rad, f);
+                    let mut c = drive(self.plan.beta_rad, f);
+                    c.v2t_m_s *= self.plan.turn_v2t_ratio;
+                    return c;
                 }
                 TurnPhase::Depart => {
                     let seg = self.plan.seg2;

@@ -507,17 +507,25 @@ fn compile_turn(
         )?
         .rad;
     let (lo, _) = beta_range(robot);
-    if !(beta > lo.max(0.0) && beta < PI) {
+    if !(beta >= lo.max(0.0) && beta < PI) {
         return Err(cx.err(
             "control.beta",
             format!(
-                "beta = {:.4}pi must be in ({:.3}pi, pi): the fold of the V (left turns fold to the mirror V by themselves)",
+                "beta = {:.4}pi must be in [{:.3}pi, pi): the fold of the V, 0 = side by side (left turns fold to the mirror V by themselves)",
                 beta / PI,
                 lo / PI
             ),
         ));
     }
     let v = cx.positive("control.v_t_m_s", c.v_t_m_s.unwrap_or(1.0), 10.0, " m/s")?;
+    let v2_ratio = cx.range(
+        "control.turn_v2t_ratio",
+        c.turn_v2t_ratio.unwrap_or(1.0),
+        -1.0,
+        1.0,
+        false,
+        " (v2t / v1t during the turn)",
+    )?;
     let d1 = c.d1_m.unwrap_or(0.5 * seg1.width_m);
     let d1 = cx.range("control.d1_m", d1, 0.0, seg1.width_m, true, " m (within segment 1)")?;
     let d2 = c.d2_m.unwrap_or(0.5 * seg2.width_m);
@@ -561,7 +569,8 @@ fn compile_turn(
     } else {
         2.0
     };
-    let plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, radius).with_fold(fold, rate);
+    let mut plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, radius).with_fold(fold, rate);
+    plan.turn_v2t_ratio = v2_ratio;
     // Start on segment 1's path, 1 m before the turn, but with the whole robot inside.
     let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
     let along_turn = seg1.along_m(plan.turn_start);
@@ -600,6 +609,7 @@ fn compile_control(
             ("radius_model", c.radius_model.is_some()),
             ("calibration", c.calibration.is_some()),
             ("fold", c.fold.is_some()),
+            ("turn_v2t_ratio", c.turn_v2t_ratio.is_some()),
         ] {
             if set {
                 return Err(cx.err(&format!("control.{f}"), "only used with control.type = \"turn\""));

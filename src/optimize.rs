@@ -112,7 +112,12 @@ impl Default for Search {
 }
 
 fn evaluate(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, frac: f64) -> Evaluation {
-    let (d1, d2) = (frac * c.b1_m, frac * c.b2_m);
+    evaluate_at(robot, c, fold, beta, frac * c.b1_m, frac * c.b2_m, "")
+}
+
+/// Simulates one manoeuvre through the corner: fold mode, beta, offsets, and `extra`
+/// lines for the `[control]` table (e.g. `turn_v2t_ratio = 0.5`).
+pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64, d2: f64, extra: &str) -> Evaluation {
     let case = TurnCase {
         b1_m: c.b1_m,
         b2_m: c.b2_m,
@@ -150,7 +155,7 @@ fn evaluate(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, frac: f64) -> 
     };
     let text = turn_scene(&c.robot, &c.ground, &case, None).replace(
         "v_t_m_s = 1.0",
-        &format!("v_t_m_s = {}\nfold = \"{fold_name}\"", c.v_t_m_s),
+        &format!("v_t_m_s = {}\nfold = \"{fold_name}\"\n{extra}", c.v_t_m_s),
     );
     let model = match from_str("optimize.toml", &text, &[]) {
         Ok(m) => m,
@@ -293,4 +298,96 @@ pub fn paper_table() -> Vec<(f64, [Option<f64>; 4])> {
             Some((b, v))
         })
         .collect()
+}
+
+/// One row of the strategy comparison.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Strategy {
+    /// What was done.
+    pub name: String,
+    /// Its simulated manoeuvre.
+    pub result: Evaluation,
+}
+
+/// The paper's conclusions (b), (c) measured on one corner: the energy-optimal
+/// line-configuration turn, a fixed-beta turn, a side-by-side skid turn (beta = 0, as far
+/// from the inner wall as the link allows), and differential track speeds at the fixed
+/// beta (Fig. 9).
+pub fn compare(
+    corner: &Corner,
+    fixed_beta_rad: f64,
+    v2_ratio: f64,
+    search: &Search,
+) -> Result<Vec<Strategy>, InputError> {
+    let robot = crate::validate::robot_of(&corner.robot, &[])?;
+    let opt = optimize(corner, search)?;
+    let (c1, c2) = (0.5 * corner.b1_m, 0.5 * corner.b2_m);
+    // Side by side the robot spins about the midpoint of its tracks, a = l/2 + p from the
+    // link towards the inner wall: put that centre on the corridor's centreline (as far
+    // out as line configuration allows).
+    let outer = |b: f64| {
+        (0.5 * b + robot.arm_m())
+            .min(b - 0.5 * robot.track_width_m.max(robot.link_width_m) - 0.05)
+            .max(0.5 * b)
+    };
+    let jobs: Vec<(String, FoldMode, f64, f64, f64, String)> = vec![
+        (
+            format!("fixed beta {:.2}pi, stopped fold", fixed_beta_rad / PI),
+            FoldMode::Stopped,
+            fixed_beta_rad,
+            c1,
+            c2,
+            String::new(),
+        ),
+        (
+            format!("fixed beta {:.2}pi, driving fold", fixed_beta_rad / PI),
+            FoldMode::Driving,
+            fixed_beta_rad,
+            c1,
+            c2,
+            String::new(),
+        ),
+        (
+            "side by side (beta = 0), skid turn".into(),
+            FoldMode::Stopped,
+            0.0,
+            outer(corner.b1_m),
+            outer(corner.b2_m),
+            String::new(),
+        ),
+        (
+            format!(
+                "fixed beta {:.2}pi, v2t = {v2_ratio} v1t in the turn",
+                fixed_beta_rad / PI
+            ),
+            FoldMode::Stopped,
+            fixed_beta_rad,
+            c1,
+            c2,
+            format!("turn_v2t_ratio = {v2_ratio}"),
+        ),
+    ];
+    let mut out = Vec::new();
+    match opt.best {
+        Some(b) => out.push(Strategy {
+            name: "energy-optimal line configuration".into(),
+            result: b,
+        }),
+        None => out.push(Strategy {
+            name: "energy-optimal line configuration".into(),
+            result: Evaluation {
+                reason: Some(format!("no safe turn found: {}", opt.why_none.unwrap_or_default())),
+                ..evaluate_at(&robot, corner, FoldMode::Stopped, fixed_beta_rad, c1, c2, "")
+            },
+        }),
+    }
+    let rest: Vec<Strategy> = jobs
+        .into_par_iter()
+        .map(|(name, fold, beta, d1, d2, extra)| Strategy {
+            name,
+            result: evaluate_at(&robot, corner, fold, beta, d1, d2, &extra),
+        })
+        .collect();
+    out.extend(rest);
+    Ok(out)
 }

@@ -197,6 +197,9 @@ pub struct ControlSpec {
     pub calibration: Option<String>,
     /// Turn: `stopped` (default: fold and unfold with the tracks stopped) or `driving`.
     pub fold: Option<String>,
+    /// Turn: track 2's belt speed as a fraction of track 1's during the turn (default 1;
+    /// in [-1, 1]), the differential steering of Fig. 9.
+    pub turn_v2t_ratio: Option<f64>,
 }
 
 /// How a phase moves from the previous phase's values to its own.

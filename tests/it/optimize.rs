@@ -142,3 +142,37 @@ fn optimizer_winner_replays_without_contact_and_impossible_corner_says_why() {
     let why = o.why_none.unwrap();
     assert!(why.contains("touches") || why.contains("fit"), "{why}");
 }
+
+#[test]
+fn strategy_comparison_runs_every_strategy() {
+    let corner = Corner {
+        robot: "prototype".into(),
+        ground: "patch".into(),
+        b1_m: 0.75,
+        b2_m: 0.75,
+        alpha_rad: PI / 2.0,
+        v_t_m_s: 1.0,
+    };
+    let search = Search {
+        betas_rad: vec![0.6 * PI, 0.7 * PI],
+        offset_fracs: vec![0.5],
+        refine_steps: 0,
+        fold_modes: vec![FoldMode::Stopped],
+    };
+    let rows = ameoba::optimize::compare(&corner, 2.0 * PI / 3.0, 0.5, &search).unwrap();
+    assert_eq!(rows.len(), 5);
+    assert!(rows[0].result.safe, "{:?}", rows[0]);
+    let (equal, differential) = (&rows[1].result, &rows[4].result);
+    assert_eq!(equal.beta_rad, differential.beta_rad);
+    // Track 2 at half speed: the turn phase takes longer and costs differently.
+    assert!(differential.safe && equal.safe);
+    assert!(
+        differential.time_s > equal.time_s + 0.2,
+        "{} vs {}",
+        differential.time_s,
+        equal.time_s
+    );
+    assert!((differential.turn_j - equal.turn_j).abs() > 0.5);
+    // Side by side: beta = 0 and the spin centre on the corridor's centreline.
+    assert_eq!(rows[3].result.beta_rad, 0.0);
+}
