@@ -54,6 +54,32 @@ pub struct ContactEvent {
     pub penetration_m: f64,
 }
 
+impl ContactEvent {
+    /// One line for logs: `module2 track touches end cap at (1.999, 0.000) m, penetration 0.00 mm`.
+    pub fn describe(&self) -> String {
+        match self.kind {
+            ContactKind::Start => format!(
+                "{} {} touches {} at ({:.3}, {:.3}) m, penetration {:.2} mm",
+                self.body,
+                self.part,
+                self.wall,
+                self.point_m[0],
+                self.point_m[1],
+                self.penetration_m * 1e3
+            ),
+            ContactKind::End => {
+                format!(
+                    "{} {} leaves {} (deepest {:.2} mm)",
+                    self.body,
+                    self.part,
+                    self.wall,
+                    self.penetration_m * 1e3
+                )
+            }
+        }
+    }
+}
+
 /// Minimum clearance of each body to the walls over a run (m; 0 when touching).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Clearance {

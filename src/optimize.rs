@@ -144,8 +144,7 @@ pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64
         paper_safe: analysis.as_ref().is_some_and(|a| a.paper.safe),
     };
     // Screening: the robot must fit at the offsets in line configuration.
-    let half = 0.5 * robot.track_width_m.max(robot.link_width_m);
-    if d1 <= half || c.b1_m - d1 <= half || d2 <= half || c.b2_m - d2 <= half {
+    if !(robot.fits_in_line(d1, c.b1_m) && robot.fits_in_line(d2, c.b2_m)) {
         e.reason = Some("does not fit at this offset in line configuration".into());
         return e;
     }

@@ -625,22 +625,8 @@ impl Observer for Recorder {
             self.contacts_seen = m.events.len();
             for e in new {
                 let text = match e.kind {
-                    crate::contact::ContactKind::Start => format!(
-                        "contact: {} {} touches {} at ({:.3}, {:.3}) m, penetration {:.2} mm",
-                        e.body,
-                        e.part,
-                        e.wall,
-                        e.point_m[0],
-                        e.point_m[1],
-                        e.penetration_m * 1e3
-                    ),
-                    crate::contact::ContactKind::End => format!(
-                        "contact ends: {} {} leaves {} (deepest {:.2} mm)",
-                        e.body,
-                        e.part,
-                        e.wall,
-                        e.penetration_m * 1e3
-                    ),
+                    crate::contact::ContactKind::Start => format!("contact: {}", e.describe()),
+                    crate::contact::ContactKind::End => format!("contact ends: {}", e.describe()),
                 };
                 self.event(e.time_s, e.step, rerun::TextLogLevel::WARN, text);
             }

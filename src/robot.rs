@@ -99,6 +99,13 @@ impl Robot {
         0.5 * self.track_length_m + self.pitch_length_m
     }
 
+    /// Whether the robot in line configuration fits with its link centre `offset_m` from
+    /// one wall of a corridor `width_m` wide (half its footprint width either side).
+    pub fn fits_in_line(&self, offset_m: f64, width_m: f64) -> bool {
+        let half = 0.5 * self.track_width_m.max(self.link_width_m);
+        offset_m > half && width_m - offset_m > half
+    }
+
     /// Module layout in the link frame for configuration angle `beta_rad`.
     pub fn layout(&self, beta_rad: f64) -> Layout {
         let (s, c) = (0.5 * beta_rad).sin_cos();

@@ -442,17 +442,7 @@ impl Summary {
                 if starts.len() == 1 { "" } else { "s" }
             );
             for e in starts.iter().take(5) {
-                let _ = writeln!(
-                    o,
-                    "        t = {:.3} s: {} {} touches {} at ({:.3}, {:.3}) m, penetration {:.2} mm",
-                    e.time_s,
-                    e.body,
-                    e.part,
-                    e.wall,
-                    e.point_m[0],
-                    e.point_m[1],
-                    e.penetration_m * 1e3
-                );
+                let _ = writeln!(o, "        t = {:.3} s: {}", e.time_s, e.describe());
             }
         }
         for x in &self.expectations {

@@ -68,6 +68,21 @@ pub struct SimOutcome {
     pub error: Option<String>,
 }
 
+impl SimOutcome {
+    /// A manoeuvre that was not simulated, and why.
+    pub fn not_run(why: &str) -> Self {
+        SimOutcome {
+            contacts: 0,
+            first_contact: None,
+            min_clearance_m: f64::NAN,
+            completed: false,
+            heading_change_rad: f64::NAN,
+            safe: false,
+            error: Some(why.to_owned()),
+        }
+    }
+}
+
 /// One validated grid point.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Row {
@@ -82,17 +97,7 @@ pub fn simulate(preset: &str, ground: &str, case: &TurnCase) -> SimOutcome {
     let text = turn_scene(preset, ground, case, None);
     let model: Model = match from_str("validate.toml", &text, &[]) {
         Ok(m) => m,
-        Err(e) => {
-            return SimOutcome {
-                contacts: 0,
-                first_contact: None,
-                min_clearance_m: f64::NAN,
-                completed: false,
-                heading_change_rad: f64::NAN,
-                safe: false,
-                error: Some(e.to_string()),
-            };
-        }
+        Err(e) => return SimOutcome::not_run(&e.to_string()),
     };
     let o = run_model(model);
     let starts: Vec<_> = o
@@ -160,17 +165,8 @@ pub fn validate(preset: &str, ground: &str, robot: &Robot, cases: &[TurnCase]) -
             let analysis = analyse(robot, c).expect("grid cases are valid corners");
             // A robot that cannot even drive at offset d1 in line configuration is not a
             // turn to simulate: both walls within half a track width.
-            let half = 0.5 * robot.track_width_m.max(robot.link_width_m);
-            let sim = if c.d1_m <= half || c.b1_m - c.d1_m <= half {
-                SimOutcome {
-                    contacts: 0,
-                    first_contact: None,
-                    min_clearance_m: f64::NAN,
-                    completed: false,
-                    heading_change_rad: f64::NAN,
-                    safe: false,
-                    error: Some("the robot does not fit at this offset in line configuration".into()),
-                }
+            let sim = if !(robot.fits_in_line(c.d1_m, c.b1_m) && robot.fits_in_line(c.d2_m, c.b2_m)) {
+                SimOutcome::not_run("the robot does not fit at this offset in line configuration")
             } else {
                 simulate(preset, ground, c)
             };
