@@ -65,6 +65,20 @@ pub enum ControlProgram {
     Constant(Command),
     /// Phases in time order; after the last one its end inputs are held.
     Schedule(Vec<Phase>),
+    /// A whole corridor, corner after corner.
+    Drive {
+        /// One plan per corner driven through, in order.
+        plans: Vec<crate::manoeuvre::TurnPlan>,
+        /// Joint to track centre distance a (m).
+        arm_m: f64,
+        /// Joint spacing d (m).
+        d_m: f64,
+        /// If set: the segment to stop on (before its corner), with the link's offset
+        /// from its right wall, and the stopping distance before its end (m).
+        stop: Option<(crate::corridor::Segment, f64, f64)>,
+        /// Belt speed (m/s).
+        v_t_m_s: f64,
+    },
     /// The closed-loop corner manoeuvre; `arm_m`, `d_m` of the robot for its steering law.
     Turn {
         /// The plan.
@@ -85,6 +99,35 @@ impl ControlProgram {
                 phases: p.clone(),
                 current: 0,
             }),
+            ControlProgram::Drive {
+                plans,
+                arm_m,
+                d_m,
+                stop,
+                v_t_m_s,
+            } => {
+                use crate::manoeuvre::{DriveController, TurnController};
+                let mut turns: Vec<TurnController> = plans
+                    .iter()
+                    .map(|p| TurnController::new(p.clone(), *arm_m, *d_m))
+                    .collect();
+                if let Some((seg, d, before)) = stop {
+                    match turns.last_mut() {
+                        // The last corner's depart stops early on the segment before the
+                        // impossible corner.
+                        Some(_) => {
+                            let mut p = plans.last().cloned().expect("non-empty");
+                            p.stop_before_end_m = *before;
+                            let k = turns.len() - 1;
+                            turns[k] = TurnController::new(p, *arm_m, *d_m);
+                        }
+                        None => turns.push(DriveController::hold_and_stop(
+                            *seg, *d, *v_t_m_s, *before, *arm_m, *d_m,
+                        )),
+                    }
+                }
+                Box::new(DriveController::new(turns))
+            }
             ControlProgram::Turn { plan, arm_m, d_m } => {
                 Box::new(crate::manoeuvre::TurnController::new(plan.clone(), *arm_m, *d_m))
             }
@@ -99,7 +142,7 @@ impl ControlProgram {
                 Ramp::Step => ph.to.beta_rad,
                 Ramp::Linear => ph.from.beta_rad,
             }),
-            ControlProgram::Turn { .. } => std::f64::consts::PI,
+            ControlProgram::Turn { .. } | ControlProgram::Drive { .. } => std::f64::consts::PI,
         }
     }
 }

@@ -451,3 +451,76 @@ impl Calibration {
         ))
     }
 }
+
+/// Drives a whole corridor: one planned turn per corner, each depart handing over to the
+/// next corner's approach (both hold the same segment's path). With `stop_before` the run
+/// ends on the segment before that corner.
+#[derive(Clone, Debug)]
+pub struct DriveController {
+    turns: Vec<TurnController>,
+    current: usize,
+    label: String,
+}
+
+impl DriveController {
+    /// A controller for consecutive corner plans (corner k's seg2 is corner k+1's seg1).
+    pub fn new(turns: Vec<TurnController>) -> Self {
+        let label = Self::label_of(&turns, 0);
+        Self {
+            turns,
+            current: 0,
+            label,
+        }
+    }
+
+    fn label_of(turns: &[TurnController], k: usize) -> String {
+        turns
+            .get(k)
+            .map_or_else(|| "done".into(), |t| format!("corner{} {}", k, t.phase.name()))
+    }
+
+    /// A controller that only holds segment `seg`'s path at `d` from its right wall and
+    /// stops `stop_before_end_m` before its end.
+    pub fn hold_and_stop(
+        seg: Segment,
+        d_m: f64,
+        v_t_m_s: f64,
+        stop_before_end_m: f64,
+        arm_m: f64,
+        d_link_m: f64,
+    ) -> TurnController {
+        // A plan whose segment 2 is `seg`, entered directly in the depart phase.
+        let corner = Corner {
+            alpha_rad: -1e-3,
+            inner: seg.start,
+            outer: seg.start,
+        };
+        let mut plan = TurnPlan::new(seg, seg, corner, 0.5 * PI, v_t_m_s, d_m, d_m, 1.0);
+        plan.stop_before_end_m = stop_before_end_m;
+        let mut t = TurnController::new(plan, arm_m, d_link_m);
+        t.phase = TurnPhase::Depart;
+        t
+    }
+}
+
+impl Controller for DriveController {
+    fn command(&mut self, obs: &Observation) -> Command {
+        loop {
+            let k = self.current;
+            let c = self.turns[k].command(obs);
+            if self.turns[k].phase == TurnPhase::Depart && k + 1 < self.turns.len() {
+                self.current += 1;
+                continue;
+            }
+            let label = Self::label_of(&self.turns, self.current);
+            if label != self.label {
+                self.label = label;
+            }
+            return c;
+        }
+    }
+
+    fn phase(&self) -> Option<&str> {
+        Some(&self.label)
+    }
+}

@@ -73,6 +73,8 @@ pub enum Quantity {
     MinClearanceM,
     /// The body that touched a wall first.
     FirstContact,
+    /// Motor energy drawn over the run (J).
+    ElectricalJ,
 }
 
 impl Quantity {
@@ -90,6 +92,7 @@ impl Quantity {
             Quantity::Collisions => "collision",
             Quantity::MinClearanceM => "min_clearance_m",
             Quantity::FirstContact => "first_contact",
+            Quantity::ElectricalJ => "electrical_j",
         }
     }
 }
@@ -593,6 +596,101 @@ fn compile_turn(
     Ok((program, PI, Some([p0.x, p0.y, seg1.heading_rad])))
 }
 
+fn compile_drive(
+    cx: &Ctx,
+    spec: &SceneSpec,
+    robot: &Robot,
+    corridor: Option<&crate::corridor::Corridor>,
+) -> Result<CompiledControl, InputError> {
+    use crate::manoeuvre::{FoldMode, TurnPlan};
+    let c = &spec.control;
+    let Some(corr) = corridor.filter(|k| !k.segments.is_empty()) else {
+        return Err(cx.err(
+            "control.type",
+            "a drive needs a [corridor] segment chain ([[corridor.segment]] tables)",
+        ));
+    };
+    for (f, set) in [
+        ("beta", c.beta.is_some()),
+        ("v1t_m_s", c.v1t_m_s.is_some()),
+        ("v2t_m_s", c.v2t_m_s.is_some()),
+        ("corner", c.corner.is_some()),
+        ("d1_m", c.d1_m.is_some()),
+        ("d2_m", c.d2_m.is_some()),
+    ] {
+        if set {
+            return Err(cx.err(
+                &format!("control.{f}"),
+                "a drive takes v_t_m_s, [[control.plan]] and stop_before_corner",
+            ));
+        }
+    }
+    let v = cx.positive("control.v_t_m_s", c.v_t_m_s.unwrap_or(1.0), 10.0, " m/s")?;
+    let n = corr.corners.len();
+    let stop = c
+        .stop_before_corner
+        .map(|k| cx.count("control.stop_before_corner", k, 0, n as i64 - 1))
+        .transpose()?;
+    let needed = stop.unwrap_or(n);
+    if c.plan.len() != needed {
+        return Err(cx.err(
+            "control.plan",
+            format!(
+                "needs one [[control.plan]] per corner driven through ({needed}), got {}; `ameoba drive SCENE` chooses them with the optimiser",
+                c.plan.len()
+            ),
+        ));
+    }
+    let rate = if robot.joint.max_fold_rate_rad_s > 0.0 {
+        robot.joint.max_fold_rate_rad_s
+    } else {
+        2.0
+    };
+    let mut plans = Vec::with_capacity(needed);
+    for (k, p) in c.plan.iter().enumerate() {
+        let f = |name: &str| format!("control.plan[{k}].{name}");
+        let (seg1, seg2, corner) = (corr.segments[k], corr.segments[k + 1], corr.corners[k]);
+        let beta = p.beta.rad;
+        if !(beta >= 0.0 && beta < PI) {
+            return Err(cx.err(&f("beta"), format!("{:.4}pi: allowed [0, pi)", beta / PI)));
+        }
+        let d1 = cx.range(&f("d1_m"), p.d1_m, 0.0, seg1.width_m, true, " m (within the segment)")?;
+        let d2 = cx.range(&f("d2_m"), p.d2_m, 0.0, seg2.width_m, true, " m (within the segment)")?;
+        let fold = match p.fold.as_deref().unwrap_or("stopped") {
+            "stopped" => FoldMode::Stopped,
+            "driving" => FoldMode::Driving,
+            other => return Err(cx.err(&f("fold"), format!("unknown `{other}`; allowed: stopped, driving"))),
+        };
+        let mut plan =
+            TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, robot.kinematic_radius_m(beta)).with_fold(fold, rate);
+        if k + 1 < n {
+            // Hand over to the next corner's approach rather than stopping.
+            plan.stop_before_end_m = 0.0;
+        }
+        plans.push(plan);
+    }
+    let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
+    let stop = stop.map(|k| {
+        let seg = corr.segments[k];
+        let next_w = corr.segments[k + 1].width_m;
+        (seg, 0.5 * seg.width_m, half_length + 0.5 * next_w + 0.1)
+    });
+    let seg0 = corr.segments[0];
+    let (lat, _) = match plans.first() {
+        Some(p) => (p.inner_side * (0.5 * seg0.width_m - p.d1_m), ()),
+        None => (0.0, ()),
+    };
+    let p0 = seg0.start + (half_length + 0.05) * seg0.dir() + lat * seg0.left();
+    let program = ControlProgram::Drive {
+        plans,
+        arm_m: robot.arm_m(),
+        d_m: robot.joint_spacing_m,
+        stop,
+        v_t_m_s: v,
+    };
+    Ok((program, PI, Some([p0.x, p0.y, seg0.heading_rad])))
+}
+
 fn compile_control(
     cx: &Ctx,
     spec: &SceneSpec,
@@ -616,8 +714,12 @@ fn compile_control(
             }
         }
     }
+    if c.kind != ControlKind::Drive && (!c.plan.is_empty() || c.stop_before_corner.is_some()) {
+        return Err(cx.err("control.plan", "only used with control.type = \"drive\""));
+    }
     match c.kind {
         ControlKind::Turn => compile_turn(cx, spec, robot, corridor, scene_dir),
+        ControlKind::Drive => compile_drive(cx, spec, robot, corridor),
         ControlKind::Constant => {
             if !c.phase.is_empty() {
                 return Err(cx.err(
@@ -725,7 +827,8 @@ fn compile_expect(cx: &Ctx, spec: &SceneSpec) -> Result<Vec<Expectation>, InputE
         return Ok(Vec::new());
     };
     let mut out = Vec::new();
-    let items: [(Quantity, &Option<Tolerance>); 7] = [
+    let items: [(Quantity, &Option<Tolerance>); 8] = [
+        (Quantity::ElectricalJ, &e.electrical_j),
         (Quantity::HeadingChangeRad, &e.heading_change_rad),
         (Quantity::RadiusM, &e.radius_m),
         (Quantity::OmegaRadS, &e.omega_rad_s),

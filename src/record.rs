@@ -855,6 +855,31 @@ fn metadata_markdown(m: &Model) -> String {
                 .collect();
             format!("schedule: {}", phases.join("; "))
         }
+        crate::control::ControlProgram::Drive { plans, stop, .. } => {
+            let corners: Vec<String> = plans
+                .iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    format!(
+                        "corner {k}: alpha {:.3}pi, beta {:.3}pi, fold {:?}, d1 {:.3} m, d2 {:.3} m",
+                        p.corner.alpha_rad / PI,
+                        p.beta_rad / PI,
+                        p.fold,
+                        p.d1_m,
+                        p.d2_m
+                    )
+                })
+                .collect();
+            format!(
+                "drive: {}{}",
+                corners.join("; "),
+                if stop.is_some() {
+                    "; then stop before an impossible corner"
+                } else {
+                    ""
+                }
+            )
+        }
         crate::control::ControlProgram::Turn { plan, .. } => format!(
             "turn manoeuvre: alpha = {:.4}pi, beta = {:.4}pi, v_t = {} m/s, d1 = {:.3} m, d2 = {:.3} m, \
              planned radius {:.4} m about ({:.3}, {:.3}) m, turn from ({:.3}, {:.3}) to ({:.3}, {:.3}) m",

@@ -162,6 +162,9 @@ pub enum ControlKind {
     /// The closed-loop corner manoeuvre (needs a segment-chain corridor): `beta`,
     /// `v_t_m_s`, `corner`, `d1_m`, `d2_m`, `radius_model`.
     Turn,
+    /// A whole segment-chain corridor: one `[[control.plan]]` per corner (`ameoba drive`
+    /// fills them with the optimiser), optionally `stop_before_corner`.
+    Drive,
     /// Piecewise-constant or ramped phases: `[[control.phase]]`.
     Schedule,
 }
@@ -200,6 +203,48 @@ pub struct ControlSpec {
     /// Turn: track 2's belt speed as a fraction of track 1's during the turn (default 1;
     /// in [-1, 1]), the differential steering of Fig. 9.
     pub turn_v2t_ratio: Option<f64>,
+    /// Drive: one plan per corner driven through.
+    #[serde(default)]
+    pub plan: Vec<CornerPlanSpec>,
+    /// Drive: stop on the segment before this corner (an impossible one).
+    pub stop_before_corner: Option<i64>,
+}
+
+impl ControlSpec {
+    /// A controller spec of `kind` with every optional field unset.
+    pub fn empty(kind: ControlKind) -> Self {
+        Self {
+            kind,
+            beta: None,
+            v_t_m_s: None,
+            v1t_m_s: None,
+            v2t_m_s: None,
+            phase: Vec::new(),
+            corner: None,
+            d1_m: None,
+            d2_m: None,
+            radius_model: None,
+            calibration: None,
+            fold: None,
+            turn_v2t_ratio: None,
+            plan: Vec::new(),
+            stop_before_corner: None,
+        }
+    }
+}
+
+/// How to turn through one corner of a drive.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CornerPlanSpec {
+    /// Configuration angle of the turn, in [0, pi).
+    pub beta: Angle,
+    /// Offset of the link centre from the corner's inner wall before it (m).
+    pub d1_m: f64,
+    /// Offset after it (m).
+    pub d2_m: f64,
+    /// `stopped` (default) or `driving`.
+    pub fold: Option<String>,
 }
 
 /// How a phase moves from the previous phase's values to its own.
@@ -309,6 +354,8 @@ pub struct ExpectSpec {
     pub min_clearance_m: Option<Bounds>,
     /// Heading change of the link from start to end (rad; e.g. -pi/2 for a right turn).
     pub heading_change_rad: Option<Tolerance>,
+    /// Energy drawn by the motors over the run (J).
+    pub electrical_j: Option<Tolerance>,
 }
 
 /// Lower and/or upper bounds.

@@ -329,6 +329,7 @@ impl Summary {
             ),
             Quantity::MinClearanceM => self.min_clearance_m.map(|c| c.overall),
             Quantity::FirstContact => None,
+            Quantity::ElectricalJ => Some(self.energy.electrical_j),
         }
     }
 

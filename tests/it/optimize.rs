@@ -176,3 +176,20 @@ fn strategy_comparison_runs_every_strategy() {
     // Side by side: beta = 0 and the spin centre on the corridor's centreline.
     assert_eq!(rows[3].result.beta_rad, 0.0);
 }
+
+#[test]
+fn drive_stops_before_an_impossible_corner_and_says_why() {
+    let out = crate::common::ameoba(&["drive", "scenes/drive-impossible-corner.toml", "--quick"]);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert_eq!(out.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stderr.contains("stopped before corner 1") && stderr.contains("no safe manoeuvre"),
+        "{stderr}"
+    );
+    // The first corner was driven, without contact, and the robot stopped short of the second.
+    assert!(stdout.contains("drive   1 of 2 corners, 0 wall contacts"), "{stdout}");
+    assert!(stdout.contains("stop_before_corner = 1"), "{stdout}");
+}
