@@ -255,6 +255,25 @@ pub fn parse_values(flag: &str, text: &str) -> Result<Vec<f64>, InputError> {
     Ok(out)
 }
 
+/// [`parse_values`], then checks every value lies in `range`: closed `[lo, hi]` or open
+/// `(lo, hi)`.
+pub fn parse_in(flag: &str, text: &str, range: (f64, f64), closed: bool) -> Result<Vec<f64>, InputError> {
+    let values = parse_values(flag, text)?;
+    let (lo, hi) = range;
+    let inside = |v: f64| if closed { v >= lo && v <= hi } else { v > lo && v < hi };
+    match values.iter().find(|v| !inside(**v)) {
+        None => Ok(values),
+        Some(v) => Err(InputError::Cli {
+            flag: flag.into(),
+            message: if closed {
+                format!("{v:.4}: allowed [{lo:.4}, {hi:.4}]")
+            } else {
+                format!("{v:.4}: allowed ({lo:.4}, {hi:.4})")
+            },
+        }),
+    }
+}
+
 fn scene_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
         let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
@@ -402,49 +421,14 @@ fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
         }
         .into());
     }
-    let grid = crate::validate::Grid {
-        widths_m: parse_values("--widths", &args.widths)?,
-        alphas_rad: parse_values("--alphas", &args.alphas)?,
-        betas_rad: parse_values("--betas", &args.betas)?,
-        d1_fracs: parse_values("--d1-fracs", &args.d1_fracs)?,
-    };
+    let pi = std::f64::consts::PI;
     let min_w = robot.track_width_m.max(robot.link_width_m);
-    if let Some(w) = grid.widths_m.iter().find(|w| !(**w >= min_w && **w <= 100.0)) {
-        return Err(InputError::Cli {
-            flag: "--widths".into(),
-            message: format!("{w} m: allowed [{min_w}, 100] m"),
-        }
-        .into());
-    }
-    if let Some(a) = grid
-        .alphas_rad
-        .iter()
-        .find(|a| !(**a > 0.0 && **a < std::f64::consts::PI))
-    {
-        return Err(InputError::Cli {
-            flag: "--alphas".into(),
-            message: format!("{a:.4} rad: allowed (0, pi)"),
-        }
-        .into());
-    }
-    if let Some(b) = grid
-        .betas_rad
-        .iter()
-        .find(|b| !(**b > 0.0 && **b < std::f64::consts::PI))
-    {
-        return Err(InputError::Cli {
-            flag: "--betas".into(),
-            message: format!("{b:.4} rad: allowed (0, pi)"),
-        }
-        .into());
-    }
-    if let Some(f) = grid.d1_fracs.iter().find(|f| !(**f > 0.0 && **f < 1.0)) {
-        return Err(InputError::Cli {
-            flag: "--d1-fracs".into(),
-            message: format!("{f}: allowed (0, 1)"),
-        }
-        .into());
-    }
+    let grid = crate::validate::Grid {
+        widths_m: parse_in("--widths", &args.widths, (min_w, 100.0), true)?,
+        alphas_rad: parse_in("--alphas", &args.alphas, (0.0, pi), false)?,
+        betas_rad: parse_in("--betas", &args.betas, (0.0, pi), false)?,
+        d1_fracs: parse_in("--d1-fracs", &args.d1_fracs, (0.0, 1.0), false)?,
+    };
     let cases = grid.cases(&robot);
     let t0 = std::time::Instant::now();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -555,8 +539,8 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
         return Err(bad("--v-t", format!("{} m/s: allowed (0, 10]", args.v_t)).into());
     }
     let search = Search {
-        betas_rad: parse_values("--betas", &args.betas)?,
-        offset_fracs: parse_values("--offsets", &args.offsets)?,
+        betas_rad: parse_in("--betas", &args.betas, (0.0, PI), false)?,
+        offset_fracs: parse_in("--offsets", &args.offsets, (0.0, 1.0), false)?,
         refine_steps: args.refine,
         fold_modes: args
             .fold
@@ -571,12 +555,6 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
             })
             .collect::<Result<_, _>>()?,
     };
-    if let Some(b) = search.betas_rad.iter().find(|b| !(**b > 0.0 && **b < PI)) {
-        return Err(bad("--betas", format!("{b:.4} rad: allowed (0, pi)")).into());
-    }
-    if let Some(f) = search.offset_fracs.iter().find(|f| !(**f > 0.0 && **f < 1.0)) {
-        return Err(bad("--offsets", format!("{f}: allowed (0, 1)")).into());
-    }
     let min_w = robot.track_width_m.max(robot.link_width_m);
     let corner = |b1: f64, b2: f64, alpha: f64| Corner {
         robot: args.robot.clone(),
@@ -983,14 +961,7 @@ fn cmd_calibrate(args: &CalibrateArgs) -> Result<ExitCode, Error> {
         }
         .into());
     }
-    let betas = parse_values("--betas", &args.betas)?;
-    if let Some(b) = betas.iter().find(|b| !(**b > 0.0 && **b < std::f64::consts::PI)) {
-        return Err(InputError::Cli {
-            flag: "--betas".into(),
-            message: format!("{b:.4} rad: allowed (0, pi)"),
-        }
-        .into());
-    }
+    let betas = parse_in("--betas", &args.betas, (0.0, std::f64::consts::PI), false)?;
     let cal = crate::validate::calibrate(&args.robot, &args.ground, args.v_t, &betas)?;
     let text = toml::to_string(&cal).map_err(|e| InputError::Io {
         path: args.out.clone(),
