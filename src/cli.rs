@@ -876,15 +876,7 @@ fn cmd_drive(args: &DriveArgs) -> Result<ExitCode, Error> {
         spec.sim.duration_s = Some(length / (0.5 * v) + 8.0 * corr.corners.len() as f64);
     }
     let model = crate::model::compile(&spec, &source)?;
-    let o = match args.record.options() {
-        None => run_model(model),
-        Some(opts) => {
-            let mut rec = crate::record::Recorder::start(&model, &opts)?;
-            let o = run_model_with(model, &mut rec);
-            rec.finish(o.fault.as_ref())?;
-            o
-        }
-    };
+    let o = run_with_record(model, &args.record)?;
     let mut stdout = std::io::stdout().lock();
     let contacts = o
         .summary
@@ -1055,6 +1047,20 @@ pub fn run_model(model: Model) -> Outcome {
     run_model_with(model, &mut NoObserver)
 }
 
+/// Runs a compiled model, recording it when `record` asks for a sink; the recording is
+/// flushed (complete, or marked partial) before the caller reports anything.
+pub fn run_with_record(model: Model, record: &RecordArgs) -> Result<Outcome, InputError> {
+    match record.options() {
+        None => Ok(run_model(model)),
+        Some(opts) => {
+            let mut rec = crate::record::Recorder::start(&model, &opts)?;
+            let o = run_model_with(model, &mut rec);
+            rec.finish(o.fault.as_ref())?;
+            Ok(o)
+        }
+    }
+}
+
 /// Runs a compiled model with an observer (e.g. a recorder) watching every step.
 pub fn run_model_with(model: Model, observer: &mut dyn crate::sim::Observer) -> Outcome {
     let (run, fault) = match crate::sim::run(&model, observer) {
@@ -1084,16 +1090,7 @@ fn write_outputs(dir: &Path, o: &Outcome) -> Result<(), InputError> {
 
 fn cmd_run(args: &RunArgs) -> Result<ExitCode, Error> {
     let model = crate::model::load(&args.scene, &args.set)?;
-    let o = match args.record.options() {
-        None => run_model(model),
-        Some(opts) => {
-            let mut rec = crate::record::Recorder::start(&model, &opts)?;
-            let o = run_model_with(model, &mut rec);
-            // Flush the recording (complete, or marked partial) before reporting.
-            rec.finish(o.fault.as_ref())?;
-            o
-        }
-    };
+    let o = run_with_record(model, &args.record)?;
     if let Some(dir) = &args.out {
         write_outputs(dir, &o)?;
     }

@@ -188,6 +188,14 @@ impl Ctx<'_> {
         v.ok_or_else(|| self.err(field, format!("missing; {hint}")))
     }
 
+    /// An error for the first field of `fields` (names under `control.`) that is set.
+    fn reject(&self, fields: &[(&str, bool)], message: &str) -> Result<(), InputError> {
+        match fields.iter().find(|(_, set)| *set) {
+            Some((f, _)) => Err(self.err(&format!("control.{f}"), message)),
+            None => Ok(()),
+        }
+    }
+
     fn count(&self, field: &str, v: i64, lo: i64, hi: i64) -> Result<usize, InputError> {
         if (lo..=hi).contains(&v) {
             Ok(v as usize)
@@ -481,18 +489,14 @@ fn compile_turn(
 ) -> Result<CompiledControl, InputError> {
     use crate::manoeuvre::{Calibration, RadiusModel, TurnPlan};
     let c = &spec.control;
-    for (f, set) in [
-        ("v1t_m_s", c.v1t_m_s.is_some()),
-        ("v2t_m_s", c.v2t_m_s.is_some()),
-        ("phase", !c.phase.is_empty()),
-    ] {
-        if set {
-            return Err(cx.err(
-                &format!("control.{f}"),
-                "a turn manoeuvre takes beta, v_t_m_s, corner, d1_m, d2_m, radius_model",
-            ));
-        }
-    }
+    cx.reject(
+        &[
+            ("v1t_m_s", c.v1t_m_s.is_some()),
+            ("v2t_m_s", c.v2t_m_s.is_some()),
+            ("phase", !c.phase.is_empty()),
+        ],
+        "a turn manoeuvre takes beta, v_t_m_s, corner, d1_m, d2_m, radius_model",
+    )?;
     let Some(corr) = corridor.filter(|k| !k.corners.is_empty()) else {
         return Err(cx.err(
             "control.type",
@@ -610,21 +614,17 @@ fn compile_drive(
             "a drive needs a [corridor] segment chain ([[corridor.segment]] tables)",
         ));
     };
-    for (f, set) in [
-        ("beta", c.beta.is_some()),
-        ("v1t_m_s", c.v1t_m_s.is_some()),
-        ("v2t_m_s", c.v2t_m_s.is_some()),
-        ("corner", c.corner.is_some()),
-        ("d1_m", c.d1_m.is_some()),
-        ("d2_m", c.d2_m.is_some()),
-    ] {
-        if set {
-            return Err(cx.err(
-                &format!("control.{f}"),
-                "a drive takes v_t_m_s, [[control.plan]] and stop_before_corner",
-            ));
-        }
-    }
+    cx.reject(
+        &[
+            ("beta", c.beta.is_some()),
+            ("v1t_m_s", c.v1t_m_s.is_some()),
+            ("v2t_m_s", c.v2t_m_s.is_some()),
+            ("corner", c.corner.is_some()),
+            ("d1_m", c.d1_m.is_some()),
+            ("d2_m", c.d2_m.is_some()),
+        ],
+        "a drive takes v_t_m_s, [[control.plan]] and stop_before_corner",
+    )?;
     let v = cx.positive("control.v_t_m_s", c.v_t_m_s.unwrap_or(1.0), 10.0, " m/s")?;
     let n = corr.corners.len();
     let stop = c
@@ -700,19 +700,18 @@ fn compile_control(
 ) -> Result<CompiledControl, InputError> {
     let c = &spec.control;
     if c.kind != ControlKind::Turn {
-        for (f, set) in [
-            ("corner", c.corner.is_some()),
-            ("d1_m", c.d1_m.is_some()),
-            ("d2_m", c.d2_m.is_some()),
-            ("radius_model", c.radius_model.is_some()),
-            ("calibration", c.calibration.is_some()),
-            ("fold", c.fold.is_some()),
-            ("turn_v2t_ratio", c.turn_v2t_ratio.is_some()),
-        ] {
-            if set {
-                return Err(cx.err(&format!("control.{f}"), "only used with control.type = \"turn\""));
-            }
-        }
+        cx.reject(
+            &[
+                ("corner", c.corner.is_some()),
+                ("d1_m", c.d1_m.is_some()),
+                ("d2_m", c.d2_m.is_some()),
+                ("radius_model", c.radius_model.is_some()),
+                ("calibration", c.calibration.is_some()),
+                ("fold", c.fold.is_some()),
+                ("turn_v2t_ratio", c.turn_v2t_ratio.is_some()),
+            ],
+            "only used with control.type = \"turn\"",
+        )?;
     }
     if c.kind != ControlKind::Drive && (!c.plan.is_empty() || c.stop_before_corner.is_some()) {
         return Err(cx.err("control.plan", "only used with control.type = \"drive\""));
@@ -760,20 +759,15 @@ fn compile_control(
             ))
         }
         ControlKind::Schedule => {
-            for f in ["beta", "v_t_m_s", "v1t_m_s", "v2t_m_s"] {
-                let set = match f {
-                    "beta" => c.beta.is_some(),
-                    "v_t_m_s" => c.v_t_m_s.is_some(),
-                    "v1t_m_s" => c.v1t_m_s.is_some(),
-                    _ => c.v2t_m_s.is_some(),
-                };
-                if set {
-                    return Err(cx.err(
-                        &format!("control.{f}"),
-                        "a schedule takes its inputs from [[control.phase]] tables, not from [control]",
-                    ));
-                }
-            }
+            cx.reject(
+                &[
+                    ("beta", c.beta.is_some()),
+                    ("v_t_m_s", c.v_t_m_s.is_some()),
+                    ("v1t_m_s", c.v1t_m_s.is_some()),
+                    ("v2t_m_s", c.v2t_m_s.is_some()),
+                ],
+                "a schedule takes its inputs from [[control.phase]] tables, not from [control]",
+            )?;
             if c.phase.is_empty() {
                 return Err(cx.err("control.phase", "a schedule needs at least one [[control.phase]]"));
             }
