@@ -123,12 +123,15 @@ pub struct OptimizeArgs {
     /// Reproduce Table 2: B = 0.20..0.75 m by 0.05, alpha in {pi/6, pi/3, pi/2, 2pi/3}.
     #[arg(long)]
     pub table: bool,
-    /// Directory for table2.csv and table2.md (with --table).
+    /// Directory for table2.csv, table2.md and table2-candidates.csv (with --table).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print JSON (single corner).
     #[arg(long)]
     pub json: bool,
+    /// Save the winner as a scene file that replays it (single corner).
+    #[arg(long, value_name = "FILE", conflicts_with = "table")]
+    pub write_scene: Option<PathBuf>,
 }
 
 /// `ameoba check`.
@@ -506,7 +509,7 @@ fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
 fn describe_best(o: &crate::optimize::Optimum) -> String {
     match (&o.best, &o.why_none) {
         (Some(b), _) => format!(
-            "fold {:?}, beta {:.4}pi, d1 {:.3} m, d2 {:.3} m: transform {:.3} J + turn {:.3} J = {:.3} J, {:.2} s, clearance {:.3} m (exact analysis: {}, paper: {})",
+            "fold {}, beta {:.4}pi, d1 {:.3} m, d2 {:.3} m: transform {:.3} J + turn {:.3} J = {:.3} J, {:.2} s, clearance {:.3} m (exact analysis: {}, paper: {})",
             b.fold,
             b.beta_rad / std::f64::consts::PI,
             b.d1_m,
@@ -525,7 +528,7 @@ fn describe_best(o: &crate::optimize::Optimum) -> String {
 }
 
 fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
-    use crate::optimize::{Corner, Search, optimize, paper_table};
+    use crate::optimize::{Corner, Search, optimize};
     use std::f64::consts::PI;
     let bad = |flag: &str, m: String| InputError::Cli {
         flag: flag.into(),
@@ -594,85 +597,43 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
             );
             println!("optimum {}", describe_best(&o));
         }
+        if let (Some(path), Some(b)) = (&args.write_scene, &o.best) {
+            let c = &o.corner;
+            let case = crate::optimize::turn_case(&robot, c, b.beta_rad, b.d1_m, b.d2_m);
+            let text = format!(
+                "# The winner of `ameoba optimize --b1 {b1} --b2 {b2} --alpha {:.6}` ({:.3} J); `ameoba run` replays it.\n{}",
+                alpha,
+                b.total_j,
+                crate::optimize::manoeuvre_scene(c, &case, b.fold, "")
+            );
+            write_atomic(path, |w| w.write_all(text.as_bytes()))?;
+            if !args.json {
+                println!("wrote {}", path.display());
+            }
+        } else if let Some(path) = &args.write_scene {
+            eprintln!("no safe manoeuvre: {} not written", path.display());
+        }
         return Ok(ExitCode::SUCCESS);
     }
     // Table 2.
-    let widths: Vec<f64> = (0..12).map(|k| 0.20 + 0.05 * k as f64).collect();
-    let alphas = [PI / 6.0, PI / 3.0, PI / 2.0, 2.0 * PI / 3.0];
-    let cells: Vec<(f64, f64)> = widths
-        .iter()
-        .flat_map(|b| alphas.iter().map(move |a| (*b, *a)))
-        .collect();
     let t0 = std::time::Instant::now();
-    let results: Vec<(crate::optimize::Optimum, f64)> = {
-        use rayon::prelude::*;
-        cells
-            .par_iter()
-            .map(|(b, a)| {
-                let t = std::time::Instant::now();
-                let o = optimize(&corner(*b, *b, *a), &search);
-                (o, t.elapsed().as_secs_f64())
-            })
-            .map(|(o, t)| o.map(|o| (o, t)))
-            .collect::<Result<_, _>>()?
-    };
+    let cells = crate::optimize::table2(&args.robot, &args.ground, args.v_t, &search)?;
     let total_s = t0.elapsed().as_secs_f64();
-    let paper = paper_table();
-    let mut csv = String::from(
-        "B_m,alpha_rad,fold,beta_pi,d1_m,d2_m,transform_j,turn_j,total_j,time_s,min_clearance_m,paper_beta_pi,why_none,cell_s\n",
-    );
-    let mut md = String::from(
-        "| B (m) | pi/6 ours | pi/6 paper | pi/3 ours | pi/3 paper | pi/2 ours | pi/2 paper | 2pi/3 ours | 2pi/3 paper |\n|---|---|---|---|---|---|---|---|---|\n",
-    );
-    let (mut feas_match, mut within, mut both_feasible) = (0, 0, 0);
-    for (row, b) in widths.iter().enumerate() {
-        let prow = paper
-            .iter()
-            .find(|(pb, _)| (pb - b).abs() < 1e-6)
-            .map(|(_, v)| *v)
-            .unwrap_or([None; 4]);
-        md.push_str(&format!("| {b:.2} |"));
-        for (k, a) in alphas.iter().enumerate() {
-            let (o, secs) = &results[row * 4 + k];
-            let ours = o.best.as_ref().map(|e| e.beta_rad / PI);
-            let theirs = prow[k];
-            if ours.is_some() == theirs.is_some() {
-                feas_match += 1;
-            }
-            if let (Some(x), Some(y)) = (ours, theirs) {
-                both_feasible += 1;
-                if (x - y).abs() <= 0.05 + 1e-9 {
-                    within += 1;
-                }
-            }
-            let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}pi"));
-            md.push_str(&format!(" {} | {} |", fmt(ours), fmt(theirs)));
-            let e = o.best.as_ref();
-            csv.push_str(&format!(
-                "{b:.2},{a},{},{},{},{},{},{},{},{},{},{},{},{secs:.2}\n",
-                e.map_or(String::new(), |e| format!("{:?}", e.fold).to_lowercase()),
-                ours.map_or(String::new(), |v| v.to_string()),
-                e.map_or(String::new(), |e| e.d1_m.to_string()),
-                e.map_or(String::new(), |e| e.d2_m.to_string()),
-                e.map_or(String::new(), |e| e.transform_j.to_string()),
-                e.map_or(String::new(), |e| e.turn_j.to_string()),
-                e.map_or(String::new(), |e| e.total_j.to_string()),
-                e.map_or(String::new(), |e| e.time_s.to_string()),
-                e.map_or(String::new(), |e| e.min_clearance_m.to_string()),
-                theirs.map_or(String::new(), |v| v.to_string()),
-                o.why_none.as_deref().unwrap_or("").replace(',', ";"),
-            ));
-        }
-        md.push('\n');
-    }
-    let n_cells = results.len();
+    let a = crate::optimize::agreement(&cells, crate::optimize::Objective::Eq30);
+    let mut md = crate::optimize::table2_md(&cells);
     let summary = format!(
-        "{feas_match} of {n_cells} cells match the paper's feasibility; {within} of the {both_feasible} cells feasible in both have an optimal beta within 0.05pi of the paper's. Whole table {total_s:.1} s, {:.2} s per cell on average ({} threads).",
-        total_s / n_cells as f64,
+        "{} of {} cells match the paper's feasibility; {} of the {} cells feasible in both have an optimal beta within 0.05pi of the paper's. Whole table {total_s:.1} s, {:.2} s per cell on average ({} threads).",
+        a.feasibility_match,
+        cells.len(),
+        a.within_005pi,
+        a.both_feasible,
+        total_s / cells.len() as f64,
         rayon::current_num_threads()
     );
     md.push_str(&format!("\n{summary}\n"));
     print!("{md}");
+    let csv = crate::optimize::table2_csv(&cells);
+    let candidates = crate::optimize::table2_candidates_csv(&cells);
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).map_err(|e| InputError::Io {
             path: dir.clone(),
@@ -680,10 +641,14 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
         })?;
         write_atomic(&dir.join("table2.csv"), |w| w.write_all(csv.as_bytes()))?;
         write_atomic(&dir.join("table2.md"), |w| w.write_all(md.as_bytes()))?;
+        write_atomic(&dir.join("table2-candidates.csv"), |w| {
+            w.write_all(candidates.as_bytes())
+        })?;
         println!(
-            "wrote {} and {}",
+            "wrote {}, {} and {}",
             dir.join("table2.csv").display(),
-            dir.join("table2.md").display()
+            dir.join("table2.md").display(),
+            dir.join("table2-candidates.csv").display()
         );
     }
     Ok(ExitCode::SUCCESS)
@@ -733,13 +698,13 @@ fn cmd_compare(args: &CompareArgs) -> Result<ExitCode, Error> {
         alpha / PI
     );
     println!(
-        "| strategy | beta | d1 (m) | safe | transform (J) | turn (J) | total (J) | time (s) | clearance (m) | note |"
+        "| strategy | beta | d1 (m) | safe | transform (J) | turn (J) | total (J) | time (s) | turn time (s) | clearance (m) | note |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for s in &rows {
         let r = &s.result;
         println!(
-            "| {} | {:.3}pi | {:.3} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {} |",
+            "| {} | {:.3}pi | {:.3} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {} |",
             s.name,
             r.beta_rad / PI,
             r.d1_m,
@@ -748,6 +713,7 @@ fn cmd_compare(args: &CompareArgs) -> Result<ExitCode, Error> {
             r.turn_j,
             r.transform_j + r.turn_j,
             r.time_s,
+            r.turn_time_s,
             r.min_clearance_m,
             r.reason.as_deref().unwrap_or("")
         );
@@ -857,7 +823,7 @@ fn cmd_drive(args: &DriveArgs) -> Result<ExitCode, Error> {
                 beta: crate::angle::Angle::from_rad(b.beta_rad),
                 d1_m: b.d1_m,
                 d2_m: b.d2_m,
-                fold: Some(format!("{:?}", b.fold).to_lowercase()),
+                fold: Some(b.fold.to_string()),
             }),
             None => {
                 stop = Some((k, o.why_none.clone().unwrap_or_else(|| "no safe manoeuvre".into())));

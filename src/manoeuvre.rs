@@ -101,6 +101,22 @@ pub enum FoldMode {
     Driving,
 }
 
+impl FoldMode {
+    /// As written in scene files (`control.fold`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FoldMode::Stopped => "stopped",
+            FoldMode::Driving => "driving",
+        }
+    }
+}
+
+impl std::fmt::Display for FoldMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 fn intersect(p: Vector2<f64>, u: Vector2<f64>, q: Vector2<f64>, v: Vector2<f64>) -> Vector2<f64> {
     let den = u.x * v.y - u.y * v.x;
     let w = q - p;

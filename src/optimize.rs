@@ -50,11 +50,13 @@ pub struct Evaluation {
     pub fold: FoldMode,
     /// Configuration angle (rad).
     pub beta_rad: f64,
+    /// The deepest configuration angle the simulated fold reached (rad).
+    pub beta_reached_rad: f64,
     /// Offset before the corner (m).
     pub d1_m: f64,
     /// Offset after (m).
     pub d2_m: f64,
-    /// No wall contact and the manoeuvre finished.
+    /// No wall contact, the manoeuvre finished, and the fold reached beta.
     pub safe: bool,
     /// Transformation energy (fold + unfold) (J).
     pub transform_j: f64,
@@ -64,6 +66,8 @@ pub struct Evaluation {
     pub total_j: f64,
     /// Time from fold to end of unfold (s).
     pub time_s: f64,
+    /// Time of the turn phase (s).
+    pub turn_time_s: f64,
     /// Minimum clearance to the walls (m).
     pub min_clearance_m: f64,
     /// Why it is not safe (first contact, or unfinished), or why it was not simulated.
@@ -115,10 +119,19 @@ fn evaluate(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, frac: f64) -> 
     evaluate_at(robot, c, fold, beta, frac * c.b1_m, frac * c.b2_m, "")
 }
 
-/// Simulates one manoeuvre through the corner: fold mode, beta, offsets, and `extra`
-/// lines for the `[control]` table (e.g. `turn_v2t_ratio = 0.5`).
-pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64, d2: f64, extra: &str) -> Evaluation {
-    let case = TurnCase {
+/// The scene of one manoeuvre through the corner (what the optimiser simulates, and what
+/// `ameoba optimize --write-scene` saves for a replay): `extra` lines go into `[control]`.
+pub fn manoeuvre_scene(c: &Corner, case: &TurnCase, fold: FoldMode, extra: &str) -> String {
+    let fold_name = fold.as_str();
+    turn_scene(&c.robot, &c.ground, case, None).replace(
+        "v_t_m_s = 1.0",
+        &format!("v_t_m_s = {}\nfold = \"{fold_name}\"\n{extra}", c.v_t_m_s),
+    )
+}
+
+/// The case (corner geometry, beta, offsets, kinematic radius) of one candidate.
+pub fn turn_case(robot: &Robot, c: &Corner, beta: f64, d1: f64, d2: f64) -> TurnCase {
+    TurnCase {
         b1_m: c.b1_m,
         b2_m: c.b2_m,
         alpha_rad: c.alpha_rad,
@@ -126,11 +139,21 @@ pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64
         d1_m: d1,
         d2_m: d2,
         radius_m: robot.kinematic_radius_m(beta),
-    };
+    }
+}
+
+/// How close to the planned beta the deepest simulated fold must come (rad).
+const BETA_REACHED_TOL_RAD: f64 = 0.05;
+
+/// Simulates one manoeuvre through the corner: fold mode, beta, offsets, and `extra`
+/// lines for the `[control]` table (e.g. `turn_v2t_ratio = 0.5`).
+pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64, d2: f64, extra: &str) -> Evaluation {
+    let case = turn_case(robot, c, beta, d1, d2);
     let analysis = analyse(robot, &case).ok();
     let mut e = Evaluation {
         fold,
         beta_rad: beta,
+        beta_reached_rad: f64::NAN,
         d1_m: d1,
         d2_m: d2,
         safe: false,
@@ -138,6 +161,7 @@ pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64
         turn_j: f64::NAN,
         total_j: f64::INFINITY,
         time_s: f64::NAN,
+        turn_time_s: f64::NAN,
         min_clearance_m: f64::NAN,
         reason: None,
         exact_safe: analysis.as_ref().is_some_and(|a| a.exact.safe),
@@ -148,14 +172,7 @@ pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64
         e.reason = Some("does not fit at this offset in line configuration".into());
         return e;
     }
-    let fold_name = match fold {
-        FoldMode::Stopped => "stopped",
-        FoldMode::Driving => "driving",
-    };
-    let text = turn_scene(&c.robot, &c.ground, &case, None).replace(
-        "v_t_m_s = 1.0",
-        &format!("v_t_m_s = {}\nfold = \"{fold_name}\"\n{extra}", c.v_t_m_s),
-    );
+    let text = manoeuvre_scene(c, &case, fold, extra);
     let model = match from_str("optimize.toml", &text, &[]) {
         Ok(m) => m,
         Err(err) => {
@@ -167,11 +184,22 @@ pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64
     e.min_clearance_m = o.summary.min_clearance_m.map_or(f64::NAN, |m| m.overall);
     let first = o.summary.collisions.iter().find(|k| k.kind == ContactKind::Start);
     let done = o.summary.phases.last().is_some_and(|p| p.1 == "done");
+    let deepest = o
+        .run
+        .samples
+        .iter()
+        .map(|s| (PI - s.beta_rad).abs())
+        .fold(0.0, f64::max);
+    e.beta_reached_rad = PI - deepest;
+    // A fold while driving can turn the corner before it reaches beta: that is the
+    // manoeuvre of a shallower beta, not this one.
+    let cut_short = deepest < (PI - beta).abs() - BETA_REACHED_TOL_RAD;
     if let Some(m) = &o.summary.energy.manoeuvre {
         e.transform_j = m.transform_j;
         e.turn_j = m.turn_j;
         e.total_j = m.total_j;
         e.time_s = m.time_s;
+        e.turn_time_s = m.turn_time_s;
     }
     e.reason = match (first, done, &o.fault) {
         (_, _, Some(f)) => Some(format!("simulation fault: {f}")),
@@ -180,6 +208,10 @@ pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64
             k.body, k.part, k.wall, k.time_s
         )),
         (None, false, _) => Some("the manoeuvre did not finish".into()),
+        (None, true, _) if cut_short => Some(format!(
+            "the corner was turned before the fold reached beta (deepest {:.3}pi)",
+            e.beta_reached_rad / PI
+        )),
         (None, true, _) => None,
     };
     e.safe = e.reason.is_none();
@@ -321,14 +353,6 @@ pub fn compare(
     let robot = crate::validate::robot_of(&corner.robot, &[])?;
     let opt = optimize(corner, search)?;
     let (c1, c2) = (0.5 * corner.b1_m, 0.5 * corner.b2_m);
-    // Side by side the robot spins about the midpoint of its tracks, a = l/2 + p from the
-    // link towards the inner wall: put that centre on the corridor's centreline (as far
-    // out as line configuration allows).
-    let outer = |b: f64| {
-        (0.5 * b + robot.arm_m())
-            .min(b - 0.5 * robot.track_width_m.max(robot.link_width_m) - 0.05)
-            .max(0.5 * b)
-    };
     let jobs: Vec<(String, FoldMode, f64, f64, f64, String)> = vec![
         (
             format!("fixed beta {:.2}pi, stopped fold", fixed_beta_rad / PI),
@@ -344,14 +368,6 @@ pub fn compare(
             fixed_beta_rad,
             c1,
             c2,
-            String::new(),
-        ),
-        (
-            "side by side (beta = 0), skid turn".into(),
-            FoldMode::Stopped,
-            0.0,
-            outer(corner.b1_m),
-            outer(corner.b2_m),
             String::new(),
         ),
         (
@@ -388,5 +404,355 @@ pub fn compare(
         })
         .collect();
     out.extend(rest);
+    out.insert(3, side_by_side(&robot, corner));
     Ok(out)
+}
+
+/// How far folding to side by side (beta = 0) swings a track towards the inner wall,
+/// and unfolding swings it along the corridor from the link centre (m).
+pub fn side_by_side_reach_m(robot: &Robot) -> (f64, f64) {
+    let tip = robot.arm_m() + 0.5 * robot.track_length_m;
+    (tip.hypot(0.5 * robot.track_width_m), 0.5 * robot.joint_spacing_m + tip)
+}
+
+/// The side-by-side skid turn: fold to beta = 0 with the tracks stopped, spin about the
+/// midpoint of the tracks, unfold. The fold swings both tracks towards the inner wall,
+/// so the link must run at least that reach from it; the unfold swings one module back
+/// along segment 2, towards the outer wall of segment 1. Offsets d1 = d2 are tried from
+/// the fold's reach to the outer wall (six, in parallel); the least-energy safe one wins.
+fn side_by_side(robot: &Robot, corner: &Corner) -> Strategy {
+    let name = "side by side (beta = 0), skid turn".to_string();
+    let (fold_reach, unfold_reach) = side_by_side_reach_m(robot);
+    let half = 0.5 * robot.track_width_m.max(robot.link_width_m);
+    let margin = 0.02;
+    let lo = fold_reach + margin;
+    let hi = corner.b1_m.min(corner.b2_m) - half - margin;
+    let room = format!(
+        "the fold to side by side swings the tracks {fold_reach:.3} m towards the inner wall and the unfold \
+         {unfold_reach:.3} m along the corridor"
+    );
+    if lo > hi {
+        let mut result = evaluate_at(
+            robot,
+            corner,
+            FoldMode::Stopped,
+            0.0,
+            0.5 * corner.b1_m,
+            0.5 * corner.b2_m,
+            "",
+        );
+        result.reason = Some(format!(
+            "does not fit: {room}; with {half:.3} m to the outer wall that needs B >= {:.3} m",
+            lo + half + margin
+        ));
+        result.safe = false;
+        result.total_j = f64::INFINITY;
+        return Strategy { name, result };
+    }
+    let tries: Vec<Evaluation> = (0..6)
+        .into_par_iter()
+        .map(|k| {
+            let d = lo + (hi - lo) * k as f64 / 5.0;
+            evaluate_at(robot, corner, FoldMode::Stopped, 0.0, d, d, "")
+        })
+        .collect();
+    let best = tries
+        .iter()
+        .filter(|e| e.safe)
+        .min_by(|a, b| a.total_j.total_cmp(&b.total_j));
+    let result = match best {
+        Some(b) => b.clone(),
+        None => {
+            let mut r = tries
+                .iter()
+                .max_by(|a, b| {
+                    a.min_clearance_m
+                        .total_cmp(&b.min_clearance_m)
+                        .then(b.d1_m.total_cmp(&a.d1_m))
+                })
+                .cloned()
+                .unwrap_or_else(|| evaluate_at(robot, corner, FoldMode::Stopped, 0.0, lo, lo, ""));
+            r.reason = Some(format!(
+                "no offset in [{lo:.3}, {hi:.3}] m passes ({}); {room}",
+                r.reason.as_deref().unwrap_or("unsafe")
+            ));
+            r
+        }
+    };
+    Strategy { name, result }
+}
+
+/// Widths of Table 2 (m): 0.20 to 0.75 by 0.05.
+pub fn table2_widths_m() -> Vec<f64> {
+    (0..12).map(|k| 0.20 + 0.05 * k as f64).collect()
+}
+
+/// Turn angles of Table 2 (rad), the order of the paper's columns.
+pub const TABLE2_ALPHAS_RAD: [f64; 4] = [PI / 6.0, PI / 3.0, PI / 2.0, 2.0 * PI / 3.0];
+
+/// One cell of the Table 2 reproduction.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table2Cell {
+    /// Corridor width B1 = B2 (m).
+    pub b_m: f64,
+    /// Turn angle (rad).
+    pub alpha_rad: f64,
+    /// The paper's optimal beta in units of pi (`None`: "-").
+    pub paper_beta_pi: Option<f64>,
+    /// The optimiser's result.
+    pub optimum: Optimum,
+    /// Wall time of the cell (s), measured while the other cells ran beside it.
+    pub wall_s: f64,
+}
+
+/// Objectives the Table 2 comparison tries on the same simulated candidates, to see
+/// which one the paper's numbers look like.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Objective {
+    /// Eq. 30 as this project reads it: motor energy of fold + turn + unfold, either fold.
+    Eq30,
+    /// Eq. 30 with the paper's quasi-static fold only (tracks stopped while folding).
+    Eq30Stopped,
+    /// The turn phase's energy alone (transformation free), stopped folds.
+    TurnOnly,
+    /// The deepest fold that passes (smallest safe beta), either fold.
+    SmallestSafeBeta,
+}
+
+impl Objective {
+    /// All objectives, in report order.
+    pub const ALL: [Objective; 4] = [
+        Objective::Eq30,
+        Objective::Eq30Stopped,
+        Objective::TurnOnly,
+        Objective::SmallestSafeBeta,
+    ];
+
+    /// Short name for tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Eq30 => "eq. 30, either fold",
+            Objective::Eq30Stopped => "eq. 30, stopped fold",
+            Objective::TurnOnly => "turn energy only",
+            Objective::SmallestSafeBeta => "smallest safe beta",
+        }
+    }
+
+    /// The candidate this objective picks among the safe ones.
+    pub fn pick<'a>(self, o: &'a Optimum) -> Option<&'a Evaluation> {
+        let safe = o.evaluated.iter().filter(|e| e.safe);
+        match self {
+            Objective::Eq30 => o.best.as_ref(),
+            Objective::Eq30Stopped => safe
+                .filter(|e| e.fold == FoldMode::Stopped)
+                .min_by(|a, b| a.total_j.total_cmp(&b.total_j)),
+            Objective::TurnOnly => safe
+                .filter(|e| e.fold == FoldMode::Stopped)
+                .min_by(|a, b| a.turn_j.total_cmp(&b.turn_j)),
+            Objective::SmallestSafeBeta => safe.min_by(|a, b| a.beta_rad.total_cmp(&b.beta_rad)),
+        }
+    }
+}
+
+/// Runs the optimiser over every Table 2 cell (in parallel; results in table order).
+pub fn table2(robot: &str, ground: &str, v_t_m_s: f64, search: &Search) -> Result<Vec<Table2Cell>, InputError> {
+    let paper = paper_table();
+    let cells: Vec<(f64, usize)> = table2_widths_m()
+        .into_iter()
+        .flat_map(|b| (0..4).map(move |k| (b, k)))
+        .collect();
+    cells
+        .par_iter()
+        .map(|&(b, k)| {
+            let t = std::time::Instant::now();
+            let corner = Corner {
+                robot: robot.to_owned(),
+                ground: ground.to_owned(),
+                b1_m: b,
+                b2_m: b,
+                alpha_rad: TABLE2_ALPHAS_RAD[k],
+                v_t_m_s,
+            };
+            let optimum = optimize(&corner, search)?;
+            let paper_beta_pi = paper
+                .iter()
+                .find(|(pb, _)| (pb - b).abs() < 1e-6)
+                .and_then(|(_, v)| v[k]);
+            Ok(Table2Cell {
+                b_m: b,
+                alpha_rad: TABLE2_ALPHAS_RAD[k],
+                paper_beta_pi,
+                optimum,
+                wall_s: t.elapsed().as_secs_f64(),
+            })
+        })
+        .collect()
+}
+
+/// Agreement of one objective with the paper over the table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Agreement {
+    /// Cells where both say feasible or both say "-".
+    pub feasibility_match: usize,
+    /// Cells feasible in both.
+    pub both_feasible: usize,
+    /// Of those, optimal betas within 0.05 pi of the paper's.
+    pub within_005pi: usize,
+    /// Mean |beta - paper| over the cells feasible in both (units of pi).
+    pub mean_abs_diff_pi: f64,
+}
+
+/// How one objective's picks compare with the paper's table.
+pub fn agreement(cells: &[Table2Cell], objective: Objective) -> Agreement {
+    let mut a = Agreement {
+        feasibility_match: 0,
+        both_feasible: 0,
+        within_005pi: 0,
+        mean_abs_diff_pi: 0.0,
+    };
+    let mut sum = 0.0;
+    for c in cells {
+        let ours = objective.pick(&c.optimum).map(|e| e.beta_rad / PI);
+        if ours.is_some() == c.paper_beta_pi.is_some() {
+            a.feasibility_match += 1;
+        }
+        if let (Some(x), Some(y)) = (ours, c.paper_beta_pi) {
+            a.both_feasible += 1;
+            sum += (x - y).abs();
+            if (x - y).abs() <= 0.05 + 1e-9 {
+                a.within_005pi += 1;
+            }
+        }
+    }
+    a.mean_abs_diff_pi = if a.both_feasible > 0 {
+        sum / a.both_feasible as f64
+    } else {
+        f64::NAN
+    };
+    a
+}
+
+fn opt_str(v: Option<f64>) -> String {
+    v.map_or(String::new(), |v| v.to_string())
+}
+
+/// The winners, one row per cell (CSV).
+pub fn table2_csv(cells: &[Table2Cell]) -> String {
+    let mut csv = String::from(
+        "B_m,alpha_rad,fold,beta_pi,d1_m,d2_m,transform_j,turn_j,total_j,time_s,turn_time_s,min_clearance_m,paper_beta_pi,\
+         beta_pi_eq30_stopped,beta_pi_turn_only,beta_pi_smallest_safe,why_none,cell_wall_s\n",
+    );
+    for c in cells {
+        let e = c.optimum.best.as_ref();
+        let f = |g: fn(&Evaluation) -> f64| e.map_or(String::new(), |e| g(e).to_string());
+        let alt = |o: Objective| opt_str(o.pick(&c.optimum).map(|e| e.beta_rad / PI));
+        csv.push_str(&format!(
+            "{:.2},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.2}\n",
+            c.b_m,
+            c.alpha_rad,
+            e.map_or(String::new(), |e| e.fold.to_string()),
+            f(|e| e.beta_rad / PI),
+            f(|e| e.d1_m),
+            f(|e| e.d2_m),
+            f(|e| e.transform_j),
+            f(|e| e.turn_j),
+            f(|e| e.total_j),
+            f(|e| e.time_s),
+            f(|e| e.turn_time_s),
+            f(|e| e.min_clearance_m),
+            opt_str(c.paper_beta_pi),
+            alt(Objective::Eq30Stopped),
+            alt(Objective::TurnOnly),
+            alt(Objective::SmallestSafeBeta),
+            c.optimum.why_none.as_deref().unwrap_or("").replace(',', ";"),
+            c.wall_s,
+        ));
+    }
+    csv
+}
+
+/// Every simulated candidate of every cell (CSV), for other objectives and plots.
+pub fn table2_candidates_csv(cells: &[Table2Cell]) -> String {
+    let mut csv = String::from(
+        "B_m,alpha_rad,fold,beta_pi,beta_reached_pi,d1_m,d2_m,safe,transform_j,turn_j,total_j,time_s,turn_time_s,\
+         min_clearance_m,exact_safe,paper_safe,reason\n",
+    );
+    let num = |v: f64| if v.is_finite() { v.to_string() } else { String::new() };
+    for c in cells {
+        for e in &c.optimum.evaluated {
+            csv.push_str(&format!(
+                "{:.2},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                c.b_m,
+                c.alpha_rad,
+                e.fold.as_str(),
+                e.beta_rad / PI,
+                num(e.beta_reached_rad / PI),
+                e.d1_m,
+                e.d2_m,
+                e.safe,
+                num(e.transform_j),
+                num(e.turn_j),
+                num(e.total_j),
+                num(e.time_s),
+                num(e.turn_time_s),
+                num(e.min_clearance_m),
+                e.exact_safe,
+                e.paper_safe,
+                e.reason.as_deref().unwrap_or("").replace(',', ";"),
+            ));
+        }
+    }
+    csv
+}
+
+/// The side-by-side table with the paper's, then each objective's agreement (Markdown).
+pub fn table2_md(cells: &[Table2Cell]) -> String {
+    let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}pi"));
+    let mut md = String::from(
+        "| B (m) | pi/6 ours | pi/6 paper | pi/3 ours | pi/3 paper | pi/2 ours | pi/2 paper | 2pi/3 ours | 2pi/3 paper |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for row in cells.chunks(4) {
+        md.push_str(&format!("| {:.2} |", row[0].b_m));
+        for c in row {
+            let ours = c.optimum.best.as_ref().map(|e| e.beta_rad / PI);
+            md.push_str(&format!(" {} | {} |", fmt(ours), fmt(c.paper_beta_pi)));
+        }
+        md.push('\n');
+    }
+    md.push_str(
+        "\nThe same simulated candidates under other objectives (beta in units of pi, grid picks):\n\n\
+         | B (m) | alpha | paper | eq. 30, either fold | eq. 30, stopped fold | turn energy only | smallest safe beta |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    let alpha_names = ["pi/6", "pi/3", "pi/2", "2pi/3"];
+    for (i, c) in cells.iter().enumerate() {
+        md.push_str(&format!(
+            "| {:.2} | {} | {} |",
+            c.b_m,
+            alpha_names[i % 4],
+            fmt(c.paper_beta_pi)
+        ));
+        for o in Objective::ALL {
+            md.push_str(&format!(" {} |", fmt(o.pick(&c.optimum).map(|e| e.beta_rad / PI))));
+        }
+        md.push('\n');
+    }
+    md.push_str(
+        "\n| objective | cells matching the paper's feasibility | feasible in both | beta within 0.05pi | mean abs. difference |\n\
+         |---|---|---|---|---|\n",
+    );
+    for o in Objective::ALL {
+        let a = agreement(cells, o);
+        md.push_str(&format!(
+            "| {} | {} of {} | {} | {} | {:.3}pi |\n",
+            o.name(),
+            a.feasibility_match,
+            cells.len(),
+            a.both_feasible,
+            a.within_005pi,
+            a.mean_abs_diff_pi
+        ));
+    }
+    md
 }

@@ -57,7 +57,7 @@ pub struct EnergyFacts {
     pub electrical_j: f64,
     /// Per controller phase.
     pub phases: Vec<PhaseEnergy>,
-    /// For runs with `fold`, `turn` and `unfold` phases: the manoeuvre's energy split.
+    /// For runs with `fold` and `unfold` phases (and usually `turn`): the manoeuvre's energy split.
     pub manoeuvre: Option<ManoeuvreEnergy>,
 }
 
@@ -91,6 +91,8 @@ pub struct ManoeuvreEnergy {
     pub total_j: f64,
     /// Time from the start of the fold to the end of the unfold (s).
     pub time_s: f64,
+    /// Time of the turn phase alone (s).
+    pub turn_time_s: f64,
     /// Joint work of the transformation alone (J).
     pub transform_joint_work_j: f64,
 }
@@ -229,7 +231,9 @@ impl Summary {
                 .sum::<f64>()
         };
         let has = |n: &str| energy.phases.iter().any(|p| p.name == n);
-        if has("fold") && has("turn") && has("unfold") {
+        // A deep fold while driving can turn the whole corner in its fold and unfold: no
+        // turn phase, a turn energy of zero.
+        if has("fold") && has("unfold") {
             let transform = sum(&["fold", "unfold"], |p| p.electrical_j);
             let turn = sum(&["turn"], |p| p.electrical_j);
             energy.manoeuvre = Some(ManoeuvreEnergy {
@@ -237,6 +241,7 @@ impl Summary {
                 turn_j: turn,
                 total_j: transform + turn,
                 time_s: sum(&["fold", "turn", "unfold"], |p| p.duration_s),
+                turn_time_s: sum(&["turn"], |p| p.duration_s),
                 transform_joint_work_j: sum(&["fold", "unfold"], |p| p.joint_work_j),
             });
         }

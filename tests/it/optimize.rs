@@ -97,24 +97,9 @@ fn optimizer_winner_replays_without_contact_and_impossible_corner_says_why() {
     let best = o.best.clone().expect("a 0.65 m corner has a safe turn");
     assert!(o.evaluated.iter().filter(|e| e.safe).all(|e| e.total_j >= best.total_j));
     // Replay the winner as its own scene.
-    let case = ameoba::safety::TurnCase {
-        b1_m: 0.65,
-        b2_m: 0.65,
-        alpha_rad: PI / 3.0,
-        beta_rad: best.beta_rad,
-        d1_m: best.d1_m,
-        d2_m: best.d2_m,
-        radius_m: ameoba::validate::robot_of("prototype", &[])
-            .unwrap()
-            .kinematic_radius_m(best.beta_rad),
-    };
-    let fold = if best.fold == FoldMode::Driving {
-        "driving"
-    } else {
-        "stopped"
-    };
-    let text = ameoba::validate::turn_scene("prototype", "patch", &case, None)
-        .replace("v_t_m_s = 1.0", &format!("v_t_m_s = 1.0\nfold = \"{fold}\""));
+    let robot = ameoba::validate::robot_of("prototype", &[]).unwrap();
+    let case = ameoba::optimize::turn_case(&robot, &corner, best.beta_rad, best.d1_m, best.d2_m);
+    let text = ameoba::optimize::manoeuvre_scene(&corner, &case, best.fold, "");
     let replay = ameoba::cli::run_model(ameoba::model::from_str("replay.toml", &text, &[]).unwrap());
     assert!(replay.summary.collisions.is_empty(), "{:?}", replay.summary.collisions);
     let m = replay.summary.energy.manoeuvre.unwrap();
@@ -173,8 +158,49 @@ fn strategy_comparison_runs_every_strategy() {
         equal.time_s
     );
     assert!((differential.turn_j - equal.turn_j).abs() > 0.5);
-    // Side by side: beta = 0 and the spin centre on the corridor's centreline.
-    assert_eq!(rows[3].result.beta_rad, 0.0);
+    // Side by side at 0.75 m: the fold to beta = 0 swings the tracks about 0.5 m towards
+    // the inner wall and the unfold about 0.57 m along the corridor; no offset passes.
+    let sbs = &rows[3].result;
+    assert_eq!(sbs.beta_rad, 0.0);
+    assert!(!sbs.safe);
+    assert!(sbs.reason.as_deref().unwrap().contains("swings the tracks"), "{sbs:?}");
+}
+
+#[test]
+fn side_by_side_turns_faster_but_costs_more_where_the_corridor_allows_it() {
+    // The paper's conclusion (c) measured on a 1 m corner, which has room for the fold to
+    // side by side: the skid turn's turn phase is quicker than the line-configuration turn
+    // at a fixed beta, the whole manoeuvre costs more than the energy-optimal one.
+    let corner = Corner {
+        robot: "prototype".into(),
+        ground: "patch".into(),
+        b1_m: 1.0,
+        b2_m: 1.0,
+        alpha_rad: PI / 2.0,
+        v_t_m_s: 1.0,
+    };
+    let search = Search {
+        betas_rad: vec![0.6 * PI, 0.65 * PI],
+        offset_fracs: vec![0.5],
+        refine_steps: 0,
+        fold_modes: vec![FoldMode::Stopped, FoldMode::Driving],
+    };
+    let rows = ameoba::optimize::compare(&corner, 2.0 * PI / 3.0, 0.5, &search).unwrap();
+    let (optimal, fixed, sbs) = (&rows[0].result, &rows[1].result, &rows[3].result);
+    assert!(optimal.safe && fixed.safe && sbs.safe, "{rows:?}");
+    assert!(sbs.min_clearance_m > 0.0);
+    assert!(
+        sbs.turn_time_s < 0.7 * fixed.turn_time_s,
+        "{} vs {}",
+        sbs.turn_time_s,
+        fixed.turn_time_s
+    );
+    assert!(
+        sbs.total_j > 1.3 * optimal.total_j,
+        "{} vs {}",
+        sbs.total_j,
+        optimal.total_j
+    );
 }
 
 #[test]
@@ -192,4 +218,67 @@ fn drive_stops_before_an_impossible_corner_and_says_why() {
     // The first corner was driven, without contact, and the robot stopped short of the second.
     assert!(stdout.contains("drive   1 of 2 corners, 0 wall contacts"), "{stdout}");
     assert!(stdout.contains("stop_before_corner = 1"), "{stdout}");
+}
+
+#[test]
+fn a_sample_of_the_table2_winners_replays_without_contact() {
+    // docs/table2/table2.csv is the committed output of `ameoba optimize --table --out
+    // docs/table2`. Every fourth winner (12 of 48 cells' rows, feasible ones) is replayed as
+    // its own scene: no wall contact, the fold reaches the winner's beta, the manoeuvre
+    // finishes. Its energy must equal the table's to 1e-6 relative: that part is a
+    // snapshot and fails when the physics changes; rerun the command above then.
+    let text = std::fs::read_to_string("docs/table2/table2.csv").unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_owned).collect()).collect();
+    assert_eq!(rows.len(), 48);
+    let winners: Vec<&Vec<String>> = rows.iter().filter(|r| !r[col("beta_pi")].is_empty()).collect();
+    assert!(winners.len() >= 20, "{} feasible cells", winners.len());
+    let robot = ameoba::validate::robot_of("prototype", &[]).unwrap();
+    let sample: Vec<&&Vec<String>> = winners.iter().step_by(4).collect();
+    let jobs: Vec<String> = sample
+        .iter()
+        .map(|r| {
+            let f = |name: &str| r[col(name)].parse::<f64>().unwrap();
+            let corner = Corner {
+                robot: "prototype".into(),
+                ground: "patch".into(),
+                b1_m: f("B_m"),
+                b2_m: f("B_m"),
+                alpha_rad: f("alpha_rad"),
+                v_t_m_s: 1.0,
+            };
+            let fold = match r[col("fold")].as_str() {
+                "driving" => FoldMode::Driving,
+                _ => FoldMode::Stopped,
+            };
+            let case = ameoba::optimize::turn_case(&robot, &corner, f("beta_pi") * PI, f("d1_m"), f("d2_m"));
+            ameoba::optimize::manoeuvre_scene(&corner, &case, fold, "")
+        })
+        .collect();
+    let outcomes: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = jobs
+            .iter()
+            .map(|t| s.spawn(move || ameoba::cli::run_model(ameoba::model::from_str("t2.toml", t, &[]).unwrap())))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (r, o) in sample.iter().zip(&outcomes) {
+        let cell = format!("B = {} m, alpha = {} rad", r[col("B_m")], r[col("alpha_rad")]);
+        assert!(o.summary.collisions.is_empty(), "{cell}: {:?}", o.summary.collisions);
+        assert_eq!(o.summary.phases.last().unwrap().1, "done", "{cell}");
+        let beta = r[col("beta_pi")].parse::<f64>().unwrap() * PI;
+        let deepest = o.run.samples.iter().map(|s| s.beta_rad).fold(PI, f64::min);
+        assert!(
+            (deepest - beta).abs() < 0.05,
+            "{cell}: fold reached {deepest}, planned {beta}"
+        );
+        let total = o.summary.energy.manoeuvre.as_ref().unwrap().total_j;
+        let want = r[col("total_j")].parse::<f64>().unwrap();
+        assert!(
+            (total - want).abs() <= 1e-6 * want,
+            "{cell}: replay {total} J, table {want} J (snapshot: regenerate docs/table2 if the physics changed)"
+        );
+    }
 }
