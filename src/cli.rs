@@ -40,6 +40,14 @@ pub enum Command {
     Compare(CompareArgs),
     /// Drive a multi-corner corridor end to end, each corner planned by the optimiser.
     Drive(DriveArgs),
+    /// Run a parameter sweep (a base scene and a grid) to one CSV row per run.
+    Sweep(crate::cli_sweep::SweepArgs),
+    /// Join the shard CSVs of a sweep into the file an unsharded run writes.
+    Merge(crate::cli_sweep::MergeArgs),
+    /// Plot sweep CSV columns against each other (PNG or SVG).
+    Plot(crate::cli_sweep::PlotArgs),
+    /// Run the bundled sweeps and write the plots and REPORT.md beside the paper's numbers.
+    Reproduce(crate::cli_sweep::ReproduceArgs),
 }
 
 /// `ameoba drive`.
@@ -1102,6 +1110,10 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Optimize(a) => cmd_optimize(a),
         Command::Compare(a) => cmd_compare(a),
         Command::Drive(a) => cmd_drive(a),
+        Command::Sweep(a) => crate::cli_sweep::cmd_sweep(a),
+        Command::Merge(a) => crate::cli_sweep::cmd_merge(a),
+        Command::Plot(a) => crate::cli_sweep::cmd_plot(a),
+        Command::Reproduce(a) => crate::cli_sweep::cmd_reproduce(a),
     };
     match result {
         Ok(code) => code,

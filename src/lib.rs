@@ -10,6 +10,7 @@
 
 pub mod angle;
 pub mod cli;
+pub mod cli_sweep;
 pub mod contact;
 pub mod control;
 pub mod corridor;
@@ -21,10 +22,13 @@ pub mod manoeuvre;
 pub mod model;
 pub mod optimize;
 pub mod output;
+pub mod plot;
 pub mod record;
+pub mod report;
 pub mod robot;
 pub mod safety;
 pub mod scene;
 pub mod sim;
 pub mod summary;
+pub mod sweep;
 pub mod validate;

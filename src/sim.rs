@@ -644,9 +644,14 @@ pub struct Run {
     pub contacts: Vec<ContactEvent>,
     /// Minimum clearance of each body to the walls (`None` without a corridor).
     pub min_clearance: Option<Clearance>,
+    /// The ledger at the first step at or after the fit window's start and end (`None`
+    /// where the run did not get there), for the energy of the steady turn.
+    pub window_ledgers: [Option<Ledger>; 2],
 }
 
 struct Recorder<'a> {
+    window_s: [f64; 2],
+    window_ledgers: [Option<Ledger>; 2],
     every: u64,
     samples: Vec<Sample>,
     phases: Vec<(f64, String)>,
@@ -670,6 +675,11 @@ impl Observer for Recorder<'_> {
             });
         }
         self.ledger = info.ledger;
+        for k in 0..2 {
+            if self.window_ledgers[k].is_none() && info.time_s >= self.window_s[k] - 1e-9 {
+                self.window_ledgers[k] = Some(info.ledger);
+            }
+        }
         self.extra.step(sim, info);
     }
 
@@ -708,6 +718,8 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         phase: 0,
     };
     let mut rec = Recorder {
+        window_s: [model.fit_from_s, model.fit_to_s],
+        window_ledgers: [None; 2],
         every: model.sim.record_every,
         samples: vec![first],
         phases: Vec::new(),
@@ -728,6 +740,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
                 duration_s: sim.time_s(),
                 contacts: sim.contacts().map_or_else(Vec::new, |m| m.events.clone()),
                 min_clearance: sim.contacts().map(|m| m.min_clearance()),
+                window_ledgers: rec.window_ledgers,
             };
             return Err((e, partial));
         }
@@ -741,5 +754,6 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         duration_s: sim.time_s(),
         contacts: sim.contacts().map_or_else(Vec::new, |m| m.events.clone()),
         min_clearance: sim.contacts().map(|m| m.min_clearance()),
+        window_ledgers: [rec.window_ledgers[0], rec.window_ledgers[1].or(Some(*sim.ledger()))],
     })
 }

@@ -163,6 +163,12 @@ pub struct TurnOut {
     pub metrics: TurnMetrics,
     /// Kinematic radius r0 at the measured mean beta (m), MODEL.md section 3.
     pub kinematic_r0_m: Option<f64>,
+    /// Mean motor power drawn over the fit window (W).
+    pub power_w: Option<f64>,
+    /// Motor energy per full turn (2 pi of heading) at that power and yaw rate (J).
+    pub energy_per_turn_j: Option<f64>,
+    /// Slip dissipation (track shear against the ground) per full turn over the window (J).
+    pub slip_per_turn_j: Option<f64>,
 }
 
 impl Summary {
@@ -172,9 +178,23 @@ impl Summary {
         let l = &run.ledger;
         let turn = turn_metrics(&run.samples, model.fit_from_s, model.fit_to_s).map(|m| {
             let r0 = model.robot.kinematic_radius_m(m.beta_rad);
+            let eta = model.robot.drive.efficiency;
+            let span = model.fit_to_s.min(run.duration_s) - model.fit_from_s;
+            let window = match run.window_ledgers {
+                [Some(a), Some(b)] if span > 0.0 => Some(b.since(&a)),
+                _ => None,
+            };
+            let power_w = window.map(|w| w.electrical_j(eta) / span);
+            let turning = !m.straight && m.omega_rad_s.abs() > 1e-9;
+            let per_turn = |p: f64| p * 2.0 * std::f64::consts::PI / m.omega_rad_s.abs();
+            let slip = window.filter(|_| turning).map(|w| per_turn(w.slip_j / span));
+            let per_turn = power_w.filter(|_| turning).map(per_turn);
             TurnOut {
                 metrics: m,
                 kinematic_r0_m: r0.is_finite().then_some(r0),
+                power_w,
+                energy_per_turn_j: per_turn,
+                slip_per_turn_j: slip,
             }
         });
         let last = run.samples.last();

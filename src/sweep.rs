@@ -185,6 +185,23 @@ fn set_value(v: &toml::Value) -> String {
     }
 }
 
+/// A range value rounded to 12 decimals, so that `-0.9 + 6 * 0.1` is written `-0.3`.
+fn tidy(v: f64) -> String {
+    let r = (v * 1e12).round() / 1e12;
+    if r == 0.0 { "0".into() } else { r.to_string() }
+}
+
+/// An axis value as shown in the CSV: strings without their TOML quotes.
+pub fn display_value(set_value: &str) -> String {
+    match toml::from_str::<toml::Table>(&format!("v = {set_value}")) {
+        Ok(t) => match t.get("v") {
+            Some(toml::Value::String(s)) => s.clone(),
+            _ => set_value.to_owned(),
+        },
+        Err(_) => set_value.to_owned(),
+    }
+}
+
 /// The largest grid `ameoba sweep` accepts.
 pub const MAX_RUNS: usize = 1_000_000;
 
@@ -227,14 +244,22 @@ impl Sweep {
             ));
         }
         if spec.metrics.is_empty() {
-            return Err(field_err(path, "metrics", "empty: name at least one summary field".into()));
+            return Err(field_err(
+                path,
+                "metrics",
+                "empty: name at least one summary field".into(),
+            ));
         }
         let mut fields = Vec::new();
         let mut values = Vec::new();
         for (k, a) in spec.axis.iter().enumerate() {
             let f = format!("axis[{k}]");
             if a.field.trim().is_empty() {
-                return Err(field_err(path, &format!("{f}.field"), "empty: allowed a dotted scene field".into()));
+                return Err(field_err(
+                    path,
+                    &format!("{f}.field"),
+                    "empty: allowed a dotted scene field".into(),
+                ));
             }
             if fields.contains(&a.field) || spec.set.contains_key(&a.field) {
                 return Err(field_err(
@@ -246,7 +271,11 @@ impl Sweep {
             let vals: Vec<String> = match (&a.values, &a.range) {
                 (Some(v), None) if !v.is_empty() => v.iter().map(set_value).collect(),
                 (Some(_), None) => {
-                    return Err(field_err(path, &format!("{f}.values"), "empty: allowed one or more values".into()));
+                    return Err(field_err(
+                        path,
+                        &format!("{f}.values"),
+                        "empty: allowed one or more values".into(),
+                    ));
                 }
                 (None, Some(r)) => {
                     let from = num(path, &format!("{f}.range.from"), &r.from)?;
@@ -269,7 +298,7 @@ impl Sweep {
                                     format!("{n} values: allowed at most {MAX_RUNS}"),
                                 ));
                             }
-                            (0..n).map(|i| (from + i as f64 * step).to_string()).collect()
+                            (0..n).map(|i| tidy(from + i as f64 * step)).collect()
                         }
                         (None, Some(n)) => {
                             if !(2..=MAX_RUNS).contains(&n) {
@@ -280,7 +309,7 @@ impl Sweep {
                                 ));
                             }
                             (0..n)
-                                .map(|i| (from + (to - from) * i as f64 / (n - 1) as f64).to_string())
+                                .map(|i| tidy(from + (to - from) * i as f64 / (n - 1) as f64))
                                 .collect()
                         }
                         _ => {
@@ -305,7 +334,11 @@ impl Sweep {
         }
         let runs = values.iter().try_fold(1usize, |acc, v| acc.checked_mul(v.len()));
         if runs.is_none_or(|n| n > MAX_RUNS) {
-            return Err(field_err(path, "axis", format!("the grid has more than {MAX_RUNS} runs")));
+            return Err(field_err(
+                path,
+                "axis",
+                format!("the grid has more than {MAX_RUNS} runs"),
+            ));
         }
         let set = spec.set.iter().map(|(k, v)| format!("{k}={}", set_value(v))).collect();
         let name = spec.name.clone().unwrap_or_else(|| {
@@ -327,15 +360,18 @@ impl Sweep {
     }
 
     /// Checks every metric path against the summary of the base scene (compiled with the
-    /// first grid point, run for one step): a path must name a summary field; a path
+    /// first grid point, run for 10 ms): a path must name a summary field; a path
     /// through a field that is empty for this run (`turn` of a straight run) passes.
     fn check_metrics(&self) -> Result<(), InputError> {
+        let short: Vec<String> = ["sim.duration_s=0.01", "measure.fit_from_s=0", "measure.fit_to_s=0.01"]
+            .map(String::from)
+            .to_vec();
         let mut overrides = self.overrides(0);
-        overrides.push("sim.duration_s=0.001".into());
+        overrides.extend(short.iter().cloned());
         let model = match crate::model::load(&self.base, &overrides) {
             Ok(m) => m,
             // The grid point's own error shows in its row; check against the bare base.
-            Err(_) => crate::model::load(&self.base, &["sim.duration_s=0.001".into()])?,
+            Err(_) => crate::model::load(&self.base, &short)?,
         };
         let o = crate::cli::run_model(model);
         let v = serde_json::to_value(&o.summary).unwrap_or_default();
@@ -488,7 +524,7 @@ pub fn csv_field(s: &str) -> String {
 /// One row as a CSV line (with its newline).
 pub fn row_line(r: &Row) -> String {
     let mut f = vec![r.index.to_string()];
-    f.extend(r.values.iter().cloned());
+    f.extend(r.values.iter().map(|v| display_value(v)));
     f.push(r.status.as_str().into());
     f.push(r.error.clone());
     f.extend(r.metrics.iter().cloned());
@@ -562,11 +598,17 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize), InputError> {
         .split_once('/')
         .ok_or_else(|| bad(format!("`{text}`: allowed I/N with 0 <= I < N, e.g. 0/4")))?;
     let (i, n): (usize, usize) = (
-        i.trim().parse().map_err(|_| bad(format!("`{text}`: I is not a whole number")))?,
-        n.trim().parse().map_err(|_| bad(format!("`{text}`: N is not a whole number")))?,
+        i.trim()
+            .parse()
+            .map_err(|_| bad(format!("`{text}`: I is not a whole number")))?,
+        n.trim()
+            .parse()
+            .map_err(|_| bad(format!("`{text}`: N is not a whole number")))?,
     );
     if n == 0 || i >= n {
-        return Err(bad(format!("`{text}`: allowed 0 <= I < N (shards are numbered from 0)")));
+        return Err(bad(format!(
+            "`{text}`: allowed 0 <= I < N (shards are numbered from 0)"
+        )));
     }
     Ok((i, n))
 }

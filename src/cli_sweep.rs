@@ -1,0 +1,364 @@
+//! The sweep, merge, plot and reproduce subcommands.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use crate::error::{Error, InputError};
+use crate::output::write_atomic;
+use crate::plot::{Figure, Mark, Series};
+use crate::sweep::{Row, Status, Sweep, csv_records, csv_text, parse_shard, split_csv_line};
+
+/// `ameoba sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The sweep file (TOML: base scene, axes, metrics).
+    pub sweep: PathBuf,
+    /// Output CSV [default: NAME.csv, or NAME.shard-I-of-N.csv with --shard].
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Run only the rows with index % N == I (0 <= I < N), for a cluster job array.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar (it is off anyway when stderr is not a terminal or CI is set).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `ameoba merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The sweep file the shards came from.
+    pub sweep: PathBuf,
+    /// Shard CSVs, in any order.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Merged CSV.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// `ameoba plot`.
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// A sweep CSV.
+    pub csv: PathBuf,
+    /// Column for the x axis.
+    #[arg(long)]
+    pub x: String,
+    /// Column(s) for the y axis (repeat for several).
+    #[arg(long, required = true)]
+    pub y: Vec<String>,
+    /// Column whose values split the rows into series.
+    #[arg(long)]
+    pub group: Option<String>,
+    /// Divide x by pi (angles shown in units of pi).
+    #[arg(long)]
+    pub x_in_pi: bool,
+    /// Axis labels [default: the column names].
+    #[arg(long)]
+    pub x_label: Option<String>,
+    /// Y axis label.
+    #[arg(long)]
+    pub y_label: Option<String>,
+    /// Title [default: the CSV's file name].
+    #[arg(long)]
+    pub title: Option<String>,
+    /// Output file, `.png` or `.svg`.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// `ameoba reproduce`.
+#[derive(Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// Output directory for the CSVs, plots and REPORT.md.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Directory of the bundled sweeps.
+    #[arg(long, value_name = "DIR", default_value = "scenes/sweeps")]
+    pub sweeps: PathBuf,
+    /// Leave out Table 2 (the optimiser over 48 cells, minutes).
+    #[arg(long)]
+    pub skip_table2: bool,
+}
+
+fn bad(flag: &str, message: String) -> InputError {
+    InputError::Cli {
+        flag: flag.into(),
+        message,
+    }
+}
+
+/// A progress bar on stderr, hidden when stderr is not a terminal, `CI` is set, or
+/// `quiet`.
+pub fn progress_bar(len: usize, quiet: bool, what: &str) -> indicatif::ProgressBar {
+    let visible = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+    if !visible {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(len as u64);
+    let style = indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    pb.set_style(style);
+    pb.set_prefix(what.to_owned());
+    pb
+}
+
+fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T, InputError> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(bad("--threads", "0: allowed 1 or more".into())),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| bad("--threads", format!("cannot start {n} threads: {e}")))?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+/// Runs a sweep (or a shard of it) and writes its CSV (and trajectories).
+pub fn run_sweep(
+    sweep: &Sweep,
+    shard: (usize, usize),
+    out: &Path,
+    threads: Option<usize>,
+    quiet: bool,
+) -> Result<Vec<Row>, InputError> {
+    let n = (0..sweep.len()).filter(|i| i % shard.1 == shard.0).count();
+    let pb = progress_bar(n, quiet, &sweep.name);
+    let rows = with_threads(threads, || sweep.run(shard, &|| pb.inc(1)))?;
+    pb.finish_and_clear();
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| InputError::Io {
+            path: dir.to_owned(),
+            message: format!("cannot create output directory: {e}"),
+        })?;
+    }
+    if sweep.trajectories {
+        let dir = trajectory_dir(out);
+        std::fs::create_dir_all(&dir).map_err(|e| InputError::Io {
+            path: dir.clone(),
+            message: format!("cannot create trajectory directory: {e}"),
+        })?;
+        for r in &rows {
+            if let Some(t) = &r.trajectory {
+                write_atomic(&dir.join(format!("run-{:05}.csv", r.index)), |w| w.write_all(t))?;
+            }
+        }
+    }
+    write_atomic(out, |w| w.write_all(csv_text(sweep, &rows).as_bytes()))?;
+    Ok(rows)
+}
+
+/// Where the trajectories of the sweep written to `out` go: `<out stem>-trajectories/`.
+pub fn trajectory_dir(out: &Path) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    out.with_file_name(format!("{stem}-trajectories"))
+}
+
+fn status_counts(rows: &[Row]) -> String {
+    let c = |s: Status| rows.iter().filter(|r| r.status == s).count();
+    format!(
+        "{} runs: {} ok, {} collided, {} error",
+        rows.len(),
+        c(Status::Ok),
+        c(Status::Collided),
+        c(Status::Error)
+    )
+}
+
+pub(crate) fn cmd_sweep(args: &SweepArgs) -> Result<ExitCode, Error> {
+    let sweep = Sweep::load(&args.sweep)?;
+    let shard = match &args.shard {
+        Some(s) => parse_shard(s)?,
+        None => (0, 1),
+    };
+    let out = args.out.clone().unwrap_or_else(|| match &args.shard {
+        Some(_) => PathBuf::from(format!("{}.shard-{}-of-{}.csv", sweep.name, shard.0, shard.1)),
+        None => PathBuf::from(format!("{}.csv", sweep.name)),
+    });
+    let t0 = std::time::Instant::now();
+    let rows = run_sweep(&sweep, shard, &out, args.threads, args.quiet)?;
+    println!(
+        "sweep   {} ({} of {} grid points{}): {} in {:.1} s",
+        sweep.name,
+        rows.len(),
+        sweep.len(),
+        args.shard
+            .as_ref()
+            .map_or(String::new(), |_| format!(", shard {}/{}", shard.0, shard.1)),
+        status_counts(&rows),
+        t0.elapsed().as_secs_f64()
+    );
+    for r in rows.iter().filter(|r| r.status == Status::Error).take(5) {
+        eprintln!("run {} ({}): {}", r.index, r.values.join(", "), r.error);
+    }
+    println!("wrote   {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+pub(crate) fn cmd_merge(args: &MergeArgs) -> Result<ExitCode, Error> {
+    let sweep = Sweep::load(&args.sweep)?;
+    let mut shards = Vec::new();
+    for p in &args.shards {
+        let text = std::fs::read_to_string(p).map_err(|e| InputError::Io {
+            path: p.clone(),
+            message: format!("cannot read shard: {e}"),
+        })?;
+        shards.push((p.clone(), text));
+    }
+    let merged = crate::sweep::merge(&sweep, &shards)?;
+    write_atomic(&args.out, |w| w.write_all(merged.as_bytes()))?;
+    println!(
+        "merge   {} shards, {} runs of {} -> {}",
+        shards.len(),
+        sweep.len(),
+        sweep.name,
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A parsed CSV: header and records.
+pub struct Table {
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows.
+    pub rows: Vec<Vec<String>>,
+    /// Where it came from.
+    pub path: PathBuf,
+}
+
+impl Table {
+    /// Reads a CSV file.
+    pub fn read(path: &Path) -> Result<Table, InputError> {
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::Io {
+            path: path.to_owned(),
+            message: format!("cannot read CSV: {e}"),
+        })?;
+        let recs = csv_records(&text);
+        let header = recs.first().map(|h| split_csv_line(h)).ok_or_else(|| InputError::Io {
+            path: path.to_owned(),
+            message: "empty CSV".into(),
+        })?;
+        let rows = recs[1..].iter().map(|r| split_csv_line(r)).collect();
+        Ok(Table {
+            header,
+            rows,
+            path: path.to_owned(),
+        })
+    }
+
+    /// Index of a column, or an error listing the columns.
+    pub fn col(&self, flag: &str, name: &str) -> Result<usize, InputError> {
+        self.header.iter().position(|h| h == name).ok_or_else(|| {
+            bad(
+                flag,
+                format!(
+                    "no column `{name}` in {}; columns: {}",
+                    self.path.display(),
+                    self.header.join(", ")
+                ),
+            )
+        })
+    }
+
+    /// Rows whose `status` column is `ok` (all rows if there is none).
+    pub fn ok_rows(&self) -> Vec<&Vec<String>> {
+        match self.header.iter().position(|h| h == "status") {
+            Some(s) => self
+                .rows
+                .iter()
+                .filter(|r| r.get(s).is_some_and(|v| v == "ok"))
+                .collect(),
+            None => self.rows.iter().collect(),
+        }
+    }
+}
+
+fn num(s: Option<&String>) -> f64 {
+    s.and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN)
+}
+
+pub(crate) fn cmd_plot(args: &PlotArgs) -> Result<ExitCode, Error> {
+    let t = Table::read(&args.csv)?;
+    let xc = t.col("--x", &args.x)?;
+    let ycs: Vec<usize> = args.y.iter().map(|y| t.col("--y", y)).collect::<Result<_, _>>()?;
+    let gc = args.group.as_ref().map(|g| t.col("--group", g)).transpose()?;
+    let rows = t.ok_rows();
+    let skipped = t.rows.len() - rows.len();
+    let scale = if args.x_in_pi { std::f64::consts::PI } else { 1.0 };
+    let mut series: Vec<Series> = Vec::new();
+    for (k, yc) in ycs.iter().enumerate() {
+        let mut groups: Vec<String> = Vec::new();
+        for r in &rows {
+            let g = gc.and_then(|c| r.get(c).cloned()).unwrap_or_default();
+            if !groups.contains(&g) {
+                groups.push(g);
+            }
+        }
+        for g in groups {
+            let mut pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| gc.is_none_or(|c| r.get(c).is_some_and(|v| *v == g)))
+                .map(|r| (num(r.get(xc)) / scale, num(r.get(*yc))))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let name = match (g.is_empty(), ycs.len() > 1) {
+                (true, _) => args.y[k].clone(),
+                (false, false) => g.trim_matches('"').to_owned(),
+                (false, true) => format!("{} ({})", args.y[k], g.trim_matches('"')),
+            };
+            series.push(Series {
+                name,
+                points: pts,
+                mark: Mark::LinePoints,
+            });
+        }
+    }
+    let fig = Figure {
+        title: args.title.clone().unwrap_or_else(|| {
+            args.csv
+                .file_name()
+                .map_or(String::new(), |f| f.to_string_lossy().into_owned())
+        }),
+        x_label: args
+            .x_label
+            .clone()
+            .unwrap_or_else(|| format!("{}{}", args.x, if args.x_in_pi { " / pi" } else { "" })),
+        y_label: args.y_label.clone().unwrap_or_else(|| args.y.join(", ")),
+        series,
+        equal_aspect: false,
+        y_range: None,
+    };
+    crate::plot::render(&fig, &args.out)?;
+    println!(
+        "plot    {} rows ({} not ok, left out) -> {}",
+        rows.len(),
+        skipped,
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+pub(crate) fn cmd_reproduce(args: &ReproduceArgs) -> Result<ExitCode, Error> {
+    let t0 = std::time::Instant::now();
+    let report = crate::report::reproduce(&args.sweeps, &args.out, !args.skip_table2)?;
+    println!("{}", report.summary);
+    println!(
+        "wrote   {} ({:.1} s)",
+        args.out.join("REPORT.md").display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
