@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use crate::error::{Error, InputError};
 use crate::output::write_atomic;
-use crate::plot::{Figure, Mark, Series};
+use crate::plot::{Figure, Legend, Mark, Series};
 use crate::sweep::{Row, Status, Sweep, csv_records, csv_text, parse_shard, split_csv_line};
 
 /// `ameoba sweep`.
@@ -289,6 +289,11 @@ fn num(s: Option<&String>) -> f64 {
     s.and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN)
 }
 
+/// A number, or a pi multiple such as `2pi/3` (axis values as written in sweep files).
+fn angle_or_num(s: Option<&String>) -> f64 {
+    s.and_then(|v| crate::angle::parse_angle(v).ok()).unwrap_or(f64::NAN)
+}
+
 pub(crate) fn cmd_plot(args: &PlotArgs) -> Result<ExitCode, Error> {
     let t = Table::read(&args.csv)?;
     let xc = t.col("--x", &args.x)?;
@@ -310,7 +315,7 @@ pub(crate) fn cmd_plot(args: &PlotArgs) -> Result<ExitCode, Error> {
             let mut pts: Vec<(f64, f64)> = rows
                 .iter()
                 .filter(|r| gc.is_none_or(|c| r.get(c).is_some_and(|v| *v == g)))
-                .map(|r| (num(r.get(xc)) / scale, num(r.get(*yc))))
+                .map(|r| (angle_or_num(r.get(xc)) / scale, num(r.get(*yc))))
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -323,6 +328,7 @@ pub(crate) fn cmd_plot(args: &PlotArgs) -> Result<ExitCode, Error> {
                 name,
                 points: pts,
                 mark: Mark::LinePoints,
+                color: None,
             });
         }
     }
@@ -340,6 +346,7 @@ pub(crate) fn cmd_plot(args: &PlotArgs) -> Result<ExitCode, Error> {
         series,
         equal_aspect: false,
         y_range: None,
+        legend: Legend::UpperLeft,
     };
     crate::plot::render(&fig, &args.out)?;
     println!(

@@ -36,6 +36,19 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// How it is drawn.
     pub mark: Mark,
+    /// Palette index (default: the series' position).
+    pub color: Option<usize>,
+}
+
+/// Where the legend goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Legend {
+    /// Upper left corner.
+    UpperLeft,
+    /// Upper right corner.
+    UpperRight,
+    /// Lower right corner.
+    LowerRight,
 }
 
 /// A figure.
@@ -53,6 +66,8 @@ pub struct Figure {
     pub equal_aspect: bool,
     /// Optional fixed y range.
     pub y_range: Option<(f64, f64)>,
+    /// Legend position.
+    pub legend: Legend,
 }
 
 const PALETTE: [RGBColor; 8] = [
@@ -154,7 +169,7 @@ where
         .draw()
         .map_err(err)?;
     for (k, s) in fig.series.iter().enumerate() {
-        let color = PALETTE[k % PALETTE.len()];
+        let color = PALETTE[s.color.unwrap_or(k) % PALETTE.len()];
         let pts: Vec<(f64, f64)> = finite(&s.points).collect();
         let style = color.stroke_width(2);
         let anno = match s.mark {
@@ -187,7 +202,11 @@ where
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
+        .position(match fig.legend {
+            Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Legend::UpperRight => SeriesLabelPosition::UpperRight,
+            Legend::LowerRight => SeriesLabelPosition::LowerRight,
+        })
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 16))
@@ -209,6 +228,8 @@ pub fn render(fig: &Figure, path: &Path) -> Result<(), InputError> {
         .unwrap_or_default();
     match ext.as_str() {
         "svg" => {
+            // Text is laid out with the font's metrics in SVG too.
+            register_font();
             let mut text = String::new();
             {
                 let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::InputError;
 use crate::output::write_atomic;
-use crate::plot::{Figure, Mark, Series, render};
+use crate::plot::{Figure, Legend, Mark, Series, render};
 use crate::sweep::{Row, Status, Sweep, display_value};
 
 /// What `reproduce` produced.
@@ -173,6 +173,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             name: format!("simulation, {}", model_name(m)),
             points: in_pi(&p),
             mark: Mark::LinePoints,
+            color: None,
         });
         pts7.push(p);
     }
@@ -180,6 +181,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
         name: "kinematic r0 (no slip)".into(),
         points: r0_curve("paper-sim", (0..=90).map(|k| k as f64 * 0.01 * PI))?,
         mark: Mark::Dashed,
+        color: None,
     });
     save(
         &Figure {
@@ -189,6 +191,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             series: s7,
             equal_aspect: false,
             y_range: None,
+            legend: Legend::UpperLeft,
         },
         out,
         "fig7-radius-vs-beta",
@@ -201,6 +204,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             name: format!("simulation, {}", model_name(m)),
             points: in_pi(&fig7.xy(&rows, "control.beta", "turn.energy_per_turn_j")),
             mark: Mark::LinePoints,
+            color: None,
         });
     }
     save(
@@ -211,6 +215,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             series: e7,
             equal_aspect: false,
             y_range: None,
+            legend: Legend::UpperLeft,
         },
         out,
         "fig7-energy-per-turn",
@@ -318,6 +323,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             name: format!("simulation, {}", model_name(m)),
             points: p.clone(),
             mark: Mark::LinePoints,
+            color: None,
         });
         pts8.push(p);
     }
@@ -326,6 +332,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
         name: "kinematic r0".into(),
         points: vec![(0.1, r0_8), (4.0, r0_8)],
         mark: Mark::Dashed,
+        color: None,
     });
     save(
         &Figure {
@@ -335,6 +342,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             series: s8,
             equal_aspect: false,
             y_range: None,
+            legend: Legend::UpperLeft,
         },
         out,
         "fig8-radius-vs-speed",
@@ -359,6 +367,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             name: format!("v_t = {v} m/s"),
             points: pts,
             mark: Mark::Line,
+            color: None,
         });
     }
     save(
@@ -369,6 +378,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             series: st,
             equal_aspect: true,
             y_range: None,
+            legend: Legend::UpperLeft,
         },
         out,
         "fig8-trajectories",
@@ -455,6 +465,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             name: format!("simulation, {} (r <= 4 m shown)", model_name(m)),
             points: p.iter().copied().filter(|q| q.1 <= 4.0).collect(),
             mark: Mark::LinePoints,
+            color: None,
         });
         pts9.push(p);
     }
@@ -466,6 +477,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             series: s9,
             equal_aspect: false,
             y_range: Some((0.0, 4.0)),
+            legend: Legend::UpperRight,
         },
         out,
         "fig9-radius-vs-v2t",
@@ -531,6 +543,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             name: format!("simulation, {}", model_name(m)),
             points: in_pi(&p),
             mark: Mark::Points,
+            color: None,
         });
         pts10.push(p);
     }
@@ -538,11 +551,13 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
         name: "kinematic r0 (prototype)".into(),
         points: r0_curve("prototype", (0..=92).map(|k| k as f64 * 0.01 * PI))?,
         mark: Mark::Dashed,
+        color: None,
     });
     s10.push(Series {
         name: "measured on the prototype (Fig. 10)".into(),
         points: measured.iter().map(|(b, r)| (b / PI, *r)).collect(),
         mark: Mark::Crosses,
+        color: None,
     });
     save(
         &Figure {
@@ -552,6 +567,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
             series: s10,
             equal_aspect: false,
             y_range: None,
+            legend: Legend::UpperLeft,
         },
         out,
         "fig10-prototype",
@@ -747,11 +763,13 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
                     .filter_map(|c| Some((c.b_m, c.optimum.best.as_ref()?.beta_rad / PI)))
                     .collect(),
                 mark: Mark::LinePoints,
+                color: Some(k),
             });
             s2.push(Series {
                 name: format!("paper, alpha = {n}"),
                 points: col.iter().filter_map(|c| Some((c.b_m, c.paper_beta_pi?))).collect(),
                 mark: Mark::Dashed,
+                color: Some(k),
             });
         }
         save(
@@ -762,6 +780,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
                 series: s2,
                 equal_aspect: false,
                 y_range: Some((0.0, 1.0)),
+                legend: Legend::LowerRight,
             },
             out,
             "table2-beta-vs-width",

@@ -363,9 +363,14 @@ impl Sweep {
     /// first grid point, run for 10 ms): a path must name a summary field; a path
     /// through a field that is empty for this run (`turn` of a straight run) passes.
     fn check_metrics(&self) -> Result<(), InputError> {
-        let short: Vec<String> = ["sim.duration_s=0.01", "measure.fit_from_s=0", "measure.fit_to_s=0.01"]
-            .map(String::from)
-            .to_vec();
+        let short: Vec<String> = [
+            "sim.duration_s=0.01",
+            "sim.record_every=1",
+            "measure.fit_from_s=0",
+            "measure.fit_to_s=0.01",
+        ]
+        .map(String::from)
+        .to_vec();
         let mut overrides = self.overrides(0);
         overrides.extend(short.iter().cloned());
         let model = match crate::model::load(&self.base, &overrides) {

@@ -12,3 +12,4 @@ mod radius;
 mod record;
 mod schedule;
 mod signs;
+mod sweep;
