@@ -48,6 +48,8 @@ pub enum Command {
     Plot(crate::cli_sweep::PlotArgs),
     /// Run the bundled sweeps and write the plots and REPORT.md beside the paper's numbers.
     Reproduce(crate::cli_sweep::ReproduceArgs),
+    /// Steady-radius error against a 0.25 ms reference for time steps and solver settings.
+    Accuracy(crate::cli_sweep::AccuracyArgs),
 }
 
 /// `ameoba drive`.
@@ -1114,6 +1116,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Merge(a) => crate::cli_sweep::cmd_merge(a),
         Command::Plot(a) => crate::cli_sweep::cmd_plot(a),
         Command::Reproduce(a) => crate::cli_sweep::cmd_reproduce(a),
+        Command::Accuracy(a) => crate::cli_sweep::cmd_accuracy(a),
     };
     match result {
         Ok(code) => code,

@@ -8,6 +8,7 @@
 
 #![warn(missing_docs)]
 
+pub mod accuracy;
 pub mod angle;
 pub mod cli;
 pub mod cli_sweep;

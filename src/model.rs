@@ -22,10 +22,16 @@ pub struct SimParams {
     pub dt_s: f64,
     /// Number of steps (duration / dt, rounded).
     pub steps: u64,
-    /// rapier solver iterations per step.
+    /// rapier solver iterations per step (substeps).
     pub solver_iterations: usize,
+    /// rapier PGS iterations inside each substep.
+    pub pgs_iterations: usize,
     /// Trajectory sample every this many steps.
     pub record_every: u64,
+    /// End the run once the controller is `done` and the robot is at rest.
+    pub stop_when_done: bool,
+    /// End the run at the first wall contact.
+    pub stop_at_contact: bool,
 }
 
 impl SimParams {
@@ -1053,6 +1059,7 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
         ));
     }
     let solver_iterations = cx.count("sim.solver_iterations", s.solver_iterations.unwrap_or(4), 1, 64)?;
+    let pgs_iterations = cx.count("sim.pgs_iterations", s.pgs_iterations.unwrap_or(1), 1, 64)?;
     let record_every = cx.count("sim.record_every", s.record_every.unwrap_or(10), 1, 1_000_000)? as u64;
     for (what, knob, dt_max) in dt_limits(&robot, &ground) {
         if dt > dt_max {
@@ -1069,7 +1076,10 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
         dt_s: dt,
         steps,
         solver_iterations,
+        pgs_iterations,
         record_every,
+        stop_when_done: s.stop_when_done.unwrap_or(false),
+        stop_at_contact: s.stop_at_contact.unwrap_or(false),
     };
     let duration = sim.duration_s();
 

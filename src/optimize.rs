@@ -123,10 +123,13 @@ fn evaluate(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, frac: f64) -> 
 /// `ameoba optimize --write-scene` saves for a replay): `extra` lines go into `[control]`.
 pub fn manoeuvre_scene(c: &Corner, case: &TurnCase, fold: FoldMode, extra: &str) -> String {
     let fold_name = fold.as_str();
-    turn_scene(&c.robot, &c.ground, case, None).replace(
-        "v_t_m_s = 1.0",
-        &format!("v_t_m_s = {}\nfold = \"{fold_name}\"\n{extra}", c.v_t_m_s),
-    )
+    // Only the verdict of a colliding candidate matters: its run ends at the contact.
+    turn_scene(&c.robot, &c.ground, case, None)
+        .replace(
+            "v_t_m_s = 1.0",
+            &format!("v_t_m_s = {}\nfold = \"{fold_name}\"\n{extra}", c.v_t_m_s),
+        )
+        .replace("stop_when_done = true", "stop_when_done = true\nstop_at_contact = true")
 }
 
 /// The case (corner geometry, beta, offsets, kinematic radius) of one candidate.

@@ -286,8 +286,15 @@ pub struct SimSpec {
     pub dt_s: Option<f64>,
     /// Simulated time (s, default 10).
     pub duration_s: Option<f64>,
-    /// rapier solver iterations per step (default 4).
+    /// rapier solver iterations per step, i.e. substeps (default 4).
     pub solver_iterations: Option<i64>,
+    /// rapier PGS iterations inside each substep (default 1).
+    pub pgs_iterations: Option<i64>,
+    /// End the run once the controller is `done` and every body has come to rest (default
+    /// false).
+    pub stop_when_done: Option<bool>,
+    /// End the run at the first wall contact (default false).
+    pub stop_at_contact: Option<bool>,
     /// Record a trajectory sample every this many steps (default 10).
     pub record_every: Option<i64>,
 }

@@ -313,6 +313,7 @@ impl Simulation {
         let params = IntegrationParameters {
             dt: model.sim.dt_s as f32,
             num_solver_iterations: model.sim.solver_iterations,
+            num_internal_pgs_iterations: model.sim.pgs_iterations,
             ..IntegrationParameters::default()
         };
         let g = model.ground.g_m_s2;
@@ -644,12 +645,16 @@ pub struct Run {
     pub contacts: Vec<ContactEvent>,
     /// Minimum clearance of each body to the walls (`None` without a corridor).
     pub min_clearance: Option<Clearance>,
+    /// Why the run ended before its duration (`done`, `contact`), if it did.
+    pub stopped: Option<&'static str>,
     /// The ledger at the first step at or after the fit window's start and end (`None`
     /// where the run did not get there), for the energy of the steady turn.
     pub window_ledgers: [Option<Ledger>; 2],
 }
 
 struct Recorder<'a> {
+    /// The latest step's sample, recorded or not (the last sample of a run that stops early).
+    latest: Option<Sample>,
     window_s: [f64; 2],
     window_ledgers: [Option<Ledger>; 2],
     every: u64,
@@ -665,14 +670,18 @@ struct Recorder<'a> {
 
 impl Observer for Recorder<'_> {
     fn step(&mut self, sim: &Simulation, info: &StepInfo) {
+        let sample = Sample {
+            time_s: info.time_s,
+            bodies: info.bodies,
+            command: info.command,
+            beta_rad: info.beta_rad,
+            phase: self.phases.len().saturating_sub(1),
+        };
         if info.step % self.every == 0 || info.step == self.last_step {
-            self.samples.push(Sample {
-                time_s: info.time_s,
-                bodies: info.bodies,
-                command: info.command,
-                beta_rad: info.beta_rad,
-                phase: self.phases.len().saturating_sub(1),
-            });
+            self.samples.push(sample);
+            self.latest = None;
+        } else {
+            self.latest = Some(sample);
         }
         self.ledger = info.ledger;
         for k in 0..2 {
@@ -702,6 +711,10 @@ impl Observer for NoObserver {
     fn step(&mut self, _sim: &Simulation, _info: &StepInfo) {}
 }
 
+/// Below these speeds a body counts as at rest (for `sim.stop_when_done`).
+const REST_SPEED_M_S: f64 = 1e-3;
+const REST_YAW_RATE_RAD_S: f64 = 5e-3;
+
 /// Runs a model for its whole duration, recording the trajectory; `observer` sees every
 /// step. On a simulation fault, returns the error with the run so far.
 pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError, Run)> {
@@ -718,6 +731,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         phase: 0,
     };
     let mut rec = Recorder {
+        latest: None,
         window_s: [model.fit_from_s, model.fit_to_s],
         window_ledgers: [None; 2],
         every: model.sim.record_every,
@@ -729,6 +743,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         extra: observer,
     };
     rec.start(&sim);
+    let mut stopped = None;
     for _ in 0..model.sim.steps {
         if let Err(e) = sim.step(&mut rec) {
             let partial = Run {
@@ -741,8 +756,24 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
                 contacts: sim.contacts().map_or_else(Vec::new, |m| m.events.clone()),
                 min_clearance: sim.contacts().map(|m| m.min_clearance()),
                 window_ledgers: rec.window_ledgers,
+                stopped: None,
             };
             return Err((e, partial));
+        }
+        // Done, and come to rest: a robot still sliding after its last command can touch a wall.
+        let done = model.sim.stop_when_done
+            && rec.phases.last().is_some_and(|p| p.1 == "done")
+            && sim
+                .states()
+                .iter()
+                .all(|b| b.vel.norm() < REST_SPEED_M_S && b.omega_rad_s.abs() < REST_YAW_RATE_RAD_S);
+        let touched = model.sim.stop_at_contact && sim.contacts().is_some_and(|m| !m.events.is_empty());
+        if done || touched {
+            if let Some(s) = rec.latest.take() {
+                rec.samples.push(s);
+            }
+            stopped = Some(if touched { "contact" } else { "done" });
+            break;
         }
     }
     Ok(Run {
@@ -755,5 +786,6 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         contacts: sim.contacts().map_or_else(Vec::new, |m| m.events.clone()),
         min_clearance: sim.contacts().map(|m| m.min_clearance()),
         window_ledgers: [rec.window_ledgers[0], rec.window_ledgers[1].or(Some(*sim.ledger()))],
+        stopped,
     })
 }

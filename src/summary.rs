@@ -19,6 +19,9 @@ pub struct SimFacts {
     pub partial: bool,
     /// The error that ended the run early.
     pub error: Option<String>,
+    /// Why a run with `sim.stop_when_done` or `sim.stop_at_contact` ended before its
+    /// duration (`done`, `contact`); `None` for a run to its duration.
+    pub stopped: Option<&'static str>,
 }
 
 /// Energy ledger totals (J) and the identity residual.
@@ -278,6 +281,7 @@ impl Summary {
                 dt_s: model.sim.dt_s,
                 partial,
                 error: error.map(|e| e.to_string()),
+                stopped: run.stopped,
             },
             turn,
             energy,

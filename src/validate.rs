@@ -35,7 +35,7 @@ pub fn turn_scene(preset: &str, ground: &str, case: &TurnCase, radius_model: Opt
         "name = \"turn B={b1:.3} alpha={a:.4}pi beta={be:.4}pi d1={d1:.3}\"\n\
          [robot]\npreset = \"{preset}\"\n[ground]\nmodel = \"{ground}\"\n\
          [control]\ntype = \"turn\"\nbeta = {beta}\nv_t_m_s = 1.0\nd1_m = {d1}\nd2_m = {d2}\n{model}\
-         [sim]\nduration_s = {duration:.1}\nrecord_every = 50\n\
+         [sim]\nduration_s = {duration:.1}\nrecord_every = 50\nstop_when_done = true\n\
          [corridor]\n[[corridor.segment]]\nlength_m = {l1:.3}\nwidth_m = {b1}\n\
          [[corridor.segment]]\nturn = {turn}\nlength_m = {l2:.3}\nwidth_m = {b2}\n",
         b1 = case.b1_m,

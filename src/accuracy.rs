@@ -1,0 +1,177 @@
+//! Accuracy against cost: the steady radius at the Fig. 7 points (paper-sim, v_t = 1 m/s,
+//! beta = 0 .. 9pi/10, model A 20 x 4) for a grid of time steps, rapier substeps
+//! (`sim.solver_iterations`) and PGS iterations (`sim.pgs_iterations`), each against a
+//! 0.25 ms reference run of the same scene, with the cost per simulated second.
+//!
+//! `ameoba accuracy` prints the table that `docs/PERFORMANCE.md` holds; the defaults are
+//! chosen from it and a test holds them within 0.5% of the reference at every point.
+
+use std::f64::consts::PI;
+
+use rayon::prelude::*;
+
+use crate::error::InputError;
+
+/// The Fig. 7 steady-turn scene at one beta, with solver settings.
+pub const SCENE: &str = r#"
+name = "fig7-point"
+[robot]
+preset = "paper-sim"
+[control]
+type = "constant"
+beta = 0.0
+v_t_m_s = 1.0
+[sim]
+duration_s = 16.0
+record_every = 10
+[measure]
+fit_from_s = 6.0
+"#;
+
+/// Solver settings of one row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Time step (s).
+    pub dt_s: f64,
+    /// rapier substeps (`sim.solver_iterations`).
+    pub substeps: usize,
+    /// PGS iterations per substep (`sim.pgs_iterations`).
+    pub pgs: usize,
+}
+
+impl Settings {
+    fn overrides(&self, beta: f64) -> Vec<String> {
+        vec![
+            format!("control.beta={beta}"),
+            format!("sim.dt_s={}", self.dt_s),
+            format!("sim.solver_iterations={}", self.substeps),
+            format!("sim.pgs_iterations={}", self.pgs),
+            format!("sim.record_every={}", ((0.01 / self.dt_s).round() as i64).max(1)),
+        ]
+    }
+}
+
+/// The reference: 0.25 ms, 4 substeps, 1 PGS iteration.
+pub const REFERENCE: Settings = Settings {
+    dt_s: 0.00025,
+    substeps: 4,
+    pgs: 1,
+};
+
+/// The Fig. 7 betas (rad).
+pub fn fig7_betas() -> Vec<f64> {
+    (0..10).map(|k| k as f64 * 0.1 * PI).collect()
+}
+
+/// Steady radius at `beta` with `s` (m), or the compile error.
+pub fn radius_m(s: &Settings, beta: f64, ground: &str) -> Result<f64, InputError> {
+    let mut o = s.overrides(beta);
+    o.push(format!("ground.model=\"{ground}\""));
+    let model = crate::model::from_str("fig7-point.toml", SCENE, &o)?;
+    let out = crate::cli::run_model(model);
+    if let Some(f) = out.fault {
+        return Err(InputError::Cli {
+            flag: "accuracy".into(),
+            message: format!("simulation fault at beta = {beta}: {f}"),
+        });
+    }
+    Ok(out.summary.turn.and_then(|t| t.metrics.radius_m).unwrap_or(f64::NAN))
+}
+
+/// One row of the table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Settings.
+    pub settings: Settings,
+    /// Relative radius error against the reference at each Fig. 7 beta (`None`: rejected).
+    pub errors: Option<Vec<f64>>,
+    /// Why the settings were rejected by the compile step.
+    pub rejected: Option<String>,
+    /// Wall time per simulated second, one thread (s).
+    pub cost_s_per_s: f64,
+}
+
+/// Reference radii at the Fig. 7 betas (in parallel).
+pub fn reference(ground: &str) -> Result<Vec<f64>, InputError> {
+    fig7_betas()
+        .par_iter()
+        .map(|b| radius_m(&REFERENCE, *b, ground))
+        .collect()
+}
+
+/// Measures one row: every Fig. 7 point on this thread, timed.
+pub fn measure(s: Settings, reference: &[f64], ground: &str) -> Row {
+    let t = std::time::Instant::now();
+    let mut errors = Vec::new();
+    for (b, r_ref) in fig7_betas().iter().zip(reference) {
+        match radius_m(&s, *b, ground) {
+            Ok(r) => errors.push((r - r_ref) / r_ref),
+            Err(e) => {
+                return Row {
+                    settings: s,
+                    errors: None,
+                    rejected: Some(e.to_string()),
+                    cost_s_per_s: f64::NAN,
+                };
+            }
+        }
+    }
+    Row {
+        settings: s,
+        errors: Some(errors),
+        rejected: None,
+        cost_s_per_s: t.elapsed().as_secs_f64() / (16.0 * reference.len() as f64),
+    }
+}
+
+/// The table as Markdown.
+pub fn markdown(rows: &[Row], defaults: Settings) -> String {
+    let mut s = String::from(
+        "| dt (ms) | substeps | PGS iterations | max abs. radius error | worst beta | cost per simulated second (ms) | |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let st = r.settings;
+        let mark = if st == defaults { "default" } else { "" };
+        match (&r.errors, &r.rejected) {
+            (Some(e), _) => {
+                let (k, worst) = e
+                    .iter()
+                    .enumerate()
+                    .map(|(k, v)| (k, v.abs()))
+                    .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+                s.push_str(&format!(
+                    "| {} | {} | {} | {:.3}% | {:.1}pi | {:.2} | {mark} |\n",
+                    st.dt_s * 1e3,
+                    st.substeps,
+                    st.pgs,
+                    100.0 * worst,
+                    k as f64 * 0.1,
+                    1e3 * r.cost_s_per_s
+                ));
+            }
+            (None, Some(why)) => {
+                let why = why.split(": field").last().unwrap_or(why);
+                s.push_str(&format!(
+                    "| {} | {} | {} | rejected | | | {} |\n",
+                    st.dt_s * 1e3,
+                    st.substeps,
+                    st.pgs,
+                    why.replace('|', "/")
+                ));
+            }
+            _ => {}
+        }
+    }
+    s
+}
+
+/// The settings a scene gets when it sets none.
+pub fn defaults() -> Settings {
+    let m = crate::model::from_str("fig7-point.toml", SCENE, &[]).expect("the accuracy scene compiles");
+    Settings {
+        dt_s: m.sim.dt_s,
+        substeps: m.sim.solver_iterations,
+        pgs: m.sim.pgs_iterations,
+    }
+}
