@@ -119,7 +119,7 @@ pub struct OptimizeArgs {
     #[arg(long, default_value_t = 1.0)]
     pub v_t: f64,
     /// Beta grid: range or list, pi multiples allowed.
-    #[arg(long, default_value = "0.05pi:0.95pi:0.05pi")]
+    #[arg(long, default_value = "0.05pi:0.95pi:0.1pi")]
     pub betas: String,
     /// Offsets d1 = d2 as fractions of the width: range or list.
     #[arg(long, default_value = "0.5,0.65")]

@@ -1058,7 +1058,7 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
             format!("{duration} s is shorter than one step of {dt} s"),
         ));
     }
-    let solver_iterations = cx.count("sim.solver_iterations", s.solver_iterations.unwrap_or(4), 1, 64)?;
+    let solver_iterations = cx.count("sim.solver_iterations", s.solver_iterations.unwrap_or(1), 1, 64)?;
     let pgs_iterations = cx.count("sim.pgs_iterations", s.pgs_iterations.unwrap_or(1), 1, 64)?;
     let record_every = cx.count("sim.record_every", s.record_every.unwrap_or(10), 1, 1_000_000)? as u64;
     for (what, knob, dt_max) in dt_limits(&robot, &ground) {

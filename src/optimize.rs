@@ -8,8 +8,10 @@
 //! offset in line configuration. (The exact safe-turn analysis is conservative against
 //! the simulation, see `ameoba validate`, so it is reported but never used to reject.)
 //!
-//! Search: a grid over beta (0.05 pi) and offsets (fractions of the width), then a
-//! golden-section refinement of beta around the best safe grid point, each evaluation a
+//! Search: a grid over beta (0.05 pi to 0.95 pi by 0.1 pi) and offsets (fractions of the width), then a
+//! golden-section refinement of beta within one grid step of the best safe grid point
+//! (on Table 2 the 0.1 pi grid finds the same feasible cells as a 0.05 pi grid, and a best
+//! point within 0.05 pi of its best), each evaluation a
 //! simulated manoeuvre; candidates run in parallel, results in a fixed order.
 
 use std::f64::consts::PI;
@@ -107,7 +109,7 @@ pub struct Search {
 impl Default for Search {
     fn default() -> Self {
         Self {
-            betas_rad: (1..=19).map(|k| k as f64 * 0.05 * PI).collect(),
+            betas_rad: (0..10).map(|k| (0.05 + 0.1 * k as f64) * PI).collect(),
             offset_fracs: vec![0.5, 0.65],
             refine_steps: 6,
             fold_modes: vec![FoldMode::Stopped, FoldMode::Driving],
@@ -246,7 +248,7 @@ pub fn optimize(corner: &Corner, search: &Search) -> Result<Optimum, InputError>
         .filter(|e| e.safe)
         .min_by(|a, b| a.total_j.total_cmp(&b.total_j))
         .cloned();
-    if let Some(g) = &best_grid {
+    if let Some(g) = best_grid.as_ref().filter(|_| search.refine_steps > 0) {
         // Golden section on beta within one grid step either side, at the best offset
         // and fold mode.
         let step = search

@@ -286,7 +286,7 @@ pub struct SimSpec {
     pub dt_s: Option<f64>,
     /// Simulated time (s, default 10).
     pub duration_s: Option<f64>,
-    /// rapier solver iterations per step, i.e. substeps (default 4).
+    /// rapier solver iterations per step, i.e. substeps (default 1; see docs/PERFORMANCE.md).
     pub solver_iterations: Option<i64>,
     /// rapier PGS iterations inside each substep (default 1).
     pub pgs_iterations: Option<i64>,

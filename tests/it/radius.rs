@@ -72,3 +72,41 @@ fn lumped_model_also_tracks_r0() {
         assert!(rel(r, r0) < 0.15, "lumped beta {beta}pi: r = {r} vs r0 = {r0}");
     }
 }
+
+#[test]
+fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_run() {
+    // docs/PERFORMANCE.md: the defaults (1 ms, 1 substep) are chosen from the accuracy
+    // table; at every Fig. 7 point their steady radius must stay within 0.5% of a run with
+    // a 0.25 ms step and 4 substeps.
+    use ameoba::accuracy::{REFERENCE, defaults, fig7_betas, radius_m};
+    let d = defaults();
+    assert_eq!(
+        (d.dt_s, d.substeps, d.pgs),
+        (0.001, 1, 1),
+        "defaults changed: rerun `ameoba accuracy`"
+    );
+    let betas = fig7_betas();
+    let pairs: Vec<(f64, f64)> = std::thread::scope(|s| {
+        let h: Vec<_> = betas
+            .iter()
+            .map(|b| {
+                s.spawn(move || {
+                    (
+                        radius_m(&d, *b, "patch").unwrap(),
+                        radius_m(&REFERENCE, *b, "patch").unwrap(),
+                    )
+                })
+            })
+            .collect();
+        h.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (b, (r, r_ref)) in betas.iter().zip(pairs) {
+        let e = (r - r_ref) / r_ref;
+        eprintln!(
+            "beta {:.1}pi: default {r:.5} m, reference {r_ref:.5} m ({:+.4}%)",
+            b / PI,
+            100.0 * e
+        );
+        assert!(e.abs() < 0.005, "beta {b}: {r} vs {r_ref}");
+    }
+}
