@@ -3,15 +3,21 @@
 //! - `steady_turn_1s`: one simulated second of the prototype's steady turn at beta =
 //!   pi/2 (1 ms step, model A with a 20 x 4 patch per track): 1000 steps, including
 //!   building the world.
-//! - `ground_patch_eval` / `ground_lumped_eval`: one evaluation of a track's ground
-//!   forces.
+//! - `steady_turn_1s_corridor`: the same inside a 3 m wide corridor ring of walls (contact
+//!   monitoring and clearance queries every step).
+//! - `ground_patch_eval_20x4` / `ground_lumped_eval`: one evaluation of a track's ground
+//!   forces (throughput in patch elements).
+//! - `sweep_20_runs/{1,2}_threads`: a 20-run sweep (Fig. 7 points, 4 s each).
+//! - `optimizer_cell`: one Table 2 cell (B = 0.6 m, alpha = pi/2), the default search.
+//! - `table2`: the whole Table 2 (48 cells); slow, run it alone with
+//!   `cargo bench --bench sim -- table2`.
 
 use std::hint::black_box;
 
 use ameoba::ground::{BodyState, GroundModel, GroundParams, LumpedModel, PatchModel};
 use ameoba::model::from_str;
 use ameoba::sim::{NoObserver, Simulation};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector2;
 
 const SCENE: &str = include_str!("../scenes/prototype-turn-half-pi.toml");
@@ -39,6 +45,105 @@ fn steady_turn(c: &mut Criterion) {
             })
         });
     }
+}
+
+/// One simulated second of the steady turn in a corridor: a closed box of walls 1.5 m
+/// either side of the centre, far enough that the robot never touches.
+fn steady_turn_corridor(c: &mut Criterion) {
+    let text = format!(
+        "{SCENE}\n[corridor]\nends = \"closed\"\nstart = [-2.0, -0.5]\n[[corridor.segment]]\nlength_m = 4.0\nwidth_m = 3.0\n"
+    );
+    let model = from_str(
+        "corridor.toml",
+        &text,
+        &[
+            "sim.duration_s=1".into(),
+            "expect.radius_m.rel_tol=10".into(),
+            "measure.fit_from_s=0.5".into(),
+        ],
+    )
+    .expect("bench corridor scene compiles");
+    c.bench_function("steady_turn_1s_corridor", |b| {
+        b.iter(|| {
+            let mut sim = Simulation::new(&model);
+            for _ in 0..model.sim.steps {
+                sim.step(&mut NoObserver).expect("no fault");
+            }
+            black_box(sim.ledger().track_work_j)
+        })
+    });
+}
+
+/// A 20-run sweep on one and on two threads: the speed-up is the scaling.
+fn sweep_scaling(c: &mut Criterion) {
+    let dir = std::env::temp_dir().join(format!("ameoba-bench-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let base = std::fs::canonicalize("scenes/sweeps/base-steady-turn.toml").expect("bundled base scene");
+    let path = dir.join("bench.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "base = \"{}\"\nmetrics = [\"turn.radius_m\"]\n[set]\n\"sim.duration_s\" = 4.0\n\"measure.fit_from_s\" = 2.0\n\
+             [[axis]]\nfield = \"ground.model\"\nvalues = [\"patch\", \"lumped\"]\n\
+             [[axis]]\nfield = \"control.beta\"\nrange = {{ from = 0, to = \"9pi/10\", step = \"pi/10\" }}\n",
+            base.display()
+        ),
+    )
+    .expect("write sweep");
+    let sweep = ameoba::sweep::Sweep::load(&path).expect("bench sweep loads");
+    assert_eq!(sweep.len(), 20);
+    let mut g = c.benchmark_group("sweep_20_runs");
+    g.sample_size(10);
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        g.bench_function(format!("{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| black_box(sweep.run((0, 1), &|| ()).len())))
+        });
+    }
+    g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// One Table 2 cell with the default search, and the whole table.
+fn optimizer(c: &mut Criterion) {
+    use ameoba::optimize::{Corner, Search, optimize, table2};
+    let corner = Corner {
+        robot: "prototype".into(),
+        ground: "patch".into(),
+        b1_m: 0.6,
+        b2_m: 0.6,
+        alpha_rad: std::f64::consts::FRAC_PI_2,
+        v_t_m_s: 1.0,
+    };
+    let mut g = c.benchmark_group("optimizer");
+    g.sample_size(10);
+    g.bench_function("cell_b0.6_pi2", |b| {
+        b.iter(|| {
+            black_box(
+                optimize(&corner, &Search::default())
+                    .expect("optimises")
+                    .evaluated
+                    .len(),
+            )
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("table2");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(240));
+    g.bench_function("whole", |b| {
+        b.iter(|| {
+            black_box(
+                table2("prototype", "patch", 1.0, &Search::default())
+                    .expect("table")
+                    .len(),
+            )
+        })
+    });
+    g.finish();
 }
 
 /// Ten simulated seconds of the steady turn, without and with a 50 Hz recording to a
@@ -74,14 +179,25 @@ fn ground_eval(c: &mut Criterion) {
         omega_rad_s: -1.6,
     };
     let patch = PatchModel::new(params.clone(), 0.352, 0.146, 3.5 * 9.81, 3.0 * 9.81);
-    c.bench_function("ground_patch_eval_20x4", |b| {
+    let mut g = c.benchmark_group("ground");
+    g.throughput(Throughput::Elements(80));
+    g.bench_function("patch_eval_20x4", |b| {
         b.iter(|| black_box(patch.track(black_box(&state), 1.0)))
     });
+    g.finish();
     let lumped = LumpedModel::new(params, 0.352, 0.146, 3.5 * 9.81, 3.0 * 9.81);
     c.bench_function("ground_lumped_eval", |b| {
         b.iter(|| black_box(lumped.track(black_box(&state), 1.0)))
     });
 }
 
-criterion_group!(benches, steady_turn, recording_overhead, ground_eval);
+criterion_group!(
+    benches,
+    steady_turn,
+    steady_turn_corridor,
+    recording_overhead,
+    ground_eval,
+    sweep_scaling,
+    optimizer
+);
 criterion_main!(benches);

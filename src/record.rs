@@ -50,11 +50,13 @@ use crate::model::Model;
 use crate::sim::{BODY_NAMES, Observer, Simulation, StepInfo};
 
 /// Frames buffered before they are sent.
-pub const BATCH_FRAMES: usize = 250;
+pub const BATCH_FRAMES: usize = 2500;
 /// Arrow length per newton of force (m/N).
 pub const FORCE_SCALE_M_PER_N: f64 = 0.01;
-/// Points per path piece before a new piece starts.
-const PATH_PIECE: usize = 25;
+/// Points per path piece before a new piece starts (each finished piece is its own entity
+/// and chunk; rerun's per-chunk encoding cost made 25-point pieces the largest part of the
+/// recording overhead, see docs/PERFORMANCE.md).
+const PATH_PIECE: usize = 100;
 /// Yaw rates below this count as not turning (rad/s).
 const MIN_TURN_RATE: f64 = 0.02;
 /// Instant centres farther than this from the link are not drawn (m).

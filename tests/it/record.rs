@@ -93,8 +93,9 @@ fn recording_has_the_documented_entities_and_rates() {
     ] {
         assert_eq!(d.rows.get(p).copied(), Some(201), "{p}: rows {:?}", d.rows.get(p));
     }
-    // Finished path pieces of 50 frames each.
-    assert!(d.rows.contains_key("/world/paths/link/0000") && d.rows.contains_key("/world/paths/link/0003"));
+    // Finished path pieces of 100 frames each: two in 201 frames.
+    assert!(d.rows.contains_key("/world/paths/link/0000") && d.rows.contains_key("/world/paths/link/0001"));
+    assert!(!d.rows.contains_key("/world/paths/link/0002"));
     // Phase events: straight, fold, turn (the run ends in the turn).
     assert!(d.rows.get("/events").copied().unwrap_or(0) >= 3);
     for p in [
