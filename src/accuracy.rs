@@ -99,28 +99,35 @@ pub fn reference(ground: &str) -> Result<Vec<f64>, InputError> {
         .collect()
 }
 
-/// Measures one row: every Fig. 7 point on this thread, timed.
+/// Measures one row: every Fig. 7 point on this thread, timed; the cost is the fastest of
+/// three passes (this machine is shared and noisy; the minimum repeats best).
 pub fn measure(s: Settings, reference: &[f64], ground: &str) -> Row {
-    let t = std::time::Instant::now();
+    let mut best = f64::INFINITY;
     let mut errors = Vec::new();
-    for (b, r_ref) in fig7_betas().iter().zip(reference) {
-        match radius_m(&s, *b, ground) {
-            Ok(r) => errors.push((r - r_ref) / r_ref),
-            Err(e) => {
-                return Row {
-                    settings: s,
-                    errors: None,
-                    rejected: Some(e.to_string()),
-                    cost_s_per_s: f64::NAN,
-                };
+    for pass in 0..3 {
+        let t = std::time::Instant::now();
+        errors.clear();
+        for (b, r_ref) in fig7_betas().iter().zip(reference) {
+            match radius_m(&s, *b, ground) {
+                Ok(r) => errors.push((r - r_ref) / r_ref),
+                Err(e) => {
+                    return Row {
+                        settings: s,
+                        errors: None,
+                        rejected: Some(e.to_string()),
+                        cost_s_per_s: f64::NAN,
+                    };
+                }
             }
         }
+        best = best.min(t.elapsed().as_secs_f64());
+        let _ = pass;
     }
     Row {
         settings: s,
         errors: Some(errors),
         rejected: None,
-        cost_s_per_s: t.elapsed().as_secs_f64() / (16.0 * reference.len() as f64),
+        cost_s_per_s: best / (16.0 * reference.len() as f64),
     }
 }
 

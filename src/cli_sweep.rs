@@ -406,7 +406,7 @@ pub(crate) fn cmd_accuracy(args: &AccuracyArgs) -> Result<ExitCode, Error> {
     }
     println!(
         "Fig. 7 points (paper-sim, v_t = 1 m/s, beta = 0 .. 0.9pi, ground {}), steady radius against the \
-         0.25 ms / 4 substeps reference ({ref_s:.1} s); cost on one thread:\n",
+         0.25 ms / 4 substeps reference ({ref_s:.1} s); cost on one thread, fastest of three passes:\n",
         args.ground
     );
     print!("{}", markdown(&rows, defaults()));
