@@ -115,9 +115,10 @@ pub struct OptimizeArgs {
     /// Turn angle alpha (rad or pi multiple) (not with --table).
     #[arg(long, required_unless_present = "table")]
     pub alpha: Option<String>,
-    /// Belt speed (m/s), fixed as in the paper.
-    #[arg(long, default_value_t = 1.0)]
-    pub v_t: f64,
+    /// Belt speed (m/s): one value, fixed as in the paper, or a list or range
+    /// (`0.5:1.5:0.25`) to leave it free within those values (single corner).
+    #[arg(long, default_value = "1")]
+    pub v_t: String,
     /// Beta grid: range or list, pi multiples allowed.
     #[arg(long, default_value = "0.05pi:0.95pi:0.1pi")]
     pub betas: String,
@@ -519,9 +520,10 @@ fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
 fn describe_best(o: &crate::optimize::Optimum) -> String {
     match (&o.best, &o.why_none) {
         (Some(b), _) => format!(
-            "fold {}, beta {:.4}pi, d1 {:.3} m, d2 {:.3} m: transform {:.3} J + turn {:.3} J = {:.3} J, {:.2} s, clearance {:.3} m (exact analysis: {}, paper: {})",
+            "fold {}, beta {:.4}pi, v_t {} m/s, d1 {:.3} m, d2 {:.3} m: transform {:.3} J + turn {:.3} J = {:.3} J, {:.2} s, clearance {:.3} m (exact analysis: {}, paper: {})",
             b.fold,
             b.beta_rad / std::f64::consts::PI,
+            b.v_t_m_s,
             b.d1_m,
             b.d2_m,
             b.transform_j,
@@ -538,7 +540,7 @@ fn describe_best(o: &crate::optimize::Optimum) -> String {
 }
 
 fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
-    use crate::optimize::{Corner, Search, optimize};
+    use crate::optimize::{Corner, Search};
     use std::f64::consts::PI;
     let bad = |flag: &str, m: String| InputError::Cli {
         flag: flag.into(),
@@ -548,9 +550,11 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     if !["patch", "lumped"].contains(&args.ground.as_str()) {
         return Err(bad("--ground", format!("`{}`: allowed patch, lumped", args.ground)).into());
     }
-    if !(args.v_t.is_finite() && args.v_t > 0.0 && args.v_t <= 10.0) {
-        return Err(bad("--v-t", format!("{} m/s: allowed (0, 10]", args.v_t)).into());
+    let speeds = crate::cli::parse_in("--v-t", &args.v_t, (0.0, 10.0), false)?;
+    if args.table && speeds.len() != 1 {
+        return Err(bad("--v-t", "Table 2 takes one belt speed".into()).into());
     }
+    let v_t = speeds[0];
     let search = Search {
         betas_rad: parse_in("--betas", &args.betas, (0.0, PI), false)?,
         offset_fracs: parse_in("--offsets", &args.offsets, (0.0, 1.0), false)?,
@@ -575,7 +579,7 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
         b1_m: b1,
         b2_m: b2,
         alpha_rad: alpha,
-        v_t_m_s: args.v_t,
+        v_t_m_s: v_t,
     };
     if !args.table {
         let b1 = args.b1.unwrap_or(0.0);
@@ -594,7 +598,7 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
             return Err(bad("--alpha", format!("{alpha:.4} rad: allowed (0, pi)")).into());
         }
         let t0 = std::time::Instant::now();
-        let o = optimize(&corner(b1, b2, alpha), &search)?;
+        let o = crate::optimize::optimize_speeds(&corner(b1, b2, alpha), &search, &speeds)?;
         if args.json {
             println!("{}", serde_json::to_string(&o).unwrap_or_default());
         } else {
@@ -627,7 +631,7 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     }
     // Table 2.
     let t0 = std::time::Instant::now();
-    let cells = crate::optimize::table2(&args.robot, &args.ground, args.v_t, &search)?;
+    let cells = crate::optimize::table2(&args.robot, &args.ground, v_t, &search)?;
     let total_s = t0.elapsed().as_secs_f64();
     let a = crate::optimize::agreement(&cells, crate::optimize::Objective::Eq30);
     let mut md = crate::optimize::table2_md(&cells);

@@ -54,6 +54,8 @@ pub struct Evaluation {
     pub beta_rad: f64,
     /// The deepest configuration angle the simulated fold reached (rad).
     pub beta_reached_rad: f64,
+    /// Belt speed of both tracks (m/s).
+    pub v_t_m_s: f64,
     /// Offset before the corner (m).
     pub d1_m: f64,
     /// Offset after (m).
@@ -125,13 +127,23 @@ fn evaluate(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, frac: f64) -> 
 /// `ameoba optimize --write-scene` saves for a replay): `extra` lines go into `[control]`.
 pub fn manoeuvre_scene(c: &Corner, case: &TurnCase, fold: FoldMode, extra: &str) -> String {
     let fold_name = fold.as_str();
-    // Only the verdict of a colliding candidate matters: its run ends at the contact.
-    turn_scene(&c.robot, &c.ground, case, None)
-        .replace(
-            "v_t_m_s = 1.0",
-            &format!("v_t_m_s = {}\nfold = \"{fold_name}\"\n{extra}", c.v_t_m_s),
+    // Only the verdict of a colliding candidate matters: its run ends at the contact. A
+    // slower belt needs longer to finish (a finished run ends early anyway).
+    let slow = (1.0 / c.v_t_m_s).max(1.0);
+    let text: String = turn_scene(&c.robot, &c.ground, case, None)
+        .lines()
+        .map(
+            |l| match l.strip_prefix("duration_s = ").and_then(|v| v.parse::<f64>().ok()) {
+                Some(d) => format!("duration_s = {:.1}\n", d * slow),
+                None => format!("{l}\n"),
+            },
         )
-        .replace("stop_when_done = true", "stop_when_done = true\nstop_at_contact = true")
+        .collect();
+    text.replace(
+        "v_t_m_s = 1.0",
+        &format!("v_t_m_s = {}\nfold = \"{fold_name}\"\n{extra}", c.v_t_m_s),
+    )
+    .replace("stop_when_done = true", "stop_when_done = true\nstop_at_contact = true")
 }
 
 /// The case (corner geometry, beta, offsets, kinematic radius) of one candidate.
@@ -159,6 +171,7 @@ pub fn evaluate_at(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, d1: f64
         fold,
         beta_rad: beta,
         beta_reached_rad: f64::NAN,
+        v_t_m_s: c.v_t_m_s,
         d1_m: d1,
         d2_m: d2,
         safe: false,
@@ -310,6 +323,49 @@ pub fn optimize(corner: &Corner, search: &Search) -> Result<Optimum, InputError>
         corner: corner.clone(),
         best,
         evaluated,
+        why_none,
+    })
+}
+
+/// The optimum with the belt speed free within `speeds_m_s` (the paper fixes it): the full
+/// search at each speed, in parallel, the least-energy safe candidate over all of them.
+/// One speed is [`optimize`] itself.
+pub fn optimize_speeds(corner: &Corner, search: &Search, speeds_m_s: &[f64]) -> Result<Optimum, InputError> {
+    if speeds_m_s.len() <= 1 {
+        let c = Corner {
+            v_t_m_s: speeds_m_s.first().copied().unwrap_or(corner.v_t_m_s),
+            ..corner.clone()
+        };
+        return optimize(&c, search);
+    }
+    let per: Vec<Optimum> = speeds_m_s
+        .par_iter()
+        .map(|v| {
+            optimize(
+                &Corner {
+                    v_t_m_s: *v,
+                    ..corner.clone()
+                },
+                search,
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    let best = per
+        .iter()
+        .filter_map(|o| o.best.clone())
+        .min_by(|a, b| a.total_j.total_cmp(&b.total_j));
+    let why_none = if best.is_none() {
+        per.first().and_then(|o| o.why_none.clone())
+    } else {
+        None
+    };
+    Ok(Optimum {
+        corner: Corner {
+            v_t_m_s: best.as_ref().map_or(corner.v_t_m_s, |b| b.v_t_m_s),
+            ..corner.clone()
+        },
+        best,
+        evaluated: per.into_iter().flat_map(|o| o.evaluated).collect(),
         why_none,
     })
 }

@@ -282,3 +282,50 @@ fn a_sample_of_the_table2_winners_replays_without_contact() {
         );
     }
 }
+
+#[test]
+fn a_free_belt_speed_is_searched_and_the_winner_replays_at_its_speed() {
+    let corner = Corner {
+        robot: "prototype".into(),
+        ground: "patch".into(),
+        b1_m: 0.75,
+        b2_m: 0.75,
+        alpha_rad: PI / 2.0,
+        v_t_m_s: 1.0,
+    };
+    let search = Search {
+        betas_rad: vec![0.55 * PI, 0.65 * PI],
+        offset_fracs: vec![0.5],
+        refine_steps: 0,
+        fold_modes: vec![FoldMode::Stopped],
+    };
+    let speeds = [0.5, 1.0];
+    let o = ameoba::optimize::optimize_speeds(&corner, &search, &speeds).unwrap();
+    let best = o.best.clone().unwrap();
+    // Every speed was searched, and the winner is the least energy over all of them.
+    for v in speeds {
+        let own = optimize(
+            &Corner {
+                v_t_m_s: v,
+                ..corner.clone()
+            },
+            &search,
+        )
+        .unwrap();
+        assert!(o.evaluated.iter().filter(|e| e.v_t_m_s == v).count() == own.evaluated.len());
+        assert!(best.total_j <= own.best.unwrap().total_j);
+    }
+    assert_eq!(o.corner.v_t_m_s, best.v_t_m_s);
+    // The winner replays at its own speed: same energy.
+    let robot = ameoba::validate::robot_of("prototype", &[]).unwrap();
+    let case = ameoba::optimize::turn_case(&robot, &o.corner, best.beta_rad, best.d1_m, best.d2_m);
+    let text = ameoba::optimize::manoeuvre_scene(&o.corner, &case, best.fold, "");
+    let replay = ameoba::cli::run_model(ameoba::model::from_str("v.toml", &text, &[]).unwrap());
+    let m = replay.summary.energy.manoeuvre.unwrap();
+    assert!(
+        (m.total_j - best.total_j).abs() < 1e-9,
+        "{} vs {}",
+        m.total_j,
+        best.total_j
+    );
+}
