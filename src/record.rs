@@ -23,12 +23,12 @@
 //! | `world/turn/kinematic_center`, `world/turn/paper_r1`, `world/turn/paper_r2` | the kinematic centre O (r0 from the link) and the paper's eqs. 20-21 radii about it |
 //! | `world/forces/{module1,module2}/{traction,resistance}`, `world/forces/link/resistance` | ground forces as arrows (`FORCE_SCALE_M_PER_N` m per N) |
 //! | `world/forces/{module1,module2}/patch` | patch element forces (with `--patch-forces`) |
-//! | `plots/beta/{command,target,measured}` | configuration angle (rad) |
-//! | `plots/joints/{q1,q2}`, `plots/joint_torque/{tau1,tau2}` | joint angles (rad), actuator torques (N m) |
-//! | `plots/tracks/{v1t,v2t}` | belt speeds (m/s) |
+//! | `plots/beta` (series: command, target, measured) | configuration angle (rad) |
+//! | `plots/joints` (q1, q2, target - measured), `plots/joint_torque` (tau1, tau2) | joint angles (rad), actuator torques (N m) |
+//! | `plots/tracks` (v1t, v2t, F_long 1, F_long 2) | belt speeds (m/s), track forces (N) |
 //! | `plots/speed/link`, `plots/yaw_rate/link` | link speed (m/s), yaw rate (rad/s) |
 //! | `plots/radius/{v_over_omega,kinematic_r0}` | instantaneous turning radius of the link and r0 (m) |
-//! | `plots/energy/{track_work,joint_work,dissipated,kinetic_delta,slip,track_resistance,link_resistance,residual,electrical,internal_loss}` | ledger (J) |
+//! | `plots/energy` (track work, joint work, dissipated, kinetic change, slip, track and link resistance, residual, motor energy, internal loss) | ledger (J) |
 //! | `plots/clearance/min` | clearance of the robot to the nearest wall (m), with a corridor |
 //! | `events` | text log: controller phases, wall contacts, actuator saturation, faults |
 
@@ -129,36 +129,52 @@ struct Frames {
     scalars: Vec<Vec<Option<f64>>>,
 }
 
-/// (entity path, series name) of every scalar, in the order of `Frames::scalars`.
+/// (entity path, series name) of every scalar, in the order of `Frames::scalars`. Scalars
+/// that always have a value share one entity per plot (one series per instance, named by
+/// the entity's static `SeriesLines`): fewer rows per frame, which is most of what a
+/// recording costs (docs/PERFORMANCE.md). Scalars that may be missing keep their own.
 const SCALARS: [(&str, &str); 27] = [
-    ("plots/beta/command", "beta command (rad)"),
-    ("plots/beta/target", "beta target (rad)"),
-    ("plots/beta/measured", "beta measured (rad)"),
-    ("plots/joints/q1", "q1 (rad)"),
-    ("plots/joints/q2", "q2 (rad)"),
-    ("plots/joint_torque/tau1", "tau1 (N m)"),
-    ("plots/joint_torque/tau2", "tau2 (N m)"),
-    ("plots/tracks/v1t", "v1t (m/s)"),
-    ("plots/tracks/v2t", "v2t (m/s)"),
+    ("plots/beta", "beta command (rad)"),
+    ("plots/beta", "beta target (rad)"),
+    ("plots/beta", "beta measured (rad)"),
+    ("plots/joints", "q1 (rad)"),
+    ("plots/joints", "q2 (rad)"),
+    ("plots/joint_torque", "tau1 (N m)"),
+    ("plots/joint_torque", "tau2 (N m)"),
+    ("plots/tracks", "v1t (m/s)"),
+    ("plots/tracks", "v2t (m/s)"),
     ("plots/speed/link", "link speed (m/s)"),
     ("plots/yaw_rate/link", "link yaw rate (rad/s)"),
     ("plots/radius/v_over_omega", "|v|/|omega| (m)"),
     ("plots/radius/kinematic_r0", "kinematic r0 (m)"),
-    ("plots/energy/track_work", "track work (J)"),
-    ("plots/energy/joint_work", "joint work (J)"),
-    ("plots/energy/dissipated", "dissipated (J)"),
-    ("plots/energy/kinetic_delta", "kinetic energy change (J)"),
-    ("plots/energy/slip", "slip dissipation (J)"),
-    ("plots/energy/track_resistance", "track resistance loss (J)"),
-    ("plots/energy/link_resistance", "link resistance loss (J)"),
-    ("plots/energy/residual", "identity residual (J)"),
-    ("plots/tracks/f_long1", "F_long track 1 (N)"),
-    ("plots/tracks/f_long2", "F_long track 2 (N)"),
-    ("plots/joints/beta_error", "beta target - measured (rad)"),
+    ("plots/energy", "track work (J)"),
+    ("plots/energy", "joint work (J)"),
+    ("plots/energy", "dissipated (J)"),
+    ("plots/energy", "kinetic energy change (J)"),
+    ("plots/energy", "slip dissipation (J)"),
+    ("plots/energy", "track resistance loss (J)"),
+    ("plots/energy", "link resistance loss (J)"),
+    ("plots/energy", "identity residual (J)"),
+    ("plots/tracks", "F_long track 1 (N)"),
+    ("plots/tracks", "F_long track 2 (N)"),
+    ("plots/joints", "beta target - measured (rad)"),
     ("plots/clearance/min", "clearance to the nearest wall (m)"),
-    ("plots/energy/electrical", "motor energy drawn (J)"),
-    ("plots/energy/internal_loss", "internal drive loss (J)"),
+    ("plots/energy", "motor energy drawn (J)"),
+    ("plots/energy", "internal drive loss (J)"),
 ];
+
+/// The scalar entities: each path with the indices of its members in [`SCALARS`], in
+/// order of first appearance.
+fn scalar_entities() -> Vec<(&'static str, Vec<usize>)> {
+    let mut out: Vec<(&'static str, Vec<usize>)> = Vec::new();
+    for (k, (path, _)) in SCALARS.iter().enumerate() {
+        match out.iter_mut().find(|(p, _)| p == path) {
+            Some((_, m)) => m.push(k),
+            None => out.push((path, vec![k])),
+        }
+    }
+    out
+}
 
 /// A recording in progress; an [`Observer`] of the simulation.
 pub struct Recorder {
@@ -392,9 +408,12 @@ impl Recorder {
             )
             .map_err(rr_err)?;
         }
-        for (path, name) in SCALARS {
-            rec.log_static(path, &SeriesLines::new().with_names([name]))
-                .map_err(rr_err)?;
+        for (path, members) in scalar_entities() {
+            rec.log_static(
+                path,
+                &SeriesLines::new().with_names(members.iter().map(|k| SCALARS[*k].1)),
+            )
+            .map_err(rr_err)?;
         }
         if !walls.is_empty() {
             let strips: Vec<Vec<P2>> = walls.iter().map(|w| w.iter().map(|p| p2(*p)).collect()).collect();
@@ -746,10 +765,17 @@ fn send_frames(rec: &RecordingStream, f: Frames, patch: bool) -> Result<(), Stri
             .map_err(rr_err)?;
         }
     }
-    for ((path, _), col) in SCALARS.iter().zip(&f.scalars) {
-        let lens: Vec<usize> = col.iter().map(|v| usize::from(v.is_some())).collect();
-        let s = Scalars::new(col.iter().flatten().copied());
-        rec.send_columns(*path, times(), s.columns(lens).map_err(rr_err)?)
+    for (path, members) in scalar_entities() {
+        // Per frame, the members that have a value (a shared entity's members always do).
+        let mut lens = Vec::with_capacity(n);
+        let mut values = Vec::with_capacity(n * members.len());
+        for j in 0..n {
+            let row: Vec<f64> = members.iter().filter_map(|k| f.scalars[*k][j]).collect();
+            lens.push(row.len());
+            values.extend(row);
+        }
+        let s = Scalars::new(values);
+        rec.send_columns(path, times(), s.columns(lens).map_err(rr_err)?)
             .map_err(rr_err)?;
     }
     Ok(())

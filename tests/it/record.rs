@@ -86,10 +86,10 @@ fn recording_has_the_documented_entities_and_rates() {
         "/world/turn/r1",
         "/world/forces/module1/traction",
         "/world/forces/link/resistance",
-        "/plots/beta/measured",
-        "/plots/tracks/v2t",
+        "/plots/beta",
+        "/plots/tracks",
         "/plots/speed/link",
-        "/plots/energy/residual",
+        "/plots/energy",
     ] {
         assert_eq!(d.rows.get(p).copied(), Some(201), "{p}: rows {:?}", d.rows.get(p));
     }
