@@ -711,27 +711,7 @@ fn cmd_compare(args: &CompareArgs) -> Result<ExitCode, Error> {
         args.b1,
         alpha / PI
     );
-    println!(
-        "| strategy | beta | d1 (m) | safe | transform (J) | turn (J) | total (J) | time (s) | turn time (s) | clearance (m) | note |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    for s in &rows {
-        let r = &s.result;
-        println!(
-            "| {} | {:.3}pi | {:.3} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {} |",
-            s.name,
-            r.beta_rad / PI,
-            r.d1_m,
-            if r.safe { "yes" } else { "no" },
-            r.transform_j,
-            r.turn_j,
-            r.transform_j + r.turn_j,
-            r.time_s,
-            r.turn_time_s,
-            r.min_clearance_m,
-            r.reason.as_deref().unwrap_or("")
-        );
-    }
+    print!("{}", crate::optimize::strategy_table(&rows));
     Ok(ExitCode::SUCCESS)
 }
 

@@ -469,6 +469,33 @@ pub fn compare(
     Ok(out)
 }
 
+/// The strategy comparison as a Markdown table (one row per strategy, the note is why a
+/// strategy is not safe).
+pub fn strategy_table(rows: &[Strategy]) -> String {
+    let mut s = String::from(
+        "| strategy | beta | d1 (m) | safe | transform (J) | turn (J) | total (J) | time (s) | turn time (s) | clearance (m) | note |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for row in rows {
+        let r = &row.result;
+        s.push_str(&format!(
+            "| {} | {:.3}pi | {:.3} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {} |\n",
+            row.name,
+            r.beta_rad / PI,
+            r.d1_m,
+            if r.safe { "yes" } else { "no" },
+            r.transform_j,
+            r.turn_j,
+            r.transform_j + r.turn_j,
+            r.time_s,
+            r.turn_time_s,
+            r.min_clearance_m,
+            r.reason.as_deref().unwrap_or("")
+        ));
+    }
+    s
+}
+
 /// How far folding to side by side (beta = 0) swings a track towards the inner wall,
 /// and unfolding swings it along the corridor from the link centre (m).
 pub fn side_by_side_reach_m(robot: &Robot) -> (f64, f64) {

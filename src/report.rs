@@ -643,8 +643,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
          (b) \"line-configuration turning slips less, so costs less energy, than side-by-side skid turning, \
          which turns faster\", measured on one 1 m wide right-angle corner with `ameoba compare --b1 1.0 \
          --alpha pi/2` (prototype, model A; {compare_s:.1} s):\n\n\
-         | strategy | beta | safe | transform (J) | turn (J) | total (J) | time (s) | turn time (s) | clearance (m) |\n\
-         |---|---|---|---|---|---|---|---|---|",
+         {}",
         rb_hi / rb_lo,
         1e3 * {
             let rows = fig7.rows_where("ground.model", "patch");
@@ -653,24 +652,9 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
                 .map(|p| p.1)
                 .fold(0.0, f64::max)
         },
-        rv_hi / rv_lo
+        rv_hi / rv_lo,
+        crate::optimize::strategy_table(&strategies)
     );
-    for s in &strategies {
-        let r = &s.result;
-        let _ = writeln!(
-            md,
-            "| {} | {:.3}pi | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} |",
-            s.name,
-            r.beta_rad / PI,
-            if r.safe { "yes" } else { "no" },
-            r.transform_j,
-            r.turn_j,
-            r.transform_j + r.turn_j,
-            r.time_s,
-            r.turn_time_s,
-            r.min_clearance_m
-        );
-    }
     let opt = &strategies[0].result;
     let fixed = &strategies[1].result;
     let sbs = strategies.iter().find(|s| s.result.beta_rad == 0.0).map(|s| &s.result);
