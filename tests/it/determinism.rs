@@ -1,4 +1,4 @@
-//! The same scene gives bit-identical numbers, run after run.
+//! The same scene gives bit-identical numbers, run after run and whatever the thread count.
 
 use crate::common::ameoba;
 
@@ -18,4 +18,34 @@ fn two_runs_in_one_process_give_identical_trajectories() {
     let b = crate::common::run(&["control.beta=0.7pi", "sim.duration_s=3"]);
     assert_eq!(a.run.samples, b.run.samples);
     assert_eq!(a.summary, b.summary);
+}
+
+#[test]
+fn the_optimiser_gives_the_same_candidates_on_one_and_two_threads() {
+    use ameoba::manoeuvre::FoldMode;
+    use ameoba::optimize::{Corner, Search, optimize};
+    use std::f64::consts::PI;
+    let corner = Corner {
+        robot: "prototype".into(),
+        ground: "patch".into(),
+        b1_m: 0.6,
+        b2_m: 0.6,
+        alpha_rad: PI / 3.0,
+        v_t_m_s: 1.0,
+    };
+    let search = Search {
+        betas_rad: vec![0.55 * PI, 0.65 * PI, 0.75 * PI],
+        offset_fracs: vec![0.5],
+        refine_steps: 2,
+        fold_modes: vec![FoldMode::Stopped, FoldMode::Driving],
+    };
+    let on = |n: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+        pool.install(|| optimize(&corner, &search).unwrap())
+    };
+    let (one, two) = (on(1), on(2));
+    assert!(one.best.is_some());
+    // Every candidate, in order: serialised, every finite number is written exactly.
+    let bits = |o: &ameoba::optimize::Optimum| serde_json::to_string(o).unwrap();
+    assert_eq!(bits(&one), bits(&two));
 }
