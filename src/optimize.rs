@@ -627,7 +627,7 @@ impl Objective {
     }
 
     /// The candidate this objective picks among the safe ones.
-    pub fn pick<'a>(self, o: &'a Optimum) -> Option<&'a Evaluation> {
+    pub fn pick(self, o: &Optimum) -> Option<&Evaluation> {
         let safe = o.evaluated.iter().filter(|e| e.safe);
         match self {
             Objective::Eq30 => o.best.as_ref(),

@@ -137,8 +137,7 @@ fn tick(v: f64) -> String {
     let v = if v.abs() < 1e-9 { 0.0 } else { v };
     let s = format!("{v:.2}");
     let s = s.trim_end_matches('0');
-    let s = s.strip_suffix('.').map_or(s.to_string(), |t| format!("{t}.0"));
-    s
+    s.strip_suffix('.').map_or(s.to_string(), |t| format!("{t}.0"))
 }
 
 fn draw<DB: DrawingBackend>(fig: &Figure, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>

@@ -283,7 +283,8 @@ impl Sweep {
                     match (&r.step, r.count) {
                         (Some(s), None) => {
                             let step = num(path, &format!("{f}.range.step"), s)?;
-                            if !(step > 0.0) || to < from {
+                            // `step > 0` is false for NaN too (rejected before, kept explicit).
+                            if step.is_nan() || step <= 0.0 || to < from {
                                 return Err(field_err(
                                     path,
                                     &format!("{f}.range.step"),
