@@ -7,6 +7,19 @@ use ameoba::optimize::{Corner, Search, optimize};
 
 use crate::common::run;
 
+/// A corner of width `b_m` (both segments) and turn `alpha_rad` for the prototype on
+/// model A at 1 m/s.
+fn prototype_corner(b_m: f64, alpha_rad: f64) -> Corner {
+    Corner {
+        robot: "prototype".into(),
+        ground: "patch".into(),
+        b1_m: b_m,
+        b2_m: b_m,
+        alpha_rad,
+        v_t_m_s: 1.0,
+    }
+}
+
 #[test]
 fn phase_energies_partition_the_run() {
     let text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
@@ -79,14 +92,7 @@ fn folding_while_driving_costs_less_joint_work() {
 
 #[test]
 fn optimizer_winner_replays_without_contact_and_impossible_corner_says_why() {
-    let corner = Corner {
-        robot: "prototype".into(),
-        ground: "patch".into(),
-        b1_m: 0.65,
-        b2_m: 0.65,
-        alpha_rad: PI / 3.0,
-        v_t_m_s: 1.0,
-    };
+    let corner = prototype_corner(0.65, PI / 3.0);
     let search = Search {
         betas_rad: vec![0.5 * PI, 0.6 * PI, 0.7 * PI],
         offset_fracs: vec![0.5],
@@ -130,14 +136,7 @@ fn optimizer_winner_replays_without_contact_and_impossible_corner_says_why() {
 
 #[test]
 fn strategy_comparison_runs_every_strategy() {
-    let corner = Corner {
-        robot: "prototype".into(),
-        ground: "patch".into(),
-        b1_m: 0.75,
-        b2_m: 0.75,
-        alpha_rad: PI / 2.0,
-        v_t_m_s: 1.0,
-    };
+    let corner = prototype_corner(0.75, PI / 2.0);
     let search = Search {
         betas_rad: vec![0.6 * PI, 0.7 * PI],
         offset_fracs: vec![0.5],
@@ -171,14 +170,7 @@ fn side_by_side_turns_faster_but_costs_more_where_the_corridor_allows_it() {
     // The paper's conclusion (c) measured on a 1 m corner, which has room for the fold to
     // side by side: the skid turn's turn phase is quicker than the line-configuration turn
     // at a fixed beta, the whole manoeuvre costs more than the energy-optimal one.
-    let corner = Corner {
-        robot: "prototype".into(),
-        ground: "patch".into(),
-        b1_m: 1.0,
-        b2_m: 1.0,
-        alpha_rad: PI / 2.0,
-        v_t_m_s: 1.0,
-    };
+    let corner = prototype_corner(1.0, PI / 2.0);
     let search = Search {
         betas_rad: vec![0.6 * PI, 0.65 * PI],
         offset_fracs: vec![0.5],
@@ -241,14 +233,7 @@ fn a_sample_of_the_table2_winners_replays_without_contact() {
         .iter()
         .map(|r| {
             let f = |name: &str| r[col(name)].parse::<f64>().unwrap();
-            let corner = Corner {
-                robot: "prototype".into(),
-                ground: "patch".into(),
-                b1_m: f("B_m"),
-                b2_m: f("B_m"),
-                alpha_rad: f("alpha_rad"),
-                v_t_m_s: 1.0,
-            };
+            let corner = prototype_corner(f("B_m"), f("alpha_rad"));
             let fold = match r[col("fold")].as_str() {
                 "driving" => FoldMode::Driving,
                 _ => FoldMode::Stopped,
@@ -285,14 +270,7 @@ fn a_sample_of_the_table2_winners_replays_without_contact() {
 
 #[test]
 fn a_free_belt_speed_is_searched_and_the_winner_replays_at_its_speed() {
-    let corner = Corner {
-        robot: "prototype".into(),
-        ground: "patch".into(),
-        b1_m: 0.75,
-        b2_m: 0.75,
-        alpha_rad: PI / 2.0,
-        v_t_m_s: 1.0,
-    };
+    let corner = prototype_corner(0.75, PI / 2.0);
     let search = Search {
         betas_rad: vec![0.55 * PI, 0.65 * PI],
         offset_fracs: vec![0.5],
