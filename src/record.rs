@@ -15,13 +15,12 @@
 //! | `world` | static: a y-flip (scale `(1, -1, 1)`) so the viewer's y-down 2D view shows +y up |
 //! | `world/walls` | static: corridor walls (line strips), when the scene has a corridor |
 //! | `world/robot/{module1,module2,link}` | body pose (transform: translation, rotation about z) |
-//! | `world/robot/{module1,module2}/track`, `.../arm`, `world/robot/link/body` | static boxes in body frame |
+//! | `world/robot/{module1,module2,link}/body` | static boxes in body frame (a module: its track and its arm) |
 //! | `world/robot/joints` | the two joint positions |
-//! | `world/paths/{body}/head`, `world/paths/{body}/NNNN` | the body's path: finished pieces and the growing end |
-//! | `world/turn/icr` | instant centre of rotation of the link (when turning) |
-//! | `world/turn/r1`, `world/turn/r2` | innermost and outermost radius the footprint sweeps about the icr |
-//! | `world/turn/kinematic_center`, `world/turn/paper_r1`, `world/turn/paper_r2` | the kinematic centre O (r0 from the link) and the paper's eqs. 20-21 radii about it |
-//! | `world/forces/{module1,module2}/{traction,resistance}`, `world/forces/link/resistance` | ground forces as arrows (`FORCE_SCALE_M_PER_N` m per N) |
+//! | `world/paths/NNNN`, `world/paths/pieces`, `world/paths/runs`, `world/paths/heads` | the three bodies' paths (one strip per body in each): finished stretches of `PATH_TOP` frames; the current stretch's finished pieces of `PATH_PIECE` frames; the current piece's finished runs of `PATH_RUN` frames; the growing end |
+//! | `world/turn/centers` | instant centre of rotation of the link (red, when turning) and the kinematic centre O (grey, r0 from the link) |
+//! | `world/turn/radii` | innermost and outermost radius the footprint sweeps about the icr (purple, brown); the paper's eqs. 20-21 radii about O (grey) |
+//! | `world/forces/ground` | ground forces as arrows (`FORCE_SCALE_M_PER_N` m per N): traction of module 1 and 2 (body colours), resistance of module 1, module 2 and the link (red) |
 //! | `world/forces/{module1,module2}/patch` | patch element forces (with `--patch-forces`) |
 //! | `plots/beta` (series: command, target, measured) | configuration angle (rad) |
 //! | `plots/joints` (q1, q2, target - measured), `plots/joint_torque` (tau1, tau2) | joint angles (rad), actuator torques (N m) |
@@ -53,10 +52,21 @@ use crate::sim::{BODY_NAMES, Observer, Simulation, StepInfo};
 pub const BATCH_FRAMES: usize = 2500;
 /// Arrow length per newton of force (m/N).
 pub const FORCE_SCALE_M_PER_N: f64 = 0.01;
-/// Points per path piece before a new piece starts (each finished piece is its own entity
-/// and chunk; rerun's per-chunk encoding cost made 25-point pieces the largest part of the
-/// recording overhead, see docs/PERFORMANCE.md).
+/// A body's path is drawn as nested stretches so that a frame sends a few points and a
+/// recording has few entities (rerun encodes every entity of every batch as its own chunk,
+/// about 0.5 M instructions each, the largest part of a recording's cost; docs/PERFORMANCE.md).
+/// Frames per run: `world/paths/heads` holds at most this many segments.
+const PATH_RUN: usize = 10;
+/// Frames per piece: `world/paths/runs` (sent when a run finishes) holds at most this many.
 const PATH_PIECE: usize = 100;
+/// Frames per stretch: `world/paths/pieces` (sent when a piece finishes) holds at most this
+/// many; a finished stretch becomes its own entity `world/paths/NNNN`.
+const PATH_TOP: usize = 1000;
+const RED: [u8; 3] = [214, 39, 40];
+const GREY: [u8; 3] = [150, 150, 150];
+const LIGHT_GREY: [u8; 3] = [190, 190, 190];
+/// Colours of the arrows of `world/forces/ground`.
+const FORCE_COLORS: [[u8; 3]; 5] = [COLORS[0], RED, COLORS[1], RED, RED];
 /// Yaw rates below this count as not turning (rad/s).
 const MIN_TURN_RATE: f64 = 0.02;
 /// Instant centres farther than this from the link are not drawn (m).
@@ -114,17 +124,20 @@ struct Frames {
     steps: Vec<i64>,
     poses: [Vec<([f32; 3], f32)>; 3],
     joints: Vec<[P2; 2]>,
-    heads: [Vec<Vec<P2>>; 3],
-    icr: Vec<Option<P2>>,
-    /// Circles as (centre, radius).
-    r1: Vec<Option<(P2, f32)>>,
-    r2: Vec<Option<(P2, f32)>>,
-    kin_center: Vec<Option<P2>>,
-    paper_r1: Vec<Option<(P2, f32)>>,
-    paper_r2: Vec<Option<(P2, f32)>>,
-    /// Arrows: module1 traction, module1 resistance, module2 traction, module2
-    /// resistance, link resistance.
-    arrows: [Vec<(P2, P2)>; 5],
+    /// The growing ends, three strips (module1, module2, link) per frame.
+    heads: Vec<Vec<P2>>,
+    /// Rows of `world/paths/runs` and `world/paths/pieces`: (frame in this batch, strips).
+    runs: Vec<(usize, [Vec<P2>; 3])>,
+    pieces: Vec<(usize, [Vec<P2>; 3])>,
+    /// Turn centres (point, colour, radius) and how many per frame.
+    centers: Vec<(P2, [u8; 3], f32)>,
+    centers_lens: Vec<usize>,
+    /// Circles (centre, radius, colour, line radius) and how many per frame.
+    circles: Vec<(P2, f32, [u8; 3], f32)>,
+    circles_lens: Vec<usize>,
+    /// Arrows (origin, vector): module1 traction, module1 resistance, module2 traction,
+    /// module2 resistance, link resistance.
+    arrows: Vec<[(P2, P2); 5]>,
     patch: [Vec<Vec<(P2, P2)>>; 2],
     scalars: Vec<Vec<Option<f64>>>,
 }
@@ -185,8 +198,10 @@ pub struct Recorder {
     every: u64,
     patch_forces: bool,
     frames: Frames,
-    pieces: [Vec<P2>; 3],
-    piece_index: [usize; 3],
+    /// Points of the current stretch of each body's path.
+    path: [Vec<P2>; 3],
+    /// Finished stretches.
+    stretches: usize,
     saturated: [bool; 2],
     contacts_seen: usize,
     frames_total: u64,
@@ -263,8 +278,8 @@ impl Recorder {
                 scalars: vec![Vec::new(); SCALARS.len()],
                 ..Frames::default()
             },
-            pieces: Default::default(),
-            piece_index: [0; 3],
+            path: Default::default(),
+            stretches: 0,
             saturated: [false; 2],
             contacts_seen: 0,
             frames_total: 0,
@@ -307,19 +322,16 @@ impl Recorder {
         for (i, side) in [(0usize, 1.0f32), (1, -1.0)] {
             let name = BODY_NAMES[i];
             rec.log_static(
-                format!("world/robot/{name}/track"),
-                &Boxes2D::from_half_sizes([(0.5 * r.track_length_m as f32, 0.5 * r.track_width_m as f32)])
-                    .with_colors([COLORS[i]])
-                    .with_labels([name]),
-            )
-            .map_err(rr_err)?;
-            rec.log_static(
-                format!("world/robot/{name}/arm"),
+                format!("world/robot/{name}/body"),
                 &Boxes2D::from_centers_and_half_sizes(
-                    [(side * arm_c, 0.0)],
-                    [(0.5 * r.pitch_length_m as f32, 0.5 * r.arm_width_m as f32)],
+                    [(0.0, 0.0), (side * arm_c, 0.0)],
+                    [
+                        (0.5 * r.track_length_m as f32, 0.5 * r.track_width_m as f32),
+                        (0.5 * r.pitch_length_m as f32, 0.5 * r.arm_width_m as f32),
+                    ],
                 )
-                .with_colors([[120, 120, 120]]),
+                .with_colors([COLORS[i], [120, 120, 120]])
+                .with_labels([name, ""]),
             )
             .map_err(rr_err)?;
         }
@@ -330,83 +342,16 @@ impl Recorder {
                 .with_labels(["link"]),
         )
         .map_err(rr_err)?;
-        rec.log_static(
-            "world/robot/joints",
-            &Points2D::update_fields().with_colors([[0, 0, 0]]).with_radii([0.012]),
-        )
-        .map_err(rr_err)?;
-        for (i, name) in BODY_NAMES.iter().enumerate() {
-            let style = LineStrips2D::update_fields()
-                .with_colors([COLORS[i]])
-                .with_radii([0.006]);
-            rec.log_static(format!("world/paths/{name}/head"), &style)
-                .map_err(rr_err)?;
-        }
-        let styles: [(&str, [u8; 3], f32); 6] = [
-            ("world/turn/r1", [148, 103, 189], 0.004),
-            ("world/turn/r2", [140, 86, 75], 0.004),
-            ("world/turn/paper_r1", [190, 190, 190], 0.003),
-            ("world/turn/paper_r2", [190, 190, 190], 0.003),
-            ("world/walls", [60, 60, 60], 0.01),
-            ("world/forces/link/resistance", [214, 39, 40], 0.004),
-        ];
-        for (path, color, radius) in styles {
-            if path.ends_with("resistance") {
+        if self.patch_forces {
+            for name in ["module1", "module2"] {
                 rec.log_static(
-                    path,
-                    &Arrows2D::update_fields().with_colors([color]).with_radii([radius]),
-                )
-                .map_err(rr_err)?;
-            } else if path.starts_with("world/turn") {
-                rec.log_static(
-                    path,
-                    &Ellipses2D::update_fields()
-                        .with_colors([color])
-                        .with_line_radii([radius]),
-                )
-                .map_err(rr_err)?;
-            } else {
-                rec.log_static(
-                    path,
-                    &LineStrips2D::update_fields().with_colors([color]).with_radii([radius]),
+                    format!("world/forces/{name}/patch"),
+                    &Arrows2D::update_fields()
+                        .with_colors([[120, 120, 120]])
+                        .with_radii([0.002]),
                 )
                 .map_err(rr_err)?;
             }
-        }
-        rec.log_static(
-            "world/turn/icr",
-            &Points2D::update_fields()
-                .with_colors([[214, 39, 40]])
-                .with_radii([0.02]),
-        )
-        .map_err(rr_err)?;
-        rec.log_static(
-            "world/turn/kinematic_center",
-            &Points2D::update_fields()
-                .with_colors([[150, 150, 150]])
-                .with_radii([0.015]),
-        )
-        .map_err(rr_err)?;
-        for (i, name) in ["module1", "module2"].iter().enumerate() {
-            rec.log_static(
-                format!("world/forces/{name}/traction"),
-                &Arrows2D::update_fields().with_colors([COLORS[i]]).with_radii([0.004]),
-            )
-            .map_err(rr_err)?;
-            rec.log_static(
-                format!("world/forces/{name}/resistance"),
-                &Arrows2D::update_fields()
-                    .with_colors([[214, 39, 40]])
-                    .with_radii([0.004]),
-            )
-            .map_err(rr_err)?;
-            rec.log_static(
-                format!("world/forces/{name}/patch"),
-                &Arrows2D::update_fields()
-                    .with_colors([[120, 120, 120]])
-                    .with_radii([0.002]),
-            )
-            .map_err(rr_err)?;
         }
         for (path, members) in scalar_entities() {
             rec.log_static(
@@ -417,8 +362,14 @@ impl Recorder {
         }
         if !walls.is_empty() {
             let strips: Vec<Vec<P2>> = walls.iter().map(|w| w.iter().map(|p| p2(*p)).collect()).collect();
-            rec.log_static("world/walls", &LineStrips2D::new(strips))
-                .map_err(rr_err)?;
+            let n = strips.len();
+            rec.log_static(
+                "world/walls",
+                &LineStrips2D::new(strips)
+                    .with_colors(std::iter::repeat_n([60, 60, 60], n))
+                    .with_radii(std::iter::repeat_n(0.01, n)),
+            )
+            .map_err(rr_err)?;
         }
         Ok(())
     }
@@ -439,26 +390,52 @@ impl Recorder {
         let b = &info.bodies;
         for i in 0..3 {
             f.poses[i].push(([b[i].pos.x as f32, b[i].pos.y as f32, 0.0], b[i].angle_rad as f32));
-            let piece = &mut self.pieces[i];
-            piece.push(p2(b[i].pos));
-            f.heads[i].push(piece.clone());
+            self.path[i].push(p2(b[i].pos));
+        }
+        // Segments in the current stretch; each level's strip runs from its parent's last
+        // boundary to its own (contiguous, so the four levels draw the whole path).
+        let n = self.path[0].len() - 1;
+        let frame = f.times.len() - 1;
+        if n == PATH_TOP {
+            let strips = self.path.clone();
+            self.rec.set_duration_secs("sim_time", info.time_s);
+            self.rec.set_time_sequence("step", info.step as i64);
+            let style = LineStrips2D::new(strips).with_colors(COLORS).with_radii([0.006]);
+            if let Err(e) = self.rec.log(format!("world/paths/{:04}", self.stretches), &style) {
+                self.error.get_or_insert(rr_err(e));
+            }
+            self.stretches += 1;
+            for p in &mut self.path {
+                let last = p[n];
+                p.clear();
+                p.push(last);
+            }
+            let dot = || self.path.clone();
+            f.pieces.push((frame, dot()));
+            f.runs.push((frame, dot()));
+            f.heads.extend(dot());
+        } else {
+            let strip =
+                |from: usize, to: usize| -> [Vec<P2>; 3] { std::array::from_fn(|i| self.path[i][from..=to].to_vec()) };
+            if n > 0 && n % PATH_PIECE == 0 {
+                f.pieces.push((frame, strip(0, n)));
+            }
+            if n > 0 && n % PATH_RUN == 0 {
+                f.runs.push((frame, strip(n / PATH_PIECE * PATH_PIECE, n)));
+            }
+            f.heads.extend(strip(n / PATH_RUN * PATH_RUN, n));
         }
         let hd = 0.5 * m.robot.joint_spacing_m;
         let h3 = b[2].heading();
         f.joints.push([p2(b[2].pos - hd * h3), p2(b[2].pos + hd * h3)]);
 
         let icr = instant_center(&b[2], MIN_TURN_RATE).filter(|c| (c - b[2].pos).norm() < MAX_ICR_DISTANCE_M);
-        f.icr.push(icr.map(p2));
-        match icr {
-            Some(c) => {
-                let (r1, r2) = swept_radii(&robot_rects(&m.robot, b), c);
-                f.r1.push(Some((p2(c), r1 as f32)));
-                f.r2.push(Some((p2(c), r2 as f32)));
-            }
-            None => {
-                f.r1.push(None);
-                f.r2.push(None);
-            }
+        let (centers0, circles0) = (f.centers.len(), f.circles.len());
+        if let Some(c) = icr {
+            let (r1, r2) = swept_radii(&robot_rects(&m.robot, b), c);
+            f.centers.push((p2(c), RED, 0.02));
+            f.circles.push((p2(c), r1 as f32, [148, 103, 189], 0.004));
+            f.circles.push((p2(c), r2 as f32, [140, 86, 75], 0.004));
         }
         let r0 = m.robot.kinematic_radius_m(info.beta_rad);
         let turning_side = if info.beta_rad <= std::f64::consts::PI {
@@ -470,21 +447,23 @@ impl Recorder {
             let n3 = Vector2::new(-h3.y, h3.x);
             let o = b[2].pos + turning_side * r0 * n3;
             let (pr1, pr2) = paper_swept_radii(&m.robot, info.beta_rad, r0);
-            f.kin_center.push(Some(p2(o)));
-            f.paper_r1.push((pr1 > 0.0).then(|| (p2(o), pr1 as f32)));
-            f.paper_r2.push(Some((p2(o), pr2 as f32)));
-        } else {
-            f.kin_center.push(None);
-            f.paper_r1.push(None);
-            f.paper_r2.push(None);
+            f.centers.push((p2(o), GREY, 0.015));
+            if pr1 > 0.0 {
+                f.circles.push((p2(o), pr1 as f32, LIGHT_GREY, 0.003));
+            }
+            f.circles.push((p2(o), pr2 as f32, LIGHT_GREY, 0.003));
         }
+        f.centers_lens.push(f.centers.len() - centers0);
+        f.circles_lens.push(f.circles.len() - circles0);
         let w = &info.wrenches;
         let arrow = |origin: Vector2<f64>, force: Vector2<f64>| (p2(origin), p2(force * FORCE_SCALE_M_PER_N));
-        f.arrows[0].push(arrow(b[0].pos, w[0].traction_n));
-        f.arrows[1].push(arrow(b[0].pos, w[0].resistance_n));
-        f.arrows[2].push(arrow(b[1].pos, w[1].traction_n));
-        f.arrows[3].push(arrow(b[1].pos, w[1].resistance_n));
-        f.arrows[4].push(arrow(b[2].pos, w[2].resistance_n));
+        f.arrows.push([
+            arrow(b[0].pos, w[0].traction_n),
+            arrow(b[0].pos, w[0].resistance_n),
+            arrow(b[1].pos, w[1].traction_n),
+            arrow(b[1].pos, w[1].resistance_n),
+            arrow(b[2].pos, w[2].resistance_n),
+        ]);
         if self.patch_forces {
             for i in 0..2 {
                 let v_t = if i == 0 {
@@ -536,20 +515,6 @@ impl Recorder {
         }
         self.frames_total += 1;
         self.last_logged_step = Some(info.step);
-        // Finish path pieces; the next piece starts at the last point.
-        for i in 0..3 {
-            if self.pieces[i].len() >= PATH_PIECE {
-                let piece = std::mem::replace(&mut self.pieces[i], vec![p2(b[i].pos)]);
-                let path = format!("world/paths/{}/{:04}", BODY_NAMES[i], self.piece_index[i]);
-                self.piece_index[i] += 1;
-                let style = LineStrips2D::new([piece]).with_colors([COLORS[i]]).with_radii([0.006]);
-                self.rec.set_duration_secs("sim_time", info.time_s);
-                self.rec.set_time_sequence("step", info.step as i64);
-                if let Err(e) = self.rec.log(path, &style) {
-                    self.error.get_or_insert(rr_err(e));
-                }
-            }
-        }
         if self.frames.times.len() >= BATCH_FRAMES {
             self.flush_frames();
         }
@@ -699,59 +664,71 @@ fn send_frames(rec: &RecordingStream, f: Frames, patch: bool) -> Result<(), Stri
             tr.columns_of_unit_batches().map_err(rr_err)?,
         )
         .map_err(rr_err)?;
-        let heads = LineStrips2D::new(f.heads[i].iter().cloned());
+    }
+    // Paths: three strips (module1, module2, link) per row.
+    let strips = |rows: usize, strips: Vec<Vec<P2>>| {
+        LineStrips2D::new(strips)
+            .with_colors((0..rows).flat_map(|_| COLORS))
+            .with_radii(std::iter::repeat_n(0.006, 3 * rows))
+            .columns(std::iter::repeat_n(3, rows))
+            .map_err(rr_err)
+    };
+    rec.send_columns("world/paths/heads", times(), strips(n, f.heads)?)
+        .map_err(rr_err)?;
+    for (path, rows) in [("world/paths/runs", f.runs), ("world/paths/pieces", f.pieces)] {
+        if rows.is_empty() {
+            continue;
+        }
+        let row_times = [
+            TimeColumn::new_duration_secs("sim_time", rows.iter().map(|r| f.times[r.0])),
+            TimeColumn::new_sequence("step", rows.iter().map(|r| f.steps[r.0])),
+        ];
+        let k = rows.len();
         rec.send_columns(
-            format!("world/paths/{name}/head"),
-            times(),
-            heads.columns_of_unit_batches().map_err(rr_err)?,
+            path,
+            row_times,
+            strips(k, rows.into_iter().flat_map(|r| r.1).collect())?,
         )
         .map_err(rr_err)?;
     }
-    let joints = Points2D::new(f.joints.iter().flatten().copied());
+    let joints = Points2D::new(f.joints.iter().flatten().copied())
+        .with_colors(std::iter::repeat_n([0, 0, 0], 2 * n))
+        .with_radii(std::iter::repeat_n(0.012, 2 * n));
     rec.send_columns(
         "world/robot/joints",
         times(),
         joints.columns(std::iter::repeat_n(2, n)).map_err(rr_err)?,
     )
     .map_err(rr_err)?;
-    let opt_points = |v: &[Option<P2>]| {
-        let lens: Vec<usize> = v.iter().map(|p| usize::from(p.is_some())).collect();
-        (Points2D::new(v.iter().flatten().copied()), lens)
-    };
-    for (path, col) in [
-        ("world/turn/icr", &f.icr),
-        ("world/turn/kinematic_center", &f.kin_center),
-    ] {
-        let (pts, lens) = opt_points(col);
-        rec.send_columns(path, times(), pts.columns(lens).map_err(rr_err)?)
-            .map_err(rr_err)?;
-    }
-    for (path, col) in [
-        ("world/turn/r1", &f.r1),
-        ("world/turn/r2", &f.r2),
-        ("world/turn/paper_r1", &f.paper_r1),
-        ("world/turn/paper_r2", &f.paper_r2),
-    ] {
-        let lens: Vec<usize> = col.iter().map(|c| usize::from(c.is_some())).collect();
-        let circles = Ellipses2D::from_centers_and_half_sizes(
-            col.iter().flatten().map(|(c, _)| *c),
-            col.iter().flatten().map(|(_, r)| [*r, *r]),
-        );
-        rec.send_columns(path, times(), circles.columns(lens).map_err(rr_err)?)
-            .map_err(rr_err)?;
-    }
-    let arrow_paths = [
-        "world/forces/module1/traction",
-        "world/forces/module1/resistance",
-        "world/forces/module2/traction",
-        "world/forces/module2/resistance",
-        "world/forces/link/resistance",
-    ];
-    for (path, col) in arrow_paths.iter().zip(&f.arrows) {
-        let arrows = Arrows2D::from_vectors(col.iter().map(|(_, v)| *v)).with_origins(col.iter().map(|(o, _)| *o));
-        rec.send_columns(*path, times(), arrows.columns_of_unit_batches().map_err(rr_err)?)
-            .map_err(rr_err)?;
-    }
+    let centers = Points2D::new(f.centers.iter().map(|c| c.0))
+        .with_colors(f.centers.iter().map(|c| c.1))
+        .with_radii(f.centers.iter().map(|c| c.2));
+    rec.send_columns(
+        "world/turn/centers",
+        times(),
+        centers.columns(f.centers_lens.iter().copied()).map_err(rr_err)?,
+    )
+    .map_err(rr_err)?;
+    let circles =
+        Ellipses2D::from_centers_and_half_sizes(f.circles.iter().map(|c| c.0), f.circles.iter().map(|c| [c.1, c.1]))
+            .with_colors(f.circles.iter().map(|c| c.2))
+            .with_line_radii(f.circles.iter().map(|c| c.3));
+    rec.send_columns(
+        "world/turn/radii",
+        times(),
+        circles.columns(f.circles_lens.iter().copied()).map_err(rr_err)?,
+    )
+    .map_err(rr_err)?;
+    let arrows = Arrows2D::from_vectors(f.arrows.iter().flatten().map(|(_, v)| *v))
+        .with_origins(f.arrows.iter().flatten().map(|(o, _)| *o))
+        .with_colors((0..n).flat_map(|_| FORCE_COLORS))
+        .with_radii(std::iter::repeat_n(0.004, 5 * n));
+    rec.send_columns(
+        "world/forces/ground",
+        times(),
+        arrows.columns(std::iter::repeat_n(5, n)).map_err(rr_err)?,
+    )
+    .map_err(rr_err)?;
     if patch {
         for (i, name) in ["module1", "module2"].iter().enumerate() {
             let lens: Vec<usize> = f.patch[i].iter().map(Vec::len).collect();

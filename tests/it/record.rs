@@ -81,11 +81,10 @@ fn recording_has_the_documented_entities_and_rates() {
         "/world/robot/module2",
         "/world/robot/link",
         "/world/robot/joints",
-        "/world/paths/link/head",
-        "/world/turn/icr",
-        "/world/turn/r1",
-        "/world/forces/module1/traction",
-        "/world/forces/link/resistance",
+        "/world/paths/heads",
+        "/world/turn/centers",
+        "/world/turn/radii",
+        "/world/forces/ground",
         "/plots/beta",
         "/plots/tracks",
         "/plots/speed/link",
@@ -93,16 +92,18 @@ fn recording_has_the_documented_entities_and_rates() {
     ] {
         assert_eq!(d.rows.get(p).copied(), Some(201), "{p}: rows {:?}", d.rows.get(p));
     }
-    // Finished path pieces of 100 frames each: two in 201 frames.
-    assert!(d.rows.contains_key("/world/paths/link/0000") && d.rows.contains_key("/world/paths/link/0001"));
-    assert!(!d.rows.contains_key("/world/paths/link/0002"));
+    // The path's nested levels: a row of runs every 10 frames, of pieces every 100, and
+    // no finished 1000-frame stretch in 201 frames.
+    assert_eq!(d.rows.get("/world/paths/runs").copied(), Some(20));
+    assert_eq!(d.rows.get("/world/paths/pieces").copied(), Some(2));
+    assert!(!d.rows.contains_key("/world/paths/0000"));
     // Phase events: straight, fold, turn (the run ends in the turn).
     assert!(d.rows.get("/events").copied().unwrap_or(0) >= 3);
     for p in [
         "/meta",
         "/meta/status",
         "/world",
-        "/world/robot/module1/track",
+        "/world/robot/module1/body",
         "/world/robot/link/body",
     ] {
         assert!(d.statics.iter().any(|s| s == p), "static {p} missing: {:?}", d.statics);
@@ -217,4 +218,86 @@ fn connect_without_a_viewer_is_a_clear_error() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--connect") && err.contains("no Rerun viewer"), "{err}");
+}
+
+/// The latest strips of a path entity in the recording (all rows of one entity, last wins).
+fn last_strips(path: &Path, entity: &str) -> Vec<Vec<[f32; 2]>> {
+    let mut f = std::fs::File::open(path).unwrap();
+    let stores = rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::DEFAULT, &mut f).unwrap();
+    let component = rerun::LineStrips2D::descriptor_strips().component;
+    let mut rows: Vec<(i64, Vec<Vec<[f32; 2]>>)> = Vec::new();
+    for (id, store) in &stores {
+        if id.kind() != rerun::external::re_log_types::StoreKind::Recording {
+            continue;
+        }
+        for chunk in store.iter_physical_chunks() {
+            if chunk.entity_path().to_string() != entity {
+                continue;
+            }
+            let steps: Vec<i64> = chunk.iter_indices(&"step".into()).map(|(t, _)| t.as_i64()).collect();
+            for (step, batch) in steps
+                .into_iter()
+                .zip(chunk.iter_component::<rerun::components::LineStrip2D>(component))
+            {
+                let strips = batch
+                    .iter()
+                    .map(|s| s.0.iter().map(|p| [p.x(), p.y()]).collect())
+                    .collect();
+                rows.push((step, strips));
+            }
+        }
+    }
+    rows.sort_by_key(|r| r.0);
+    rows.pop().map(|r| r.1).unwrap_or_default()
+}
+
+#[test]
+fn the_recorded_path_is_the_simulated_trajectory() {
+    // 25 s at 50 Hz: 1250 frames, so one finished 1000-frame stretch, two pieces, four
+    // runs and a head. Joined end to end the four levels must give every body's position
+    // at every frame, as the simulation's own samples (taken at the same steps) have it.
+    let mut m = ameoba::model::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/prototype-turn-half-pi.toml"),
+        &["sim.duration_s=25".into(), "sim.record_every=20".into()],
+    )
+    .unwrap();
+    m.sim.stop_when_done = false;
+    let dir = temp_dir("rrd-path");
+    let rrd = dir.join("path.rrd");
+    let mut rec = Recorder::start(&m, &RecordOptions::file(&rrd)).unwrap();
+    let o = ameoba::cli::run_model_with(m, &mut rec);
+    assert!(o.fault.is_none());
+    rec.finish(None).unwrap();
+    let levels: Vec<Vec<Vec<[f32; 2]>>> = [
+        "/world/paths/0000",
+        "/world/paths/pieces",
+        "/world/paths/runs",
+        "/world/paths/heads",
+    ]
+    .iter()
+    .map(|e| last_strips(&rrd, e))
+    .collect();
+    assert!(last_strips(&rrd, "/world/paths/0001").is_empty());
+    assert_eq!(o.run.samples.len(), 1251);
+    for body in 0..3 {
+        let mut joined: Vec<[f32; 2]> = Vec::new();
+        for level in &levels {
+            assert_eq!(level.len(), 3, "one strip per body");
+            let strip = &level[body];
+            // Each level starts where the one before it ends.
+            if let Some(last) = joined.last() {
+                assert_eq!(last, &strip[0], "body {body}: levels must join");
+                joined.extend_from_slice(&strip[1..]);
+            } else {
+                joined.extend_from_slice(strip);
+            }
+        }
+        let expected: Vec<[f32; 2]> = o
+            .run
+            .samples
+            .iter()
+            .map(|s| [s.bodies[body].pos.x as f32, s.bodies[body].pos.y as f32])
+            .collect();
+        assert_eq!(joined, expected, "body {body}");
+    }
 }
