@@ -234,7 +234,7 @@ impl Simulation {
         let mut colliders = ColliderSet::new();
         let groups = InteractionGroups::new(ROBOT_GROUP, WALL_GROUP, InteractionTestMode::And);
         let a = r.arm_m();
-        let mut make_drive = |c: Vector2<f64>, h: Vector2<f64>, joint_side: f64| {
+        let mut make_drive = |c: Vector2<f64>, h: Vector2<f64>| {
             let angle = init.heading_rad + h.y.atan2(h.x);
             let rb = RigidBodyBuilder::dynamic()
                 .translation(v2(origin + rot(c)))
@@ -246,25 +246,10 @@ impl Simulation {
                 ))
                 .can_sleep(false)
                 .build();
-            let hnd = bodies.insert(rb);
-            let track = ColliderBuilder::cuboid(0.5 * r.track_length_m as f32, 0.5 * r.track_width_m as f32)
-                .density(0.0)
-                .friction(0.0)
-                .collision_groups(groups)
-                .build();
-            let track_h = colliders.insert_with_parent(track, hnd, &mut bodies);
-            let arm_x = joint_side * (a - 0.5 * r.pitch_length_m);
-            let arm = ColliderBuilder::cuboid(0.5 * r.pitch_length_m as f32, 0.5 * r.arm_width_m as f32)
-                .translation(Vector::new(arm_x as f32, 0.0))
-                .density(0.0)
-                .friction(0.0)
-                .collision_groups(groups)
-                .build();
-            let arm_h = colliders.insert_with_parent(arm, hnd, &mut bodies);
-            (hnd, track_h, arm_h)
+            bodies.insert(rb)
         };
-        let (m1, m1_track, m1_arm) = make_drive(lay.c1, lay.h1, 1.0);
-        let (m2, m2_track, m2_arm) = make_drive(lay.c2, lay.h2, -1.0);
+        let m1 = make_drive(lay.c1, lay.h1);
+        let m2 = make_drive(lay.c2, lay.h2);
         let link = bodies.insert(
             RigidBodyBuilder::dynamic()
                 .translation(v2(origin))
@@ -277,13 +262,26 @@ impl Simulation {
                 .can_sleep(false)
                 .build(),
         );
-        let link_col = ColliderBuilder::cuboid(0.5 * r.joint_spacing_m as f32, 0.5 * r.link_width_m as f32)
-            .density(0.0)
-            .friction(0.0)
-            .collision_groups(groups)
-            .build();
-        let link_h = colliders.insert_with_parent(link_col, link, &mut bodies);
+        // The robot's colliders exist only to be tested against walls: without a corridor
+        // the broad and narrow phases have nothing to do (density 0: no mass either way).
         let monitor = model.corridor.as_ref().map(|corridor| {
+            let mut part = |body: RigidBodyHandle, half: (f64, f64), x: f64| {
+                let c = ColliderBuilder::cuboid(half.0 as f32, half.1 as f32)
+                    .translation(Vector::new(x as f32, 0.0))
+                    .density(0.0)
+                    .friction(0.0)
+                    .collision_groups(groups)
+                    .build();
+                colliders.insert_with_parent(c, body, &mut bodies)
+            };
+            let track = (0.5 * r.track_length_m, 0.5 * r.track_width_m);
+            let arm = (0.5 * r.pitch_length_m, 0.5 * r.arm_width_m);
+            let arm_x = a - 0.5 * r.pitch_length_m;
+            let m1_track = part(m1, track, 0.0);
+            let m1_arm = part(m1, arm, arm_x);
+            let m2_track = part(m2, track, 0.0);
+            let m2_arm = part(m2, arm, -arm_x);
+            let link_h = part(link, (0.5 * r.joint_spacing_m, 0.5 * r.link_width_m), 0.0);
             let parts = vec![
                 (m1_track, 0, "track"),
                 (m1_arm, 0, "arm"),
