@@ -98,6 +98,8 @@ struct Active {
     wall: ColliderHandle,
     touching: bool,
     max_penetration: f64,
+    /// Penetration at the last step (0 when not touching).
+    pen_now: f64,
     last_point: [f64; 2],
 }
 
@@ -273,6 +275,7 @@ impl ContactMonitor {
                     wall,
                     touching: false,
                     max_penetration: 0.0,
+                    pen_now: 0.0,
                     last_point: [f64::NAN; 2],
                 }),
                 (false, Some(i)) => {
@@ -296,6 +299,7 @@ impl ContactMonitor {
                     c.max_penetration = if was { c.max_penetration.max(pen) } else { pen };
                     c.last_point = point;
                 }
+                c.pen_now = if touching { pen } else { 0.0 };
                 c.touching = touching;
             }
             if touching != was {
@@ -306,6 +310,7 @@ impl ContactMonitor {
                     wall: c.wall,
                     touching,
                     max_penetration: c.max_penetration,
+                    pen_now: c.pen_now,
                     last_point: c.last_point,
                 };
                 self.push_event(kind, &ev, time_s, step);
@@ -321,6 +326,15 @@ impl ContactMonitor {
                 self.min[i] = self.min[i].min(c);
             }
         }
+    }
+
+    /// The deepest penetration of a wall at the last step: (body index, part, depth in m).
+    pub fn deepest_now(&self) -> Option<(usize, &'static str, f64)> {
+        self.active
+            .iter()
+            .filter(|c| c.touching)
+            .filter_map(|c| self.part(c.robot).map(|(b, p)| (b, p, c.pen_now)))
+            .max_by(|a, b| a.2.total_cmp(&b.2))
     }
 
     /// Contacts still going on: (body, part, wall).

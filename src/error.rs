@@ -1,6 +1,6 @@
 //! Error types. Library code returns these; the binary prints them once and maps them
-//! to exit codes (2 for bad input, 3 for a simulation that failed, 1 for a failed
-//! expectation, which is not an error but a result).
+//! to exit codes (2 for bad input, 3 for a simulation that failed, 130 for an interrupted
+//! command, 1 for a failed expectation, which is not an error but a result).
 
 use std::path::PathBuf;
 
@@ -47,23 +47,55 @@ pub enum InputError {
     },
 }
 
-/// A simulation that cannot go on: non-finite or runaway state.
-#[derive(Debug, thiserror::Error)]
-#[error("simulation diverged at step {step} (t = {time_s:.4} s): {body} {quantity} = {value}; {hint}")]
+/// Why a run stopped before its end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultKind {
+    /// A guard in the step: non-finite or runaway state, joints coming apart, a wall
+    /// penetrated too deeply.
+    Guard,
+    /// SIGINT or SIGTERM: the run stopped at a step boundary.
+    Interrupted,
+}
+
+/// A simulation that cannot go on (a guard tripped) or was interrupted.
+#[derive(Clone, Debug)]
 pub struct SimError {
-    /// The step at which the fault was detected.
+    /// What stopped it.
+    pub kind: FaultKind,
+    /// The step at which the fault was detected (steps completed).
     pub step: u64,
     /// Simulated time of that step (s).
     pub time_s: f64,
-    /// Which body (`module1`, `module2`, `link`).
+    /// Which body (`module1`, `module2`, `link`, or `joint1`, `joint2`); empty when interrupted.
     pub body: &'static str,
-    /// Which quantity (`speed_m_s`, `yaw_rate_rad_s`, `position`, ...).
+    /// Which quantity (`speed_m_s`, `yaw_rate_rad_s`, `separation_m`, ...), or the signal.
     pub quantity: &'static str,
     /// Its value.
     pub value: f64,
+    /// The bound it passed.
+    pub bound: f64,
     /// What to try.
     pub hint: &'static str,
 }
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.kind {
+            FaultKind::Guard => write!(
+                f,
+                "simulation stopped at step {} (t = {:.4} s): {} {} = {} is beyond its bound {}; {}",
+                self.step, self.time_s, self.body, self.quantity, self.value, self.bound, self.hint
+            ),
+            FaultKind::Interrupted => write!(
+                f,
+                "interrupted by {} at step {} (t = {:.4} s)",
+                self.quantity, self.step, self.time_s
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
 
 /// Any error of a command.
 #[derive(Debug, thiserror::Error)]
@@ -71,9 +103,13 @@ pub enum Error {
     /// Bad input (exit code 2).
     #[error(transparent)]
     Input(#[from] InputError),
-    /// The simulation failed (exit code 3).
+    /// The simulation failed (exit code 3) or was interrupted (exit code 130).
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// A command other than a single run was interrupted (exit code 130); what it says
+    /// was kept.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
 }
 
 impl Error {
@@ -81,7 +117,9 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Input(_) => 2,
+            Error::Sim(e) if e.kind == FaultKind::Interrupted => 130,
             Error::Sim(_) => 3,
+            Error::Interrupted(_) => 130,
         }
     }
 }

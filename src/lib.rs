@@ -19,6 +19,7 @@ pub mod error;
 pub mod fit;
 pub mod footprint;
 pub mod ground;
+pub mod interrupt;
 pub mod manoeuvre;
 pub mod model;
 pub mod optimize;

@@ -13,7 +13,7 @@ use rapier2d::prelude::*;
 
 use crate::contact::{Clearance, ContactEvent, ContactMonitor};
 use crate::control::{Command, Controller, Observation};
-use crate::error::SimError;
+use crate::error::{FaultKind, SimError};
 use crate::ground::{BodyState, GroundModel, LumpedModel, PatchModel, Wrench};
 use crate::model::Model;
 use crate::robot::{beta_from_joints, joint_angles};
@@ -191,7 +191,20 @@ pub struct Simulation {
     ledger: Ledger,
     last_phase: Option<String>,
     monitor: Option<ContactMonitor>,
+    /// Largest belt speed commanded so far (m/s), for the runaway bounds.
+    max_belt_m_s: f64,
+    /// Largest distance between the two halves of a joint so far (m).
+    max_joint_separation_m: f64,
+    /// Joint anchors in body frames: joint i joins module i at `(anchor_module[i], 0)`
+    /// to the link at `(anchor_link[i], 0)`.
+    anchor_module_m: [f64; 2],
+    anchor_link_m: [f64; 2],
 }
+
+/// A joint whose two halves are farther apart than this has come apart (m).
+pub const MAX_JOINT_SEPARATION_M: f64 = 0.01;
+/// A wall penetrated deeper than this has been driven through (m).
+pub const MAX_PENETRATION_M: f64 = 0.05;
 
 fn state_of(rb: &RigidBody) -> BodyState {
     let t = rb.translation();
@@ -338,6 +351,8 @@ impl Simulation {
         ];
         let controller = model.control.instantiate();
         let beta_target = init.beta_rad;
+        let anchor_module_m = [a, -a];
+        let anchor_link_m = [-0.5 * r.joint_spacing_m, 0.5 * r.joint_spacing_m];
         let mut sim = Self {
             pipeline: PhysicsPipeline::new(),
             params,
@@ -361,6 +376,10 @@ impl Simulation {
             ledger: Ledger::default(),
             last_phase: None,
             monitor,
+            max_belt_m_s: 0.0,
+            max_joint_separation_m: 0.0,
+            anchor_module_m,
+            anchor_link_m,
         };
         let ke = sim.kinetic_energy_j();
         sim.ledger.kinetic_start_j = ke;
@@ -454,25 +473,98 @@ impl Simulation {
         kinetic(&self.states(), &self.masses)
     }
 
-    fn guard(&self, states: &[BodyState; 3]) -> Result<(), SimError> {
+    /// Distance between the two halves of each joint (m): the anchor on the module and
+    /// the anchor on the link, in world coordinates. Rapier holds them together with an
+    /// impulse constraint, so they drift apart by a little, not by much.
+    pub fn joint_separation_m(&self, s: &[BodyState; 3]) -> [f64; 2] {
+        let world = |b: &BodyState, x: f64| {
+            let (sn, cs) = b.angle_rad.sin_cos();
+            b.pos + Vector2::new(cs * x, sn * x)
+        };
+        std::array::from_fn(|i| (world(&s[i], self.anchor_module_m[i]) - world(&s[2], self.anchor_link_m[i])).norm())
+    }
+
+    /// Largest joint separation so far (m).
+    pub fn max_joint_separation_m(&self) -> f64 {
+        self.max_joint_separation_m
+    }
+
+    /// Physical bounds on speed (m/s) and yaw rate (rad/s): tracks do not carry a body
+    /// faster than their belts, and a fold swings a module's far end at the fold rate
+    /// times its reach. Twice that, plus a margin, is a runaway.
+    fn runaway_bounds(&self) -> (f64, f64) {
+        let r = &self.model.robot;
+        let fold_rate = if r.joint.max_fold_rate_rad_s > 0.0 {
+            r.joint.max_fold_rate_rad_s
+        } else {
+            10.0
+        };
+        let reach = r.arm_m() + 0.5 * r.track_length_m + 0.5 * r.joint_spacing_m;
+        let speed = 2.0 * (self.max_belt_m_s + fold_rate * reach) + 1.0;
+        let yaw = 2.0 * (self.max_belt_m_s / (0.5 * r.track_width_m) + fold_rate) + 2.0;
+        (speed, yaw)
+    }
+
+    fn guard_error(
+        &self,
+        body: &'static str,
+        quantity: &'static str,
+        value: f64,
+        bound: f64,
+        hint: &'static str,
+    ) -> SimError {
+        SimError {
+            kind: FaultKind::Guard,
+            step: self.step,
+            time_s: self.time_s(),
+            body,
+            quantity,
+            value,
+            bound,
+            hint,
+        }
+    }
+
+    /// The guards, on the state after a step: non-finite or runaway state, joints
+    /// coming apart, a wall penetrated too deeply.
+    fn guard(&mut self, states: &[BodyState; 3]) -> Result<(), SimError> {
+        const STEP_HINT: &str = "the step is probably too large for the forces; lower sim.dt_s";
+        let (speed_bound, yaw_bound) = self.runaway_bounds();
         for (i, s) in states.iter().enumerate() {
             let checks: [(&'static str, f64, f64); 4] = [
                 ("position_m", s.pos.norm(), 1e5),
-                ("speed_m_s", s.vel.norm(), 100.0),
-                ("yaw_rate_rad_s", s.omega_rad_s.abs(), 500.0),
+                ("speed_m_s", s.vel.norm(), speed_bound),
+                ("yaw_rate_rad_s", s.omega_rad_s.abs(), yaw_bound),
                 ("angle_rad", s.angle_rad.abs(), 10.0),
             ];
             for (quantity, value, bound) in checks {
                 if !value.is_finite() || value > bound {
-                    return Err(SimError {
-                        step: self.step,
-                        time_s: self.time_s(),
-                        body: BODY_NAMES[i],
-                        quantity,
-                        value,
-                        hint: "the step is probably too large for the forces; lower sim.dt_s",
-                    });
+                    return Err(self.guard_error(BODY_NAMES[i], quantity, value, bound, STEP_HINT));
                 }
+            }
+        }
+        let sep = self.joint_separation_m(states);
+        for (i, d) in sep.into_iter().enumerate() {
+            self.max_joint_separation_m = self.max_joint_separation_m.max(d);
+            if !(d <= MAX_JOINT_SEPARATION_M) {
+                return Err(self.guard_error(
+                    ["joint1", "joint2"][i],
+                    "separation_m",
+                    d,
+                    MAX_JOINT_SEPARATION_M,
+                    "the joint constraint cannot hold the modules together; lower sim.dt_s, raise sim.solver_iterations or lower robot.joint gains",
+                ));
+            }
+        }
+        if let Some((body, _part, depth)) = self.monitor.as_ref().and_then(|m| m.deepest_now()) {
+            if depth > MAX_PENETRATION_M {
+                return Err(self.guard_error(
+                    BODY_NAMES[body],
+                    "wall_penetration_m",
+                    depth,
+                    MAX_PENETRATION_M,
+                    "the robot was driven through a wall; lower sim.dt_s or the speeds",
+                ));
             }
         }
         Ok(())
@@ -481,8 +573,22 @@ impl Simulation {
     /// Advances one step, calling `observer` at its end.
     pub fn step(&mut self, observer: &mut dyn Observer) -> Result<(), SimError> {
         let dt = self.model.sim.dt_s;
+        if crate::interrupt::requested() {
+            return Err(SimError {
+                kind: FaultKind::Interrupted,
+                step: self.step,
+                time_s: self.time_s(),
+                body: "",
+                quantity: "a signal",
+                value: f64::NAN,
+                bound: f64::NAN,
+                hint: "",
+            });
+        }
         let pre = self.states();
-        self.guard(&pre)?;
+        if self.step == 0 {
+            self.guard(&pre)?;
+        }
         let (q1, q2) = (
             wrap(pre[0].angle_rad - pre[2].angle_rad),
             wrap(pre[1].angle_rad - pre[2].angle_rad),
@@ -493,6 +599,7 @@ impl Simulation {
             link: pre[2],
         };
         let cmd = self.controller.command(&obs);
+        self.max_belt_m_s = self.max_belt_m_s.max(cmd.v1t_m_s.abs()).max(cmd.v2t_m_s.abs());
         if self.controller.phase() != self.last_phase.as_deref() {
             self.last_phase = self.controller.phase().map(str::to_owned);
             if let Some(p) = &self.last_phase {
@@ -568,6 +675,7 @@ impl Simulation {
         if let Some(m) = &mut self.monitor {
             m.after_step(&self.narrow_phase, &self.colliders, time, self.step, dt, &post);
         }
+        self.guard(&post)?;
 
         // Energy ledger, trapezoid between pre- and post-step velocities.
         let l = &mut self.ledger;
@@ -648,6 +756,8 @@ pub struct Run {
     /// The ledger at the first step at or after the fit window's start and end (`None`
     /// where the run did not get there), for the energy of the steady turn.
     pub window_ledgers: [Option<Ledger>; 2],
+    /// Largest distance between the two halves of a joint over the run (m).
+    pub max_joint_separation_m: f64,
 }
 
 struct Recorder<'a> {
@@ -755,6 +865,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
                 min_clearance: sim.contacts().map(|m| m.min_clearance()),
                 window_ledgers: rec.window_ledgers,
                 stopped: None,
+                max_joint_separation_m: sim.max_joint_separation_m(),
             };
             return Err((e, partial));
         }
@@ -785,5 +896,6 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
         min_clearance: sim.contacts().map(|m| m.min_clearance()),
         window_ledgers: [rec.window_ledgers[0], rec.window_ledgers[1].or(Some(*sim.ledger()))],
         stopped,
+        max_joint_separation_m: sim.max_joint_separation_m(),
     })
 }

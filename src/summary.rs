@@ -22,6 +22,9 @@ pub struct SimFacts {
     /// Why a run with `sim.stop_when_done` or `sim.stop_at_contact` ended before its
     /// duration (`done`, `contact`); `None` for a run to its duration.
     pub stopped: Option<&'static str>,
+    /// Largest distance between the two halves of a joint over the run (m); the guard
+    /// stops a run at `MAX_JOINT_SEPARATION_M`.
+    pub max_joint_separation_m: f64,
 }
 
 /// Energy ledger totals (J) and the identity residual.
@@ -282,6 +285,7 @@ impl Summary {
                 partial,
                 error: error.map(|e| e.to_string()),
                 stopped: run.stopped,
+                max_joint_separation_m: run.max_joint_separation_m,
             },
             turn,
             energy,
