@@ -509,6 +509,7 @@ fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
             );
         }
     }
+    crate::interrupt::check("validation results")?;
     if let Some(path) = &args.csv {
         let text = crate::validate::csv(&rows);
         write_atomic(path, |w| w.write_all(text.as_bytes()))?;
@@ -620,6 +621,7 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
                 b.total_j,
                 crate::optimize::manoeuvre_scene(c, &case, b.fold, "")
             );
+            crate::interrupt::check(&path.display().to_string())?;
             write_atomic(path, |w| w.write_all(text.as_bytes()))?;
             if !args.json {
                 println!("wrote {}", path.display());
@@ -632,6 +634,7 @@ fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     // Table 2.
     let t0 = std::time::Instant::now();
     let cells = crate::optimize::table2(&args.robot, &args.ground, v_t, &search)?;
+    crate::interrupt::check("Table 2")?;
     let total_s = t0.elapsed().as_secs_f64();
     let a = crate::optimize::agreement(&cells, crate::optimize::Objective::Eq30);
     let mut md = crate::optimize::table2_md(&cells);
@@ -915,6 +918,7 @@ fn cmd_calibrate(args: &CalibrateArgs) -> Result<ExitCode, Error> {
     }
     let betas = parse_in("--betas", &args.betas, (0.0, std::f64::consts::PI), false)?;
     let cal = crate::validate::calibrate(&args.robot, &args.ground, args.v_t, &betas)?;
+    crate::interrupt::check(&args.out.display().to_string())?;
     let text = toml::to_string(&cal).map_err(|e| InputError::Io {
         path: args.out.clone(),
         message: e.to_string(),
@@ -1087,6 +1091,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
     };
+    crate::interrupt::install();
     let result = match &cli.command {
         Command::Run(a) => cmd_run(a),
         Command::Check(a) => cmd_check(a),
@@ -1102,6 +1107,8 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Reproduce(a) => crate::cli_sweep::cmd_reproduce(a),
         Command::Accuracy(a) => crate::cli_sweep::cmd_accuracy(a),
     };
+    // A command that computed through an interruption printed what it had; say so.
+    let result = result.and_then(|code| crate::interrupt::check("complete results").map(|_| code));
     match result {
         Ok(code) => code,
         Err(e) => {

@@ -37,3 +37,14 @@ pub fn request() {
 pub fn clear() {
     STOP.store(false, Ordering::SeqCst);
 }
+
+/// `Err(Interrupted)` once a stop was requested: commands call this before they write
+/// results that the interrupted runs would have made incomplete, so nothing half-done
+/// is written under a final name.
+pub fn check(what: &str) -> Result<(), crate::error::Error> {
+    if requested() {
+        Err(crate::error::Error::Interrupted(format!("{what} not written")))
+    } else {
+        Ok(())
+    }
+}

@@ -69,10 +69,10 @@ impl Done {
     }
 }
 
-fn run_bundled(dir: &Path, name: &str, out: &Path) -> Result<Done, InputError> {
+fn run_bundled(dir: &Path, name: &str, out: &Path) -> Result<Done, crate::error::Error> {
     let sweep = Sweep::load(&dir.join(format!("{name}.toml")))?;
     let t = std::time::Instant::now();
-    let rows = crate::cli_sweep::run_sweep(&sweep, (0, 1), &out.join(format!("{name}.csv")), None, true)?;
+    let rows = crate::cli_sweep::run_sweep(&sweep, (0, 1), &out.join(format!("{name}.csv")), None, true, false)?;
     Ok(Done {
         sweep,
         rows,
@@ -129,7 +129,7 @@ fn monotonic(pts: &[(f64, f64)], rising: bool) -> bool {
 }
 
 /// Runs everything and writes the report. `table2`: also the optimiser over Table 2.
-pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, InputError> {
+pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, crate::error::Error> {
     std::fs::create_dir_all(out).map_err(|e| InputError::Io {
         path: out.to_owned(),
         message: format!("cannot create output directory: {e}"),
@@ -728,6 +728,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
     if table2 {
         let t = std::time::Instant::now();
         let cells = crate::optimize::table2("prototype", "patch", 1.0, &crate::optimize::Search::default())?;
+        crate::interrupt::check("Table 2 and REPORT.md")?;
         table2_s = Some(t.elapsed().as_secs_f64());
         let t2md = crate::optimize::table2_md(&cells);
         write_atomic(&out.join("table2.md"), |w| w.write_all(t2md.as_bytes()))?;

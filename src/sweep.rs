@@ -116,7 +116,8 @@ pub struct Sweep {
 }
 
 /// Status of one run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Status {
     /// Ran, no wall contact.
     Ok,
@@ -138,7 +139,7 @@ impl Status {
 }
 
 /// One finished run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, Deserialize)]
 pub struct Row {
     /// Run index in the grid.
     pub index: usize,
@@ -151,7 +152,11 @@ pub struct Row {
     /// Metric values as written (empty where the summary has none).
     pub metrics: Vec<String>,
     /// The trajectory CSV, when the sweep asks for it.
+    #[serde(skip)]
     pub trajectory: Option<Vec<u8>>,
+    /// The run was interrupted (SIGINT/SIGTERM): the row is incomplete and not written.
+    #[serde(skip)]
+    pub interrupted: bool,
 }
 
 fn field_err(path: &Path, field: &str, message: String) -> InputError {
@@ -464,6 +469,7 @@ impl Sweep {
             error: String::new(),
             metrics: vec![String::new(); self.metrics.len()],
             trajectory: None,
+            interrupted: false,
         };
         let model = match crate::model::load(&self.base, &self.overrides(i)) {
             Ok(m) => m,
@@ -489,6 +495,7 @@ impl Sweep {
         }
         row.status = match &o.fault {
             Some(f) => {
+                row.interrupted = f.kind == crate::error::FaultKind::Interrupted;
                 row.error = f.to_string();
                 Status::Error
             }
@@ -508,10 +515,16 @@ impl Sweep {
     /// parallel, calling `progress` after each; rows in grid order.
     pub fn run(&self, shard: (usize, usize), progress: &(dyn Fn() + Sync)) -> Vec<Row> {
         let idx: Vec<usize> = (0..self.len()).filter(|i| i % shard.1 == shard.0).collect();
+        self.run_indices(&idx, &|_| progress())
+    }
+
+    /// Runs the given rows in parallel, calling `done` with each as it finishes (in
+    /// completion order, from worker threads); returns them in the order of `idx`.
+    pub fn run_indices(&self, idx: &[usize], done: &(dyn Fn(&Row) + Sync)) -> Vec<Row> {
         idx.par_iter()
             .map(|&i| {
                 let r = self.run_one(i);
-                progress();
+                done(&r);
                 r
             })
             .collect()
