@@ -6,6 +6,7 @@ mod common;
 mod corridor;
 mod determinism;
 mod energy;
+mod guards;
 mod optimize;
 mod patch;
 mod radius;
