@@ -854,6 +854,10 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
     let mut stopped = None;
     for _ in 0..model.sim.steps {
         if let Err(e) = sim.step(&mut rec) {
+            // The trajectory ends at the last step completed.
+            if let Some(s) = rec.latest.take() {
+                rec.samples.push(s);
+            }
             let partial = Run {
                 samples: rec.samples,
                 phases: rec.phases,

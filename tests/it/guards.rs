@@ -52,7 +52,7 @@ fn provoke(tag: &str, m: Model) -> (SimError, ameoba::cli::Outcome) {
     let written = rec.finish(Some(&f)).unwrap();
     assert_eq!(written.as_deref(), Some(rrd.as_path()));
     let d = decode(&rrd);
-    assert!(d.statics.iter().any(|s| s == "/meta/status"));
+    assert_eq!(crate::record::status_text(&rrd), format!("partial: {msg}"));
     let frames = d.rows["/plots/speed/link"];
     assert!(
         frames >= 1 && frames as u64 <= f.step / 20 + 2,

@@ -7,6 +7,7 @@ mod corridor;
 mod determinism;
 mod energy;
 mod guards;
+mod interrupt;
 mod optimize;
 mod patch;
 mod radius;

@@ -301,3 +301,23 @@ fn the_recorded_path_is_the_simulated_trajectory() {
         assert_eq!(joined, expected, "body {body}");
     }
 }
+
+/// The text of the recording's static `meta/status` (`complete`, or `partial: ...`).
+pub fn status_text(path: &Path) -> String {
+    let mut f = std::fs::File::open(path).unwrap();
+    let stores = rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::DEFAULT, &mut f).unwrap();
+    let component = rerun::TextDocument::descriptor_text().component;
+    for (id, store) in &stores {
+        if id.kind() != rerun::external::re_log_types::StoreKind::Recording {
+            continue;
+        }
+        for chunk in store.iter_physical_chunks() {
+            if chunk.entity_path().to_string() == "/meta/status" {
+                if let Some(batch) = chunk.iter_component::<rerun::components::Text>(component).next() {
+                    return batch.iter().map(|t| t.0.as_str().to_owned()).collect();
+                }
+            }
+        }
+    }
+    String::new()
+}
