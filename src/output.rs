@@ -64,3 +64,31 @@ pub fn write_trajectory_csv(w: &mut dyn Write, run: &Run) -> std::io::Result<()>
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failing_write_names_the_path_and_leaves_the_old_file_alone() {
+        let dir = std::env::temp_dir().join(format!("ameoba-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("result.csv");
+        std::fs::write(&path, "old\n").unwrap();
+        // The disk fills half-way through: ENOSPC from the writer.
+        let e = write_atomic(&path, |w| {
+            w.write_all(b"half")?;
+            Err(std::io::Error::from_raw_os_error(28))
+        })
+        .unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("result.csv") && msg.contains("No space left"), "{msg}");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "old\n");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left.len(), 1, "temporary file removed: {left:?}");
+        // And a complete write replaces it.
+        write_atomic(&path, |w| w.write_all(b"new\n")).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "new\n");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -71,6 +71,8 @@ const FORCE_COLORS: [[u8; 3]; 5] = [COLORS[0], RED, COLORS[1], RED, RED];
 const MIN_TURN_RATE: f64 = 0.02;
 /// Instant centres farther than this from the link are not drawn (m).
 const MAX_ICR_DISTANCE_M: f64 = 8.0;
+/// How long closing a recording may take before it counts as failed.
+const FLUSH_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(20);
 /// The viewer version this SDK speaks to.
 pub const VIEWER_VERSION: &str = "0.36.3";
 
@@ -551,7 +553,9 @@ impl Recorder {
         if let Err(e) = self.rec.log_static("meta/status", &TextDocument::new(status)) {
             self.error.get_or_insert(rr_err(e));
         }
-        let flushed = self.rec.flush_blocking();
+        // A finite timeout: when its file writer has died (a full disk), rerun's flush
+        // can otherwise wait forever.
+        let flushed = self.rec.flush_with_timeout(FLUSH_TIMEOUT);
         let Recorder {
             rec,
             tmp_path,
@@ -559,8 +563,13 @@ impl Recorder {
             error,
             ..
         } = self;
-        // Dropping the stream closes the file.
-        drop(rec);
+        if flushed.is_ok() {
+            // Dropping the stream closes the file (the writer appends the footer).
+            drop(rec);
+        } else {
+            // Its threads may wait forever on the dead writer; let them be.
+            std::mem::forget(rec);
+        }
         let fail = |message: String| {
             if let Some(t) = &tmp_path {
                 let _ = std::fs::remove_file(t);
@@ -577,13 +586,24 @@ impl Recorder {
             }
         };
         if let Err(e) = flushed {
-            return Err(fail(format!("cannot flush the recording: {e}")));
+            let hint = if final_path.is_some() {
+                " (is the disk full, or the file unwritable?)"
+            } else {
+                " (did the viewer go away?)"
+            };
+            return Err(fail(format!("cannot write the recording: {e}{hint}")));
         }
         if let Some(e) = error {
             return Err(fail(format!("recording failed: {e}")));
         }
         match (&tmp_path, &final_path) {
             (Some(tmp), Some(path)) => {
+                if !ends_with_rrd_footer(tmp) {
+                    return Err(fail(
+                        "cannot write the recording: the file was cut short before its footer (is the disk full?)"
+                            .into(),
+                    ));
+                }
                 std::fs::rename(tmp, path).map_err(|e| fail(format!("cannot write the recording: {e}")))?;
                 Ok(Some(path.clone()))
             }
@@ -792,6 +812,21 @@ fn default_blueprint() -> Blueprint {
             .with_timeline("sim_time")
             .with_play_state(rerun::blueprint::components::PlayState::Following),
     )
+}
+
+/// Whether a finished `.rrd` file ends with rerun's stream footer (`RRF2`, `FOOT`, a
+/// 32-bit count), i.e. its writer got to the end.
+fn ends_with_rrd_footer(path: &Path) -> bool {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut tail = [0u8; 12];
+    std::fs::File::open(path)
+        .and_then(|mut f| {
+            f.seek(SeekFrom::End(-12))?;
+            f.read_exact(&mut tail)
+        })
+        .is_ok()
+        && &tail[0..4] == b"RRF2"
+        && &tail[4..8] == b"FOOT"
 }
 
 fn temp_name(path: &Path) -> PathBuf {

@@ -9,6 +9,7 @@ mod energy;
 mod guards;
 mod interrupt;
 mod optimize;
+mod outputs;
 mod patch;
 mod radius;
 mod record;

@@ -1,0 +1,154 @@
+//! Outputs that never lie: an unwritable path or a full disk is an error naming the path,
+//! and no file is left under its final name or as a temporary beside it.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::common::{ameoba, temp_dir};
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|r| {
+            r.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn fails_naming(args: &[&str], path: &Path) -> String {
+    let o = ameoba(args);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(
+        err.contains(&path.display().to_string()),
+        "{args:?}: stderr does not name {}: {err}",
+        path.display()
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn unwritable_output_paths_are_errors_naming_the_path() {
+    // A regular file where a directory should be: not writable, even for root.
+    let d = temp_dir("unwritable");
+    let file = d.join("a-file");
+    std::fs::write(&file, "not a directory").unwrap();
+    let under = |name: &str| file.join(name);
+    let scene = "scenes/prototype-turn-half-pi.toml";
+    fails_naming(
+        &[
+            "run",
+            scene,
+            "--set",
+            "sim.duration_s=1",
+            "--set",
+            "measure.fit_from_s=0.5",
+            "--out",
+            under("out").to_str().unwrap(),
+        ],
+        &under("out"),
+    );
+    fails_naming(
+        &[
+            "run",
+            scene,
+            "--set",
+            "sim.duration_s=1",
+            "--set",
+            "measure.fit_from_s=0.5",
+            "--rrd",
+            under("x.rrd").to_str().unwrap(),
+        ],
+        &under("x.rrd"),
+    );
+    let csv = d.join("in.csv");
+    std::fs::write(&csv, "a,b\n1,2\n2,3\n").unwrap();
+    fails_naming(
+        &[
+            "plot",
+            csv.to_str().unwrap(),
+            "--x",
+            "a",
+            "--y",
+            "b",
+            "--out",
+            under("p.png").to_str().unwrap(),
+        ],
+        &under("p.png"),
+    );
+    fails_naming(
+        &[
+            "sweep",
+            "scenes/sweeps/fig10.toml",
+            "--quiet",
+            "--out",
+            under("s.csv").to_str().unwrap(),
+        ],
+        &file,
+    );
+    assert_eq!(files_in(&d), vec!["a-file".to_string(), "in.csv".to_string()]);
+}
+
+/// A 64 KiB tmpfs mounted at a fresh directory, unmounted on drop; `None` where this
+/// process may not mount (not root).
+struct TinyDisk(PathBuf);
+
+impl TinyDisk {
+    fn mount() -> Option<TinyDisk> {
+        let d = temp_dir("tinyfs");
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", "size=64k", "tmpfs", d.to_str().unwrap()])
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then_some(TinyDisk(d))
+    }
+}
+
+impl Drop for TinyDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_is_an_error_naming_the_path() {
+    let Some(disk) = TinyDisk::mount() else {
+        eprintln!("SKIPPED: cannot mount a tmpfs here (needs root); the unit test output::tests covers the error path");
+        return;
+    };
+    let d = &disk.0;
+    let scene = "scenes/prototype-turn-half-pi.toml";
+    // 10 s of trajectory is about 100 KiB: more than the disk holds.
+    let out = d.join("out");
+    let err = fails_naming(
+        &["run", scene, "--out", out.to_str().unwrap()],
+        &out.join("trajectory.csv"),
+    );
+    assert!(err.contains("No space left on device"), "{err}");
+    assert!(files_in(&out).is_empty(), "{:?}", files_in(&out));
+    // A recording: rerun's writer dies on the full disk; the error names the file and
+    // nothing is left behind.
+    let rrd = d.join("x.rrd");
+    fails_naming(&["run", scene, "--rrd", rrd.to_str().unwrap()], &rrd);
+    // A sweep whose journal fills the disk stops with the journal's path.
+    let err = fails_naming(
+        &[
+            "sweep",
+            "scenes/sweeps/fig8.toml",
+            "--quiet",
+            "--out",
+            d.join("s.csv").to_str().unwrap(),
+        ],
+        d,
+    );
+    assert!(!d.join("s.csv").exists(), "{err}");
+    assert_eq!(
+        files_in(d).iter().filter(|n| n.contains("tmp")).count(),
+        0,
+        "{:?}",
+        files_in(d)
+    );
+}
