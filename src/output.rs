@@ -84,7 +84,10 @@ mod tests {
         let msg = e.to_string();
         assert!(msg.contains("result.csv") && msg.contains("No space left"), "{msg}");
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "old\n");
-        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(left.len(), 1, "temporary file removed: {left:?}");
         // And a complete write replaces it.
         write_atomic(&path, |w| w.write_all(b"new\n")).unwrap();

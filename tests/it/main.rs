@@ -11,6 +11,7 @@ mod interrupt;
 mod optimize;
 mod outputs;
 mod patch;
+mod properties;
 mod radius;
 mod record;
 mod schedule;
