@@ -6,6 +6,7 @@ mod common;
 mod corridor;
 mod determinism;
 mod energy;
+mod failure_modes;
 mod guards;
 mod interrupt;
 mod optimize;
