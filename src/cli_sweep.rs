@@ -216,6 +216,9 @@ pub fn run_sweep(
     resume: bool,
 ) -> Result<Vec<Row>, Error> {
     use std::io::Write as _;
+    if threads == Some(0) {
+        return Err(bad("--threads", "0: allowed 1 or more".into()).into());
+    }
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| InputError::Io {
             path: dir.to_owned(),

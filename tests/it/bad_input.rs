@@ -145,3 +145,270 @@ fn bad_cli_flag_exits_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--frobnicate"));
 }
+
+/// One bad input: a class, files to write into a fresh directory (`{dir}` in their text
+/// and in the arguments is replaced by it), the command line, and what stderr must name.
+struct Bad {
+    class: &'static str,
+    files: &'static [(&'static str, &'static str)],
+    args: &'static [&'static str],
+    want: &'static [&'static str],
+}
+
+const SCENE: &str = "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\nbeta = \"pi/2\"\nv_t_m_s = 1.0\n[sim]\nduration_s = 2.0\n[measure]\nfit_from_s = 1.0\n";
+
+#[test]
+fn every_bad_input_class_exits_2_naming_the_field() {
+    let cases = [
+        Bad {
+            class: "syntax",
+            files: &[("s.toml", "[robot\n")],
+            args: &["run", "{dir}/s.toml"],
+            want: &["s.toml:1:"],
+        },
+        Bad {
+            class: "unknown key",
+            files: &[(
+                "s.toml",
+                "[robot]\npreset = \"prototype\"\nwheels = 4\n[control]\ntype = \"constant\"\n",
+            )],
+            args: &["run", "{dir}/s.toml"],
+            want: &["s.toml:3:", "wheels"],
+        },
+        Bad {
+            class: "unknown table",
+            files: &[("s.toml", "[robto]\n")],
+            args: &["run", "{dir}/s.toml"],
+            want: &["s.toml:1:", "robto"],
+        },
+        Bad {
+            class: "units: a string where seconds go",
+            files: &[(
+                "s.toml",
+                "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\n[sim]\nduration_s = \"10 s\"\n",
+            )],
+            args: &["run", "{dir}/s.toml"],
+            want: &["s.toml:6:", "sim.duration_s"],
+        },
+        Bad {
+            class: "units: degrees for an angle",
+            files: &[(
+                "s.toml",
+                "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\nbeta = \"90deg\"\n",
+            )],
+            args: &["run", "{dir}/s.toml"],
+            want: &["s.toml:", "control.beta", "not an angle"],
+        },
+        Bad {
+            class: "range: negative mass",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--set", "robot.link_mass_kg=-1"],
+            want: &["robot.link_mass_kg", "(0, 1000]"],
+        },
+        Bad {
+            class: "range: efficiency above 1",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--set", "robot.drive.efficiency=1.5"],
+            want: &["robot.drive.efficiency"],
+        },
+        Bad {
+            class: "range: zero duration",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--set", "sim.duration_s=0"],
+            want: &["sim.duration_s"],
+        },
+        Bad {
+            class: "non-finite: nan",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--set", "control.v_t_m_s=nan"],
+            want: &["control.v_t_m_s", "finite"],
+        },
+        Bad {
+            class: "non-finite: inf",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--set", "ground.mu_d=inf"],
+            want: &["ground.mu_d", "finite"],
+        },
+        Bad {
+            class: "geometry: corridor narrower than the robot",
+            files: &[(
+                "s.toml",
+                "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\nbeta = \"pi\"\n[corridor]\n[[corridor.segment]]\nlength_m = 3.0\nwidth_m = 0.1\n",
+            )],
+            args: &["run", "{dir}/s.toml"],
+            want: &["s.toml:", "corridor", "0.1"],
+        },
+        Bad {
+            class: "geometry: robot starts inside a wall",
+            files: &[(
+                "s.toml",
+                "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\nbeta = \"pi\"\nv_t_m_s = 1.0\n[initial]\ny_m = 0.3\n[corridor]\n[[corridor.segment]]\nlength_m = 3.0\nwidth_m = 0.5\n",
+            )],
+            args: &["run", "{dir}/s.toml"],
+            want: &["s.toml:", "initial", "overlaps"],
+        },
+        Bad {
+            class: "geometry: a corner too tight to build",
+            files: &[(
+                "s.toml",
+                "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\nbeta = \"pi\"\n[corridor]\n[[corridor.segment]]\nlength_m = 3.0\nwidth_m = 0.5\n[[corridor.segment]]\nturn = \"-1.5pi\"\nlength_m = 3.0\nwidth_m = 0.5\n",
+            )],
+            args: &["run", "{dir}/s.toml"],
+            want: &["s.toml:", "corridor.segment"],
+        },
+        Bad {
+            class: "missing asset: corridor file",
+            files: &[(
+                "s.toml",
+                "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\n[corridor]\nfile = \"nowhere.txt\"\n",
+            )],
+            args: &["run", "{dir}/s.toml"],
+            want: &["nowhere.txt"],
+        },
+        Bad {
+            class: "missing asset: robot file",
+            files: &[(
+                "s.toml",
+                "[robot]\nfile = \"robot-nowhere.toml\"\n[control]\ntype = \"constant\"\n",
+            )],
+            args: &["run", "{dir}/s.toml"],
+            want: &["robot-nowhere.toml"],
+        },
+        Bad {
+            class: "bad asset: corridor file with a bad line",
+            files: &[
+                (
+                    "s.toml",
+                    "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\n[corridor]\nfile = \"c.txt\"\n",
+                ),
+                ("c.txt", "wall a\n0 1\nzero two\n"),
+            ],
+            args: &["run", "{dir}/s.toml"],
+            want: &["c.txt:3"],
+        },
+        Bad {
+            class: "missing scene",
+            files: &[],
+            args: &["run", "{dir}/absent.toml"],
+            want: &["absent.toml"],
+        },
+        Bad {
+            class: "sweep: missing base",
+            files: &[(
+                "w.toml",
+                "name = \"w\"\nbase = \"nope.toml\"\nmetrics = [\"turn.radius_m\"]\n[[axis]]\nfield = \"control.beta\"\nvalues = [\"pi/2\"]\n",
+            )],
+            args: &["sweep", "{dir}/w.toml"],
+            want: &["w.toml", "base", "nope.toml"],
+        },
+        Bad {
+            class: "sweep: unknown metric",
+            files: &[
+                ("s.toml", SCENE),
+                (
+                    "w.toml",
+                    "name = \"w\"\nbase = \"s.toml\"\nmetrics = [\"turn.radius\"]\n[[axis]]\nfield = \"control.beta\"\nvalues = [\"pi/2\"]\n",
+                ),
+            ],
+            args: &["sweep", "{dir}/w.toml"],
+            want: &["w.toml", "metrics[0]", "turn.radius"],
+        },
+        Bad {
+            class: "sweep: empty range",
+            files: &[
+                ("s.toml", SCENE),
+                (
+                    "w.toml",
+                    "name = \"w\"\nbase = \"s.toml\"\nmetrics = [\"turn.radius_m\"]\n[[axis]]\nfield = \"control.beta\"\nrange = { from = 1.0, to = 0.5, step = 0.1 }\n",
+                ),
+            ],
+            args: &["sweep", "{dir}/w.toml"],
+            want: &["w.toml", "axis"],
+        },
+        Bad {
+            class: "cli: negative log rate",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--rrd", "{dir}/x.rrd", "--log-hz=-5"],
+            want: &["--log-hz"],
+        },
+        Bad {
+            class: "cli: shard out of range",
+            files: &[],
+            args: &["sweep", "scenes/sweeps/fig10.toml", "--shard", "3/2"],
+            want: &["--shard", "3/2"],
+        },
+        Bad {
+            class: "cli: zero threads",
+            files: &[],
+            args: &[
+                "sweep",
+                "scenes/sweeps/fig10.toml",
+                "--threads",
+                "0",
+                "--out",
+                "{dir}/o.csv",
+            ],
+            want: &["--threads"],
+        },
+        Bad {
+            class: "cli: speed list that is not numbers",
+            files: &[],
+            args: &["optimize", "--b1", "0.8", "--alpha", "pi/2", "--v-t", "fast"],
+            want: &["--v-t", "fast"],
+        },
+        Bad {
+            class: "cli: unknown plot column",
+            files: &[("t.csv", "a,b\n1,2\n")],
+            args: &["plot", "{dir}/t.csv", "--x", "a", "--y", "zz", "--out", "{dir}/p.png"],
+            want: &["zz", "a, b"],
+        },
+        Bad {
+            class: "cli: malformed --set",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--set", "beta"],
+            want: &["--set", "path=value"],
+        },
+        Bad {
+            class: "cli: unknown flag",
+            files: &[],
+            args: &["run", "scenes/prototype-straight.toml", "--frobnicate"],
+            want: &["--frobnicate"],
+        },
+    ];
+    let mut failures = Vec::new();
+    for (k, c) in cases.iter().enumerate() {
+        let dir = temp_dir(&format!("bad-{k}"));
+        let d = dir.to_string_lossy().into_owned();
+        for (name, text) in c.files {
+            std::fs::write(dir.join(name), text.replace("{dir}", &d)).unwrap();
+        }
+        let args: Vec<String> = c.args.iter().map(|a| a.replace("{dir}", &d)).collect();
+        let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = ameoba(&argv);
+        let err = String::from_utf8_lossy(&out.stderr);
+        let missing: Vec<&&str> = c.want.iter().filter(|w| !err.contains(**w)).collect();
+        if out.status.code() != Some(2) || !missing.is_empty() || err.contains("panicked") {
+            failures.push(format!(
+                "{}: exit {:?}, missing {missing:?}:\n{err}",
+                c.class,
+                out.status.code()
+            ));
+        }
+        // Nothing is written for bad input.
+        let written: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| !c.files.iter().any(|(f, _)| f == n))
+            .collect();
+        if !written.is_empty() {
+            failures.push(format!("{}: wrote {written:?}", c.class));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} classes:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+}
