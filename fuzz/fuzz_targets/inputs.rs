@@ -11,7 +11,9 @@ use std::path::Path;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Some((&kind, rest)) = data.split_first() else { return };
+    let Some((&kind, rest)) = data.split_first() else {
+        return;
+    };
     let text = String::from_utf8_lossy(rest);
     match kind % 3 {
         0 => match ameoba::model::from_str("fuzz.toml", &text, &[]) {
@@ -24,14 +26,20 @@ fuzz_target!(|data: &[u8]| {
                     }
                 }
             }
-            Err(e) => assert!(e.to_string().contains("fuzz.toml") || e.to_string().contains(".txt"), "{e}"),
+            Err(e) => assert!(
+                e.to_string().contains("fuzz.toml") || e.to_string().contains(".txt"),
+                "{e}"
+            ),
         },
         1 => {
             // Relative to the bundled sweeps, so that `base = "base-steady-turn.toml"` resolves.
             let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/fuzz.toml");
             if let Err(e) = ameoba::sweep::Sweep::from_str(&path, &text) {
                 let m = e.to_string();
-                assert!(m.contains("fuzz.toml") || m.contains("base-steady-turn") || m.contains(".toml"), "{m}");
+                assert!(
+                    m.contains("fuzz.toml") || m.contains("base-steady-turn") || m.contains(".toml"),
+                    "{m}"
+                );
             }
         }
         _ => {

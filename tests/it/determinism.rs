@@ -49,3 +49,34 @@ fn the_optimiser_gives_the_same_candidates_on_one_and_two_threads() {
     let bits = |o: &ameoba::optimize::Optimum| serde_json::to_string(o).unwrap();
     assert_eq!(bits(&one), bits(&two));
 }
+
+#[test]
+fn every_bundled_scene_gives_a_bit_identical_summary_twice() {
+    // In one process and in parallel (two scenes at a time on rayon's pool): the summary
+    // serialised (every f64 written exactly) is the same for both runs of each scene.
+    use rayon::prelude::*;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut scenes: Vec<std::path::PathBuf> = ["", "regression"]
+        .iter()
+        .flat_map(|sub| std::fs::read_dir(dir.join(sub)).unwrap().map(|e| e.unwrap().path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    scenes.sort();
+    assert!(scenes.len() >= 10);
+    let once = |p: &std::path::PathBuf| {
+        let m = ameoba::model::load(p, &[]).unwrap();
+        serde_json::to_string(&ameoba::cli::run_model(m).summary).unwrap()
+    };
+    let a: Vec<String> = scenes.par_iter().map(once).collect();
+    let b: Vec<String> = scenes
+        .iter()
+        .rev()
+        .map(once)
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    for ((p, x), y) in scenes.iter().zip(&a).zip(&b) {
+        assert_eq!(x, y, "{}", p.display());
+    }
+}
