@@ -296,14 +296,16 @@ impl Sweep {
                                     format!("{step}: allowed > 0, with to >= from ({from} .. {to})"),
                                 ));
                             }
-                            let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-                            if n > MAX_RUNS {
+                            // Counted in f64: a huge span must not wrap a usize (found by fuzzing).
+                            let count = ((to - from) / step + 1e-9).floor() + 1.0;
+                            if !(count <= MAX_RUNS as f64) {
                                 return Err(field_err(
                                     path,
                                     &format!("{f}.range"),
-                                    format!("{n} values: allowed at most {MAX_RUNS}"),
+                                    format!("{count:e} values: allowed at most {MAX_RUNS}"),
                                 ));
                             }
+                            let n = count as usize;
                             (0..n).map(|i| tidy(from + i as f64 * step)).collect()
                         }
                         (None, Some(n)) => {

@@ -7,6 +7,7 @@ mod corridor;
 mod determinism;
 mod energy;
 mod failure_modes;
+mod fuzz_regressions;
 mod guards;
 mod interrupt;
 mod optimize;
