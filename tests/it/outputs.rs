@@ -38,32 +38,22 @@ fn unwritable_output_paths_are_errors_naming_the_path() {
     std::fs::write(&file, "not a directory").unwrap();
     let under = |name: &str| file.join(name);
     let scene = "scenes/prototype-turn-half-pi.toml";
-    fails_naming(
-        &[
+    let short_run = |flag: &str, path: &Path| {
+        let p = path.to_str().unwrap();
+        let args = [
             "run",
             scene,
             "--set",
             "sim.duration_s=1",
             "--set",
             "measure.fit_from_s=0.5",
-            "--out",
-            under("out").to_str().unwrap(),
-        ],
-        &under("out"),
-    );
-    fails_naming(
-        &[
-            "run",
-            scene,
-            "--set",
-            "sim.duration_s=1",
-            "--set",
-            "measure.fit_from_s=0.5",
-            "--rrd",
-            under("x.rrd").to_str().unwrap(),
-        ],
-        &under("x.rrd"),
-    );
+            flag,
+            p,
+        ];
+        fails_naming(&args, path);
+    };
+    short_run("--out", &under("out"));
+    short_run("--rrd", &under("x.rrd"));
     let csv = d.join("in.csv");
     std::fs::write(&csv, "a,b\n1,2\n2,3\n").unwrap();
     fails_naming(
