@@ -311,11 +311,13 @@ impl Simulation {
 
         let mut impulse_joints = ImpulseJointSet::new();
         let lim = r.joint.limit_rad as f32;
-        let hd = 0.5 * r.joint_spacing_m as f32;
-        for (module, anchor_link, anchor_module) in [(m1, -hd, a as f32), (m2, hd, -(a as f32))] {
+        // Joint i joins module i at (anchor_module_m[i], 0) to the link at (anchor_link_m[i], 0).
+        let anchor_module_m = [a, -a];
+        let anchor_link_m = [-0.5 * r.joint_spacing_m, 0.5 * r.joint_spacing_m];
+        for (i, module) in [m1, m2].into_iter().enumerate() {
             let joint = RevoluteJointBuilder::new()
-                .local_anchor1(Vector::new(anchor_link, 0.0))
-                .local_anchor2(Vector::new(anchor_module, 0.0))
+                .local_anchor1(Vector::new(anchor_link_m[i] as f32, 0.0))
+                .local_anchor2(Vector::new(anchor_module_m[i] as f32, 0.0))
                 .limits([-lim, lim])
                 .contacts_enabled(false);
             impulse_joints.insert(link, module, joint, true);
@@ -351,8 +353,6 @@ impl Simulation {
         ];
         let controller = model.control.instantiate();
         let beta_target = init.beta_rad;
-        let anchor_module_m = [a, -a];
-        let anchor_link_m = [-0.5 * r.joint_spacing_m, 0.5 * r.joint_spacing_m];
         let mut sim = Self {
             pipeline: PhysicsPipeline::new(),
             params,
@@ -477,10 +477,7 @@ impl Simulation {
     /// the anchor on the link, in world coordinates. Rapier holds them together with an
     /// impulse constraint, so they drift apart by a little, not by much.
     pub fn joint_separation_m(&self, s: &[BodyState; 3]) -> [f64; 2] {
-        let world = |b: &BodyState, x: f64| {
-            let (sn, cs) = b.angle_rad.sin_cos();
-            b.pos + Vector2::new(cs * x, sn * x)
-        };
+        let world = |b: &BodyState, x: f64| b.pos + x * b.heading();
         std::array::from_fn(|i| (world(&s[i], self.anchor_module_m[i]) - world(&s[2], self.anchor_link_m[i])).norm())
     }
 
