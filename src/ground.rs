@@ -189,6 +189,10 @@ pub struct PatchModel {
     params: GroundParams,
     /// Element centres, body frame (m).
     elements: Vec<Vector2<f64>>,
+    /// The same centres as two flat arrays (x along the track, y across), for the
+    /// per-step sum.
+    xs_m: Vec<f64>,
+    ys_m: Vec<f64>,
     /// Normal load of one drive module, `G = m g` (N).
     drive_load_n: f64,
     /// Normal load of the link module (N).
@@ -200,6 +204,8 @@ impl PatchModel {
     pub fn new(params: GroundParams, l: f64, b: f64, drive_load_n: f64, link_load_n: f64) -> Self {
         let elements = patch_elements(l, b, params.n_l, params.n_b);
         Self {
+            xs_m: elements.iter().map(|r| r.x).collect(),
+            ys_m: elements.iter().map(|r| r.y).collect(),
             params,
             elements,
             drive_load_n,
@@ -214,23 +220,60 @@ impl PatchModel {
         let p = &self.params;
         let pda = p.mu_d * self.drive_load_n / self.elements.len() as f64;
         let inv_vref = 1.0 / v_t.abs().max(p.v_floor_m_s);
+        let neg_k = -p.k;
         let (mut fx, mut fy, mut tau, mut diss) = (0.0, 0.0, 0.0, 0.0);
         let base_x = v_b.x - v_t;
-        for r in &self.elements {
-            // Slip velocity of the element: body point velocity minus belt speed.
-            let sx = base_x - omega * r.y;
-            let sy = v_b.y + omega * r.x;
-            let speed = (sx * sx + sy * sy).sqrt();
-            if speed <= 0.0 {
-                continue;
+        // Four passes per chunk of elements: slip velocities and exponents, the `exp`
+        // calls alone (a call clobbers every vector register, so nothing else lives
+        // across it), each element's force, torque and power (loops the compiler
+        // vectorises), then the sums in element order. Every value is computed by the
+        // same operations in the same order as one loop over the elements would, so the
+        // result is bit-identical to it; elements with no slip are skipped in the sums.
+        const CHUNK: usize = 16;
+        let mut sx = [0.0; CHUNK];
+        let mut sy = [0.0; CHUNK];
+        let mut speed = [0.0; CHUNK];
+        let mut e = [0.0; CHUNK];
+        let mut t = [0.0; CHUNK];
+        let mut d = [0.0; CHUNK];
+        for (xs, ys) in self.xs_m.chunks(CHUNK).zip(self.ys_m.chunks(CHUNK)) {
+            let m = xs.len();
+            let (sx, sy, speed, e, t, d) = (
+                &mut sx[..m],
+                &mut sy[..m],
+                &mut speed[..m],
+                &mut e[..m],
+                &mut t[..m],
+                &mut d[..m],
+            );
+            for i in 0..m {
+                // Slip velocity of the element: body point velocity minus belt speed.
+                sx[i] = base_x - omega * ys[i];
+                sy[i] = v_b.y + omega * xs[i];
+                speed[i] = (sx[i] * sx[i] + sy[i] * sy[i]).sqrt();
+                e[i] = neg_k * speed[i] * inv_vref;
             }
-            let mag = pda * (1.0 - (-p.k * speed * inv_vref).exp());
-            let scale = -mag / speed;
-            let (ex, ey) = (scale * sx, scale * sy);
-            fx += ex;
-            fy += ey;
-            tau += r.x * ey - r.y * ex;
-            diss += mag * speed;
+            for v in e.iter_mut() {
+                *v = v.exp();
+            }
+            for i in 0..m {
+                let mag = pda * (1.0 - e[i]);
+                let scale = -mag / speed[i];
+                let (ex, ey) = (scale * sx[i], scale * sy[i]);
+                sx[i] = ex;
+                sy[i] = ey;
+                t[i] = xs[i] * ey - ys[i] * ex;
+                d[i] = mag * speed[i];
+            }
+            for i in 0..m {
+                if speed[i] <= 0.0 {
+                    continue;
+                }
+                fx += sx[i];
+                fy += sy[i];
+                tau += t[i];
+                diss += d[i];
+            }
         }
         (Vector2::new(fx, fy), tau, diss)
     }

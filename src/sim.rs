@@ -170,8 +170,9 @@ pub struct Simulation {
     islands: IslandManager,
     broad_phase: BroadPhaseBvh,
     narrow_phase: NarrowPhase,
-    /// The rigid bodies (public for inspection; do not add bodies).
-    pub bodies: RigidBodySet,
+    /// The rigid bodies; read through [`Simulation::bodies`]: the states below are
+    /// read from them once per step.
+    bodies: RigidBodySet,
     /// The colliders.
     pub colliders: ColliderSet,
     impulse_joints: ImpulseJointSet,
@@ -180,6 +181,9 @@ pub struct Simulation {
     ccd: CCDSolver,
     /// Handles of module 1, module 2, link.
     pub handles: [RigidBodyHandle; 3],
+    /// States of module 1, module 2, link, read from `bodies` after every step (one read
+    /// per step serves the step's end and the next step's start).
+    state: [BodyState; 3],
     ground: Box<dyn GroundModel>,
     controller: Box<dyn Controller>,
     model: Model,
@@ -366,6 +370,7 @@ impl Simulation {
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
             handles: [m1, m2, link],
+            state: [BodyState::default(); 3],
             ground,
             controller,
             model,
@@ -381,6 +386,7 @@ impl Simulation {
             anchor_module_m,
             anchor_link_m,
         };
+        sim.state = sim.read_states();
         let ke = sim.kinetic_energy_j();
         sim.ledger.kinetic_start_j = ke;
         sim.ledger.kinetic_j = ke;
@@ -448,8 +454,17 @@ impl Simulation {
         self.controller.phase()
     }
 
+    /// The rapier bodies (module 1, module 2 and the link: see `handles`).
+    pub fn bodies(&self) -> &RigidBodySet {
+        &self.bodies
+    }
+
     /// Current states of module 1, module 2, link.
     pub fn states(&self) -> [BodyState; 3] {
+        self.state
+    }
+
+    fn read_states(&self) -> [BodyState; 3] {
         self.handles.map(|h| state_of(&self.bodies[h]))
     }
 
@@ -477,8 +492,9 @@ impl Simulation {
     /// the anchor on the link, in world coordinates. Rapier holds them together with an
     /// impulse constraint, so they drift apart by a little, not by much.
     pub fn joint_separation_m(&self, s: &[BodyState; 3]) -> [f64; 2] {
-        let world = |b: &BodyState, x: f64| b.pos + x * b.heading();
-        std::array::from_fn(|i| (world(&s[i], self.anchor_module_m[i]) - world(&s[2], self.anchor_link_m[i])).norm())
+        let h = s.map(|b| b.heading());
+        let world = |i: usize, x: f64| s[i].pos + x * h[i];
+        std::array::from_fn(|i| (world(i, self.anchor_module_m[i]) - world(2, self.anchor_link_m[i])).norm())
     }
 
     /// Largest joint separation so far (m).
@@ -667,7 +683,8 @@ impl Simulation {
             },
         );
         self.step += 1;
-        let post = self.states();
+        self.state = self.read_states();
+        let post = self.state;
         let time = self.time_s();
         if let Some(m) = &mut self.monitor {
             m.after_step(&self.narrow_phase, &self.colliders, time, self.step, dt, &post);
