@@ -968,6 +968,10 @@ pub struct RecordArgs {
     /// Also record every patch element's force.
     #[arg(long)]
     pub patch_forces: bool,
+    /// LZ4-compress the `.rrd` file's chunks (about half the size; the recording then
+    /// costs about 25% more).
+    #[arg(long, requires = "rrd")]
+    pub compress: bool,
 }
 
 impl RecordArgs {
@@ -984,6 +988,7 @@ impl RecordArgs {
             sink,
             rate_hz: self.log_hz,
             patch_forces: self.patch_forces,
+            compress: self.compress,
         })
     }
 }

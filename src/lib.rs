@@ -28,6 +28,7 @@ pub mod plot;
 pub mod record;
 pub mod report;
 pub mod robot;
+pub mod rrd_file;
 pub mod safety;
 pub mod scene;
 pub mod sim;

@@ -98,6 +98,9 @@ pub struct RecordOptions {
     pub rate_hz: f64,
     /// Also draw every patch element's force.
     pub patch_forces: bool,
+    /// LZ4-compress the chunks of a file recording (rerun's own file sink always does;
+    /// uncompressed files are about twice the size and cheaper to write).
+    pub compress: bool,
 }
 
 impl RecordOptions {
@@ -107,6 +110,7 @@ impl RecordOptions {
             sink: Sink::File(path.into()),
             rate_hz: 50.0,
             patch_forces: false,
+            compress: false,
         }
     }
 }
@@ -194,6 +198,8 @@ fn scalar_entities() -> Vec<(&'static str, Vec<usize>)> {
 /// A recording in progress; an [`Observer`] of the simulation.
 pub struct Recorder {
     rec: RecordingStream,
+    /// The file being written, with `--rrd`.
+    file: Option<crate::rrd_file::RrdFile>,
     tmp_path: Option<PathBuf>,
     final_path: Option<PathBuf>,
     model: Model,
@@ -230,7 +236,7 @@ impl Recorder {
             });
         }
         let builder = RecordingStreamBuilder::new("ameoba").default_enabled(true);
-        let (rec, tmp_path, final_path) = match &opts.sink {
+        let (rec, file, tmp_path, final_path) = match &opts.sink {
             Sink::File(path) => {
                 let tmp = temp_name(path);
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -241,11 +247,14 @@ impl Recorder {
                         });
                     }
                 }
-                let rec = builder.save(&tmp).map_err(|e| InputError::Io {
+                let io_err = |e: String| InputError::Io {
                     path: path.clone(),
                     message: format!("cannot write the recording: {e}"),
-                })?;
-                (rec, Some(tmp), Some(path.clone()))
+                };
+                let file = crate::rrd_file::RrdFile::create(&tmp, opts.compress).map_err(io_err)?;
+                let rec = builder.buffered().map_err(|e| io_err(e.to_string()))?;
+                rec.set_sink(Box::new(file.clone()));
+                (rec, Some(file), Some(tmp), Some(path.clone()))
             }
             Sink::Spawn => {
                 let rec = builder.spawn().map_err(|e| InputError::Cli {
@@ -256,7 +265,7 @@ impl Recorder {
                          `cargo install rerun-cli --version {VIEWER_VERSION} --locked`, or record to a file with --rrd"
                     ),
                 })?;
-                (rec, None, None)
+                (rec, None, None, None)
             }
             Sink::Connect(addr) => {
                 check_listening(addr)?;
@@ -264,13 +273,14 @@ impl Recorder {
                     flag: "--connect".into(),
                     message: format!("cannot connect to a Rerun viewer at {addr}: {e}"),
                 })?;
-                (rec, None, None)
+                (rec, None, None, None)
             }
         };
         rec.set_log_time_enabled(false);
         let every = ((1.0 / (opts.rate_hz * model.sim.dt_s)).round() as u64).max(1);
         let mut r = Recorder {
             rec,
+            file,
             tmp_path,
             final_path,
             model: model.clone(),
@@ -553,21 +563,22 @@ impl Recorder {
         if let Err(e) = self.rec.log_static("meta/status", &TextDocument::new(status)) {
             self.error.get_or_insert(rr_err(e));
         }
-        // A finite timeout: when its file writer has died (a full disk), rerun's flush
-        // can otherwise wait forever.
+        // A finite timeout: a viewer that went away can otherwise keep a gRPC flush
+        // waiting (a file sink, ours, writes on the stream's thread and returns its error).
         let flushed = self.rec.flush_with_timeout(FLUSH_TIMEOUT);
         let Recorder {
             rec,
+            file,
             tmp_path,
             final_path,
             error,
             ..
         } = self;
         if flushed.is_ok() {
-            // Dropping the stream closes the file (the writer appends the footer).
+            // Dropping the stream stops its threads; the file is finished below.
             drop(rec);
         } else {
-            // Its threads may wait forever on the dead writer; let them be.
+            // Its threads may wait forever on a dead connection; let them be.
             std::mem::forget(rec);
         }
         let fail = |message: String| {
@@ -595,6 +606,10 @@ impl Recorder {
         }
         if let Some(e) = error {
             return Err(fail(format!("recording failed: {e}")));
+        }
+        if let Some(file) = file {
+            file.finish()
+                .map_err(|e| fail(format!("cannot write the recording: {e} (is the disk full?)")))?;
         }
         match (&tmp_path, &final_path) {
             (Some(tmp), Some(path)) => {

@@ -119,10 +119,11 @@ fn a_full_disk_is_an_error_naming_the_path() {
     );
     assert!(err.contains("No space left on device"), "{err}");
     assert!(files_in(&out).is_empty(), "{:?}", files_in(&out));
-    // A recording: rerun's writer dies on the full disk; the error names the file and
-    // nothing is left behind.
+    // A recording: its writes fail on the full disk; the error names the file and the
+    // system's reason, and nothing is left behind.
     let rrd = d.join("x.rrd");
-    fails_naming(&["run", scene, "--rrd", rrd.to_str().unwrap()], &rrd);
+    let err = fails_naming(&["run", scene, "--rrd", rrd.to_str().unwrap()], &rrd);
+    assert!(err.contains("No space left on device"), "{err}");
     // A sweep whose journal fills the disk stops with the journal's path.
     let err = fails_naming(
         &[
