@@ -149,25 +149,33 @@ fn optimizer(c: &mut Criterion) {
 /// Ten simulated seconds of the steady turn, without and with a 50 Hz recording to a
 /// file: the recording's overhead.
 fn recording_overhead(c: &mut Criterion) {
-    let model =
-        from_str("prototype-turn-half-pi.toml", SCENE, &["sim.duration_s=10".into()]).expect("bench scene compiles");
-    let mut g = c.benchmark_group("steady_turn_10s");
-    g.sample_size(20);
-    g.bench_function("no_recording", |b| {
-        b.iter(|| black_box(ameoba::cli::run_model(model.clone()).summary.energy.track_work_j))
-    });
-    let path = std::env::temp_dir().join(format!("ameoba-bench-{}.rrd", std::process::id()));
-    g.bench_function("rrd_50hz", |b| {
-        b.iter(|| {
-            let mut rec = ameoba::record::Recorder::start(&model, &ameoba::record::RecordOptions::file(&path))
-                .expect("recording starts");
-            let o = ameoba::cli::run_model_with(model.clone(), &mut rec);
-            rec.finish(o.fault.as_ref()).expect("recording finishes");
-            black_box(o.summary.energy.track_work_j)
-        })
-    });
-    g.finish();
-    let _ = std::fs::remove_file(&path);
+    // 10 s: the recording's fixed start-up (stream, blueprint, footer) weighs in; 60 s:
+    // mostly its cost per simulated second.
+    for duration_s in [10, 60] {
+        let model = from_str(
+            "prototype-turn-half-pi.toml",
+            SCENE,
+            &[format!("sim.duration_s={duration_s}")],
+        )
+        .expect("bench scene compiles");
+        let mut g = c.benchmark_group(format!("steady_turn_{duration_s}s"));
+        g.sample_size(if duration_s > 10 { 10 } else { 20 });
+        g.bench_function("no_recording", |b| {
+            b.iter(|| black_box(ameoba::cli::run_model(model.clone()).summary.energy.track_work_j))
+        });
+        let path = std::env::temp_dir().join(format!("ameoba-bench-{}.rrd", std::process::id()));
+        g.bench_function("rrd_50hz", |b| {
+            b.iter(|| {
+                let mut rec = ameoba::record::Recorder::start(&model, &ameoba::record::RecordOptions::file(&path))
+                    .expect("recording starts");
+                let o = ameoba::cli::run_model_with(model.clone(), &mut rec);
+                rec.finish(o.fault.as_ref()).expect("recording finishes");
+                black_box(o.summary.energy.track_work_j)
+            })
+        });
+        g.finish();
+        let _ = std::fs::remove_file(&path);
+    }
 }
 
 fn ground_eval(c: &mut Criterion) {
