@@ -24,6 +24,7 @@ pub mod manoeuvre;
 pub mod model;
 pub mod optimize;
 pub mod output;
+pub mod par;
 pub mod plot;
 pub mod record;
 pub mod report;

@@ -32,7 +32,6 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use rayon::prelude::*;
 use serde::Deserialize;
 
 use crate::error::InputError;
@@ -520,16 +519,18 @@ impl Sweep {
         self.run_indices(&idx, &|_| progress())
     }
 
-    /// Runs the given rows in parallel, calling `done` with each as it finishes (in
-    /// completion order, from worker threads); returns them in the order of `idx`.
+    /// Runs the given rows in parallel, the most expensive first (see [`crate::par`]),
+    /// calling `done` with each as it finishes (in completion order, from worker
+    /// threads); returns them in the order of `idx`.
     pub fn run_indices(&self, idx: &[usize], done: &(dyn Fn(&Row) + Sync)) -> Vec<Row> {
-        idx.par_iter()
-            .map(|&i| {
-                let r = self.run_one(i);
-                done(&r);
-                r
-            })
-            .collect()
+        let cost = |&i: &usize| {
+            crate::model::load(&self.base, &self.overrides(i)).map_or(0.0, |m| crate::par::cost_estimate(&m))
+        };
+        crate::par::longest_first(idx, cost, |&i| {
+            let r = self.run_one(i);
+            done(&r);
+            r
+        })
     }
 }
 
