@@ -21,7 +21,7 @@ where
     R: Send,
 {
     use rayon::prelude::*;
-    let costs: Vec<f64> = items.par_iter().map(|t| cost(t)).collect();
+    let costs: Vec<f64> = items.par_iter().map(&cost).collect();
     let mut order: Vec<usize> = (0..items.len()).collect();
     // Ties (and NaN estimates) keep the items' order.
     order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
