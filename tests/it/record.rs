@@ -321,3 +321,32 @@ pub fn status_text(path: &Path) -> String {
     }
     String::new()
 }
+
+/// `--compress` changes only the encoding: the same entities, rows and timelines, in a
+/// file that is at least a third smaller (the scalars and paths compress about 2:1).
+#[test]
+fn compressed_recordings_hold_the_same_data_in_less_space() {
+    let dir = temp_dir("rrd-lz4");
+    let plain = dir.join("plain.rrd");
+    let lz4 = dir.join("lz4.rrd");
+    for (path, extra) in [(&plain, None), (&lz4, Some("--compress"))] {
+        let mut args = vec![
+            "run",
+            "scenes/prototype-fold-turn-unfold.toml",
+            "--rrd",
+            path.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let out = ameoba(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let (a, b) = (decode(&plain), decode(&lz4));
+    assert_eq!(a.rows, b.rows);
+    assert_eq!(a.statics, b.statics);
+    assert_eq!(a.timelines, b.timelines);
+    assert!(a.rows.values().sum::<usize>() > 1000, "{:?}", a.rows);
+    let size = |p: &Path| std::fs::metadata(p).unwrap().len() as f64;
+    assert!(size(&lz4) < 0.67 * size(&plain), "{} vs {} bytes", size(&lz4), size(&plain));
+    assert_eq!(status_text(&plain), "complete");
+    assert_eq!(status_text(&lz4), "complete");
+}
