@@ -415,3 +415,76 @@ impl GroundModel for LumpedModel {
         "lumped"
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The patch sum as one plain loop over the elements (the form it had before it was
+    /// split into passes).
+    fn reference_sum(m: &PatchModel, v_b: Vector2<f64>, omega: f64, v_t: f64) -> (Vector2<f64>, f64, f64) {
+        let p = &m.params;
+        let pda = p.mu_d * m.drive_load_n / m.elements.len() as f64;
+        let inv_vref = 1.0 / v_t.abs().max(p.v_floor_m_s);
+        let (mut fx, mut fy, mut tau, mut diss) = (0.0, 0.0, 0.0, 0.0);
+        for r in &m.elements {
+            let sx = v_b.x - v_t - omega * r.y;
+            let sy = v_b.y + omega * r.x;
+            let speed = (sx * sx + sy * sy).sqrt();
+            if speed <= 0.0 {
+                continue;
+            }
+            let mag = pda * (1.0 - (-p.k * speed * inv_vref).exp());
+            let scale = -mag / speed;
+            let (ex, ey) = (scale * sx, scale * sy);
+            fx += ex;
+            fy += ey;
+            tau += r.x * ey - r.y * ex;
+            diss += mag * speed;
+        }
+        (Vector2::new(fx, fy), tau, diss)
+    }
+
+    #[test]
+    fn the_patch_sum_in_passes_is_bit_identical_to_one_loop() {
+        // A small deterministic generator: the inputs span slip, skid, reversing belts and
+        // exact no-slip (v = v_t, omega = 0).
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (n_l, n_b) in [(20, 4), (7, 3), (1, 1), (33, 5)] {
+            let params = GroundParams {
+                n_l,
+                n_b,
+                ..GroundParams::default()
+            };
+            let m = PatchModel::new(params, 0.352, 0.146, 3.5 * 9.81, 3.0 * 9.81);
+            for case in 0..500 {
+                let (v_b, omega, v_t) = if case == 0 {
+                    (Vector2::new(0.7, 0.0), 0.0, 0.7)
+                } else {
+                    (
+                        Vector2::new(uniform(-2.0, 2.0), uniform(-1.0, 1.0)),
+                        uniform(-4.0, 4.0),
+                        uniform(-2.0, 2.0),
+                    )
+                };
+                let (f, tau, diss) = m.patch_sum_body(v_b, omega, v_t);
+                let (rf, rtau, rdiss) = reference_sum(&m, v_b, omega, v_t);
+                let bits = |x: f64| x.to_bits();
+                assert_eq!(
+                    [bits(f.x), bits(f.y), bits(tau), bits(diss)],
+                    [bits(rf.x), bits(rf.y), bits(rtau), bits(rdiss)],
+                    "{n_l} x {n_b}, case {case}: v_b {v_b:?}, omega {omega}, v_t {v_t}"
+                );
+                if case == 0 {
+                    assert_eq!((f.x, f.y, tau, diss), (0.0, 0.0, 0.0, 0.0));
+                }
+            }
+        }
+    }
+}

@@ -346,7 +346,12 @@ fn compressed_recordings_hold_the_same_data_in_less_space() {
     assert_eq!(a.timelines, b.timelines);
     assert!(a.rows.values().sum::<usize>() > 1000, "{:?}", a.rows);
     let size = |p: &Path| std::fs::metadata(p).unwrap().len() as f64;
-    assert!(size(&lz4) < 0.67 * size(&plain), "{} vs {} bytes", size(&lz4), size(&plain));
+    assert!(
+        size(&lz4) < 0.67 * size(&plain),
+        "{} vs {} bytes",
+        size(&lz4),
+        size(&plain)
+    );
     assert_eq!(status_text(&plain), "complete");
     assert_eq!(status_text(&lz4), "complete");
 }
