@@ -6,7 +6,10 @@
 //! body whose clearance was `c` when last measured, and which has since moved by at most
 //! `D` (speed plus yaw rate times its radius, summed over the steps), is at least `c - D`
 //! from every wall; only when `c - D` drops below the minimum found so far is it measured
-//! again. The minimum is therefore exact at step resolution.
+//! again. When it is, each part-wall pair has the same kind of bound (its last distance
+//! minus how far the body may have moved since); pairs are measured nearest bound first
+//! and a pair whose bound is beyond the least distance already found is not measured
+//! (the far wall, mostly). The minimum is therefore exact at step resolution.
 
 use std::sync::mpsc::{Receiver, channel};
 
@@ -118,7 +121,17 @@ pub struct ContactMonitor {
     last: [f64; 3],
     travel: [f64; 3],
     radius: [f64; 3],
+    /// Distance each body could have moved since the start (the bound's sum, never reset).
+    odometer: [f64; 3],
+    /// For each (part, wall) pair, in `parts` x `walls` order: the distance when last
+    /// measured and the body's odometer then. `distance - (odometer now - then)` is a lower
+    /// bound on the pair's distance now.
+    pair_last: Vec<(f64, f64)>,
 }
+
+/// A pair is skipped only when its lower bound exceeds the body's minimum so far by this
+/// much (m): more than parry's f32 rounding, so a skipped pair cannot be the minimum.
+const PAIR_BOUND_MARGIN_M: f64 = 1e-5;
 
 impl ContactMonitor {
     /// Adds the corridor's walls to the collider set and watches the robot's colliders
@@ -149,6 +162,7 @@ impl ContactMonitor {
                 c.set_active_events(ActiveEvents::COLLISION_EVENTS);
             }
         }
+        let n_pairs = parts.len() * corridor.walls.len();
         let (tx, rx) = channel();
         let (ftx, _frx) = channel();
         let (stx, _srx) = channel();
@@ -164,6 +178,8 @@ impl ContactMonitor {
             last: [f64::NEG_INFINITY; 3],
             travel: [0.0; 3],
             radius,
+            odometer: [0.0; 3],
+            pair_last: vec![(f64::NEG_INFINITY, 0.0); n_pairs],
         }
     }
 
@@ -187,18 +203,35 @@ impl ContactMonitor {
         out
     }
 
-    fn body_clearance(&self, colliders: &ColliderSet, body: usize) -> f64 {
-        let mut m = f64::INFINITY;
-        for (h, b, _) in &self.parts {
-            if *b != body {
-                continue;
-            }
-            let c = &colliders[*h];
-            for (w, _) in &self.walls {
-                let wc = &colliders[*w];
-                if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
-                    m = m.min(d.distance.max(0.0) as f64);
+    /// The body's clearance: the least distance of its parts to the walls. Pairs are
+    /// measured nearest-bound first; a pair whose lower bound (its last distance minus
+    /// how far the body may have moved since) is already beyond the least distance
+    /// found cannot be the minimum and is not measured (the far wall, mostly), so the
+    /// value is the same as measuring every pair.
+    fn body_clearance(&mut self, colliders: &ColliderSet, body: usize) -> f64 {
+        let n_walls = self.walls.len();
+        let odometer = self.odometer[body];
+        let mut pairs: Vec<(f64, usize)> = Vec::with_capacity(4 * n_walls);
+        for (k, (_, b, _)) in self.parts.iter().enumerate() {
+            if *b == body {
+                for w in 0..n_walls {
+                    let (d, at) = self.pair_last[k * n_walls + w];
+                    pairs.push((d - (odometer - at), k * n_walls + w));
                 }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut m = f64::INFINITY;
+        for (bound, p) in pairs {
+            if bound > m + PAIR_BOUND_MARGIN_M {
+                break;
+            }
+            let c = &colliders[self.parts[p / n_walls].0];
+            let wc = &colliders[self.walls[p % n_walls].0];
+            if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
+                let d = d.distance.max(0.0) as f64;
+                self.pair_last[p] = (d, odometer);
+                m = m.min(d);
             }
         }
         m
@@ -318,7 +351,9 @@ impl ContactMonitor {
         }
         for i in 0..3 {
             let s = &states[i];
-            self.travel[i] += (s.vel.norm() + s.omega_rad_s.abs() * self.radius[i]) * dt;
+            let moved = (s.vel.norm() + s.omega_rad_s.abs() * self.radius[i]) * dt;
+            self.travel[i] += moved;
+            self.odometer[i] += moved;
             if self.last[i] - self.travel[i] < self.min[i] {
                 let c = self.body_clearance(colliders, i);
                 self.last[i] = c;

@@ -75,27 +75,39 @@ fn walls_stop_the_robot() {
     assert_eq!(o.summary.min_clearance_m.unwrap().module2, 0.0);
 }
 
-struct BruteClearance(f64);
+/// Every body's least clearance over the run, measuring every part against every wall
+/// after every step.
+struct BruteClearance([f64; 3]);
 
 impl Observer for BruteClearance {
     fn step(&mut self, sim: &Simulation, _info: &StepInfo) {
         let c = sim.clearance_now().unwrap();
-        self.0 = self.0.min(c[0].min(c[1]).min(c[2]));
+        for i in 0..3 {
+            self.0[i] = self.0[i].min(c[i]);
+        }
     }
 }
 
 #[test]
 fn lazy_clearance_minimum_equals_the_brute_force_one() {
-    // The monitor skips distance queries while a motion bound allows; the minimum must
-    // equal the one from querying after every step.
-    let text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
-    let m = ameoba::model::from_str("wide.toml", &text, &[]).unwrap();
-    let mut brute = BruteClearance(f64::INFINITY);
-    let o = ameoba::cli::run_model_with(m, &mut brute);
-    let lazy = o.summary.min_clearance_m.unwrap().overall;
-    eprintln!("min clearance: lazy {lazy} m, brute force {} m", brute.0);
-    assert!(lazy > 0.02);
-    assert!((lazy - brute.0).abs() < 1e-6, "lazy {lazy} vs brute {}", brute.0);
+    // The monitor skips distance queries while motion bounds allow (a body's, then each
+    // part-wall pair's); every body's minimum must be the one from querying every pair
+    // after every step, to the bit.
+    for (scene, clear) in [
+        ("scenes/regression/wide-right-turn-clean.toml", true),
+        ("scenes/regression/analytic-unsafe-but-passes.toml", true),
+        ("scenes/regression/paper-safe-but-collides.toml", false),
+        ("scenes/corridor-file-straight.toml", true),
+    ] {
+        let text = std::fs::read_to_string(scene).unwrap();
+        let m = ameoba::model::from_str(scene, &text, &[]).unwrap();
+        let mut brute = BruteClearance([f64::INFINITY; 3]);
+        let o = ameoba::cli::run_model_with(m, &mut brute);
+        let lazy = o.summary.min_clearance_m.unwrap();
+        eprintln!("{scene}: min clearance lazy {lazy:?}, brute force {:?} m", brute.0);
+        assert_eq!([lazy.module1, lazy.module2, lazy.link], brute.0, "{scene}");
+        assert_eq!(lazy.overall > 0.02, clear, "{scene}: {lazy:?}");
+    }
 }
 
 fn rejects(tag: &str, corridor: &str, want: &[&str]) {
