@@ -127,6 +127,9 @@ pub struct ContactMonitor {
     /// measured and the body's odometer then. `distance - (odometer now - then)` is a lower
     /// bound on the pair's distance now.
     pair_last: Vec<(f64, f64)>,
+    /// Scratch list of (bound, pair) for [`Self::body_clearance`], kept to not allocate
+    /// in the step.
+    pair_order: Vec<(f64, usize)>,
 }
 
 /// A pair is skipped only when its lower bound exceeds the body's minimum so far by this
@@ -180,6 +183,7 @@ impl ContactMonitor {
             radius,
             odometer: [0.0; 3],
             pair_last: vec![(f64::NEG_INFINITY, 0.0); n_pairs],
+            pair_order: Vec::with_capacity(n_pairs),
         }
     }
 
@@ -211,7 +215,8 @@ impl ContactMonitor {
     fn body_clearance(&mut self, colliders: &ColliderSet, body: usize) -> f64 {
         let n_walls = self.walls.len();
         let odometer = self.odometer[body];
-        let mut pairs: Vec<(f64, usize)> = Vec::with_capacity(4 * n_walls);
+        let mut pairs = std::mem::take(&mut self.pair_order);
+        pairs.clear();
         for (k, (_, b, _)) in self.parts.iter().enumerate() {
             if *b == body {
                 for w in 0..n_walls {
@@ -220,9 +225,9 @@ impl ContactMonitor {
                 }
             }
         }
-        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         let mut m = f64::INFINITY;
-        for (bound, p) in pairs {
+        for &(bound, p) in &pairs {
             if bound > m + PAIR_BOUND_MARGIN_M {
                 break;
             }
@@ -234,6 +239,7 @@ impl ContactMonitor {
                 m = m.min(d);
             }
         }
+        self.pair_order = pairs;
         m
     }
 
