@@ -119,7 +119,8 @@ pub struct ContactMonitor {
     pub events: Vec<ContactEvent>,
     min: [f64; 3],
     last: [f64; 3],
-    travel: [f64; 3],
+    /// The body's odometer when `last` was measured.
+    last_at: [f64; 3],
     radius: [f64; 3],
     /// Distance each body could have moved since the start (the bound's sum, never reset).
     odometer: [f64; 3],
@@ -179,7 +180,7 @@ impl ContactMonitor {
             min: [f64::INFINITY; 3],
             // Forces a measurement at the first step.
             last: [f64::NEG_INFINITY; 3],
-            travel: [0.0; 3],
+            last_at: [0.0; 3],
             radius,
             odometer: [0.0; 3],
             pair_last: vec![(f64::NEG_INFINITY, 0.0); n_pairs],
@@ -357,13 +358,11 @@ impl ContactMonitor {
         }
         for i in 0..3 {
             let s = &states[i];
-            let moved = (s.vel.norm() + s.omega_rad_s.abs() * self.radius[i]) * dt;
-            self.travel[i] += moved;
-            self.odometer[i] += moved;
-            if self.last[i] - self.travel[i] < self.min[i] {
+            self.odometer[i] += (s.vel.norm() + s.omega_rad_s.abs() * self.radius[i]) * dt;
+            if self.last[i] - (self.odometer[i] - self.last_at[i]) < self.min[i] {
                 let c = self.body_clearance(colliders, i);
                 self.last[i] = c;
-                self.travel[i] = 0.0;
+                self.last_at[i] = self.odometer[i];
                 self.min[i] = self.min[i].min(c);
             }
         }

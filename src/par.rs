@@ -23,7 +23,7 @@ where
     use rayon::prelude::*;
     let costs: Vec<f64> = items.par_iter().map(&cost).collect();
     let mut order: Vec<usize> = (0..items.len()).collect();
-    // Ties (and NaN estimates) keep the items' order.
+    // Ties keep the items' order (a NaN estimate sorts as the largest).
     order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
     let next = AtomicUsize::new(0);
     let slots: Vec<Mutex<Option<R>>> = items.iter().map(|_| Mutex::new(None)).collect();
