@@ -14,8 +14,10 @@
 
 use std::hint::black_box;
 
-use ameoba::ground::{BodyState, GroundModel, GroundParams, LumpedModel, PatchModel};
+use ameoba::data::ground::GroundParams;
+use ameoba::data::state::BodyState;
 use ameoba::model::from_str;
+use ameoba::sim::ground::{GroundModel, LumpedModel, PatchModel};
 use ameoba::sim::{NoObserver, Simulation};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector2;
@@ -90,7 +92,7 @@ fn sweep_scaling(c: &mut Criterion) {
         ),
     )
     .expect("write sweep");
-    let sweep = ameoba::sweep::Sweep::load(&path).expect("bench sweep loads");
+    let sweep = ameoba::spec::sweep::Sweep::load(&path).expect("bench sweep loads");
     assert_eq!(sweep.len(), 20);
     let mut g = c.benchmark_group("sweep_20_runs");
     g.sample_size(10);
@@ -109,10 +111,11 @@ fn sweep_scaling(c: &mut Criterion) {
 
 /// One Table 2 cell with the default search, and the whole table.
 fn optimizer(c: &mut Criterion) {
-    use ameoba::optimize::{Corner, Search, optimize, table2};
+    use ameoba::analysis::optimize::table2::table2;
+    use ameoba::analysis::optimize::{Corner, Search, optimize};
     let corner = Corner {
         robot: "prototype".into(),
-        ground: "patch".into(),
+        ground: ameoba::spec::scene::GroundKind::Patch,
         b1_m: 0.6,
         b2_m: 0.6,
         alpha_rad: std::f64::consts::FRAC_PI_2,
@@ -137,9 +140,14 @@ fn optimizer(c: &mut Criterion) {
     g.bench_function("whole", |b| {
         b.iter(|| {
             black_box(
-                table2("prototype", "patch", 1.0, &Search::default())
-                    .expect("table")
-                    .len(),
+                table2(
+                    "prototype",
+                    ameoba::spec::scene::GroundKind::Patch,
+                    1.0,
+                    &Search::default(),
+                )
+                .expect("table")
+                .len(),
             )
         })
     });
@@ -161,14 +169,17 @@ fn recording_overhead(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("steady_turn_{duration_s}s"));
         g.sample_size(if duration_s > 10 { 10 } else { 20 });
         g.bench_function("no_recording", |b| {
-            b.iter(|| black_box(ameoba::cli::run_model(model.clone()).summary.energy.track_work_j))
+            b.iter(|| black_box(ameoba::run::run_model(model.clone()).summary.energy.track_work_j))
         });
         let path = std::env::temp_dir().join(format!("ameoba-bench-{}.rrd", std::process::id()));
         g.bench_function("rrd_50hz", |b| {
             b.iter(|| {
-                let mut rec = ameoba::record::Recorder::start(&model, &ameoba::record::RecordOptions::file(&path))
-                    .expect("recording starts");
-                let o = ameoba::cli::run_model_with(model.clone(), &mut rec);
+                let mut rec = ameoba::output::record::Recorder::start(
+                    &model,
+                    &ameoba::output::record::RecordOptions::file(&path),
+                )
+                .expect("recording starts");
+                let o = ameoba::run::run_model_with(model.clone(), &mut rec);
                 rec.finish(o.fault.as_ref()).expect("recording finishes");
                 black_box(o.summary.energy.track_work_j)
             })

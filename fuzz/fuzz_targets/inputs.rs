@@ -34,7 +34,7 @@ fuzz_target!(|data: &[u8]| {
         1 => {
             // Relative to the bundled sweeps, so that `base = "base-steady-turn.toml"` resolves.
             let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/fuzz.toml");
-            if let Err(e) = ameoba::sweep::Sweep::from_str(&path, &text) {
+            if let Err(e) = ameoba::spec::sweep::Sweep::from_str(&path, &text) {
                 let m = e.to_string();
                 assert!(
                     m.contains("fuzz.toml") || m.contains("base-steady-turn") || m.contains(".toml"),
@@ -43,8 +43,8 @@ fuzz_target!(|data: &[u8]| {
             }
         }
         _ => {
-            if let Ok(walls) = ameoba::corridor::Corridor::parse_wall_file(&text, Path::new("fuzz.txt")) {
-                let _ = ameoba::corridor::Corridor::from_walls(walls, "corridor.file");
+            if let Ok(walls) = ameoba::data::corridor::Corridor::parse_wall_file(&text, Path::new("fuzz.txt")) {
+                let _ = ameoba::data::corridor::Corridor::from_walls(walls, "corridor.file");
             }
         }
     }

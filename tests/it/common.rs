@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use ameoba::cli::{Outcome, run_model};
 use ameoba::model::{Model, from_str};
+use ameoba::run::{Outcome, run_model};
 
 /// A steady constant-input scene; tests override fields with `--set`-style strings.
 pub const BASE: &str = r#"

@@ -56,7 +56,7 @@ fn check_reports_a_failed_expectation_and_exits_1() {
 fn walls_stop_the_robot() {
     // Driving straight into the end cap at x = 2: the front track stops against it.
     let m = ameoba::model::from_str("cap.toml", STRAIGHT_INTO_CAP, &[]).unwrap();
-    let o = ameoba::cli::run_model(m);
+    let o = ameoba::run::run_model(m);
     let last = o.run.samples.last().unwrap();
     let front = last.bodies[1].pos.x + 0.5 * 0.352;
     assert!(
@@ -102,7 +102,7 @@ fn lazy_clearance_minimum_equals_the_brute_force_one() {
         let text = std::fs::read_to_string(scene).unwrap();
         let m = ameoba::model::from_str(scene, &text, &[]).unwrap();
         let mut brute = BruteClearance([f64::INFINITY; 3]);
-        let o = ameoba::cli::run_model_with(m, &mut brute);
+        let o = ameoba::run::run_model_with(m, &mut brute);
         let lazy = o.summary.min_clearance_m.unwrap();
         eprintln!("{scene}: min clearance lazy {lazy:?}, brute force {:?} m", brute.0);
         assert_eq!([lazy.module1, lazy.module2, lazy.link], brute.0, "{scene}");
@@ -228,10 +228,10 @@ fn calibrated_radius_model_plans_the_turn() {
         cal.to_str().unwrap(),
     ]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let c: ameoba::manoeuvre::Calibration = toml::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
+    let c: ameoba::data::plan::Calibration = toml::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
     assert_eq!(c.radius_m.len(), 3);
     // The measured radii exceed the kinematic ones (slip), by under 15%.
-    let robot = ameoba::validate::robot_of("prototype", &[]).unwrap();
+    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
     for (b, r) in c.beta_rad.iter().zip(&c.radius_m) {
         let r0 = robot.kinematic_radius_m(*b);
         assert!(*r > r0 && *r < 1.15 * r0, "beta {b}: {r} vs r0 {r0}");

@@ -22,12 +22,12 @@ fn two_runs_in_one_process_give_identical_trajectories() {
 
 #[test]
 fn the_optimiser_gives_the_same_candidates_on_one_and_two_threads() {
-    use ameoba::manoeuvre::FoldMode;
-    use ameoba::optimize::{Corner, Search, optimize};
+    use ameoba::analysis::optimize::{Corner, Search, optimize};
+    use ameoba::data::plan::FoldMode;
     use std::f64::consts::PI;
     let corner = Corner {
         robot: "prototype".into(),
-        ground: "patch".into(),
+        ground: ameoba::spec::scene::GroundKind::Patch,
         b1_m: 0.6,
         b2_m: 0.6,
         alpha_rad: PI / 3.0,
@@ -46,7 +46,7 @@ fn the_optimiser_gives_the_same_candidates_on_one_and_two_threads() {
     let (one, two) = (on(1), on(2));
     assert!(one.best.is_some());
     // Every candidate, in order: serialised, every finite number is written exactly.
-    let bits = |o: &ameoba::optimize::Optimum| serde_json::to_string(o).unwrap();
+    let bits = |o: &ameoba::analysis::optimize::Optimum| serde_json::to_string(o).unwrap();
     assert_eq!(bits(&one), bits(&two));
 }
 
@@ -65,7 +65,7 @@ fn every_bundled_scene_gives_a_bit_identical_summary_twice() {
     assert!(scenes.len() >= 10);
     let once = |p: &std::path::PathBuf| {
         let m = ameoba::model::load(p, &[]).unwrap();
-        serde_json::to_string(&ameoba::cli::run_model(m).summary).unwrap()
+        serde_json::to_string(&ameoba::run::run_model(m).summary).unwrap()
     };
     let a: Vec<String> = scenes.par_iter().map(once).collect();
     let b: Vec<String> = scenes

@@ -1,7 +1,9 @@
 //! The energy identity of MODEL.md section 8:
 //! `track work + joint work = delta KE + ground dissipation`.
 
-use ameoba::ground::{BodyState, GroundModel, GroundParams, PatchModel};
+use ameoba::data::ground::GroundParams;
+use ameoba::data::state::BodyState;
+use ameoba::sim::ground::{GroundModel, PatchModel};
 use nalgebra::Vector2;
 
 use crate::common::run;
@@ -98,7 +100,7 @@ fn divergence_is_caught_by_the_guard() {
     let mut m = crate::common::model(&["control.beta=0.6pi", "initial.beta=pi", "sim.duration_s=2"]);
     m.robot.joint.kp_nm_rad = 1e8;
     m.robot.joint.max_torque_nm = 1e6;
-    let o = ameoba::cli::run_model(m);
+    let o = ameoba::run::run_model(m);
     let f = o.fault.expect("the run must diverge");
     let msg = f.to_string();
     eprintln!("{msg}");

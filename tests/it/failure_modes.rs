@@ -134,7 +134,7 @@ fn the_closed_loop_turn_ends_at_alpha() {
                 side * alpha
             );
             let m = ameoba::model::from_str("corner.toml", &text, &[]).unwrap();
-            let o = ameoba::cli::run_model(m);
+            let o = ameoba::run::run_model(m);
             assert!(o.fault.is_none(), "{:?}", o.fault);
             let change = o.summary.final_pose.heading_rad - o.summary.initial_heading_rad;
             // The turn itself ends (unfolded, entering the depart) within 0.005 rad of

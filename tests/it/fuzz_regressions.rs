@@ -16,11 +16,11 @@ fn replay(data: &[u8]) -> Result<(), String> {
             .map_err(|e| e.to_string()),
         1 => {
             let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sweeps/fuzz.toml");
-            ameoba::sweep::Sweep::from_str(&path, &text)
+            ameoba::spec::sweep::Sweep::from_str(&path, &text)
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         }
-        _ => ameoba::corridor::Corridor::parse_wall_file(&text, Path::new("fuzz.txt")).map(|_| ()),
+        _ => ameoba::data::corridor::Corridor::parse_wall_file(&text, Path::new("fuzz.txt")).map(|_| ()),
     }
 }
 
@@ -52,7 +52,7 @@ fn a_range_with_a_huge_span_is_an_error_not_a_wrapped_count() {
     // grid empty, then `run % 0` panicked.
     let text = "name = \"w\"\nbase = \"base-steady-turn.toml\"\nmetrics = [\"turn.radius_m\"]\n[[axis]]\nfield = \"control.beta\"\nrange = { from = 0, to = 1e300, step = 1e-300 }\n";
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sweeps/fuzz.toml");
-    let e = ameoba::sweep::Sweep::from_str(&path, text)
+    let e = ameoba::spec::sweep::Sweep::from_str(&path, text)
         .err()
         .expect("rejected")
         .to_string();

@@ -6,19 +6,19 @@ use std::path::Path;
 
 use ameoba::error::{FaultKind, SimError};
 use ameoba::model::Model;
-use ameoba::record::{RecordOptions, Recorder};
+use ameoba::output::record::{RecordOptions, Recorder};
 
 use crate::common::temp_dir;
 use crate::record::decode;
 
 /// Runs `m` with a recording; returns the fault, the summary's error and partial flag,
 /// and the recorded `meta/status` entity's presence.
-fn provoke(tag: &str, m: Model) -> (SimError, ameoba::cli::Outcome) {
+fn provoke(tag: &str, m: Model) -> (SimError, ameoba::run::Outcome) {
     let dir = temp_dir(tag);
     let rrd = dir.join(format!("{tag}.rrd"));
     let mut rec = Recorder::start(&m, &RecordOptions::file(&rrd)).unwrap();
     let dt = m.sim.dt_s;
-    let o = ameoba::cli::run_model_with(m, &mut rec);
+    let o = ameoba::run::run_model_with(m, &mut rec);
     let f = o
         .fault
         .clone()
@@ -117,7 +117,7 @@ fn ordinary_runs_stay_far_inside_the_guards() {
         "scenes/regression/narrow-corridor-collides.toml",
     ] {
         let m = ameoba::model::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(s), &[]).unwrap();
-        let o = ameoba::cli::run_model(m);
+        let o = ameoba::run::run_model(m);
         assert!(o.fault.is_none(), "{s}: {:?}", o.fault);
         assert!(
             o.summary.sim.max_joint_separation_m < 0.1 * ameoba::sim::MAX_JOINT_SEPARATION_M,

@@ -10,6 +10,7 @@ mod failure_modes;
 mod fuzz_regressions;
 mod guards;
 mod interrupt;
+mod layers;
 mod optimize;
 mod outputs;
 mod patch;

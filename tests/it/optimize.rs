@@ -2,8 +2,8 @@
 
 use std::f64::consts::PI;
 
-use ameoba::manoeuvre::FoldMode;
-use ameoba::optimize::{Corner, Search, optimize};
+use ameoba::analysis::optimize::{Corner, Search, optimize};
+use ameoba::data::plan::FoldMode;
 
 use crate::common::run;
 
@@ -12,7 +12,7 @@ use crate::common::run;
 fn prototype_corner(b_m: f64, alpha_rad: f64) -> Corner {
     Corner {
         robot: "prototype".into(),
-        ground: "patch".into(),
+        ground: ameoba::spec::scene::GroundKind::Patch,
         b1_m: b_m,
         b2_m: b_m,
         alpha_rad,
@@ -23,7 +23,7 @@ fn prototype_corner(b_m: f64, alpha_rad: f64) -> Corner {
 #[test]
 fn phase_energies_partition_the_run() {
     let text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
-    let o = ameoba::cli::run_model(ameoba::model::from_str("w.toml", &text, &[]).unwrap());
+    let o = ameoba::run::run_model(ameoba::model::from_str("w.toml", &text, &[]).unwrap());
     let e = &o.summary.energy;
     let names: Vec<&str> = e.phases.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(names, ["approach", "fold", "turn", "unfold", "depart", "done"]);
@@ -69,9 +69,9 @@ fn folding_while_driving_costs_less_joint_work() {
     // MODEL.md section 8: with the belts running a slow swing meets a nearly viscous
     // force instead of full Coulomb friction.
     let text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
-    let stopped = ameoba::cli::run_model(ameoba::model::from_str("w.toml", &text, &[]).unwrap());
+    let stopped = ameoba::run::run_model(ameoba::model::from_str("w.toml", &text, &[]).unwrap());
     let driving =
-        ameoba::cli::run_model(ameoba::model::from_str("w.toml", &text, &["control.fold=driving".into()]).unwrap());
+        ameoba::run::run_model(ameoba::model::from_str("w.toml", &text, &["control.fold=driving".into()]).unwrap());
     let (s, d) = (
         stopped.summary.energy.manoeuvre.unwrap(),
         driving.summary.energy.manoeuvre.unwrap(),
@@ -103,10 +103,13 @@ fn optimizer_winner_replays_without_contact_and_impossible_corner_says_why() {
     let best = o.best.clone().expect("a 0.65 m corner has a safe turn");
     assert!(o.evaluated.iter().filter(|e| e.safe).all(|e| e.total_j >= best.total_j));
     // Replay the winner as its own scene.
-    let robot = ameoba::validate::robot_of("prototype", &[]).unwrap();
-    let case = ameoba::optimize::turn_case(&robot, &corner, best.beta_rad, best.d1_m, best.d2_m);
-    let text = ameoba::optimize::manoeuvre_scene(&corner, &case, best.fold, "");
-    let replay = ameoba::cli::run_model(ameoba::model::from_str("replay.toml", &text, &[]).unwrap());
+    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let case = ameoba::analysis::optimize::turn_case(&robot, &corner, best.beta_rad, best.d1_m, best.d2_m);
+    let text = ameoba::spec::source::to_toml(&ameoba::analysis::optimize::manoeuvre_scene(
+        &corner, &case, best.fold, None,
+    ))
+    .unwrap();
+    let replay = ameoba::run::run_model(ameoba::model::from_str("replay.toml", &text, &[]).unwrap());
     assert!(replay.summary.collisions.is_empty(), "{:?}", replay.summary.collisions);
     let m = replay.summary.energy.manoeuvre.unwrap();
     assert!(
@@ -143,7 +146,7 @@ fn strategy_comparison_runs_every_strategy() {
         refine_steps: 0,
         fold_modes: vec![FoldMode::Stopped],
     };
-    let rows = ameoba::optimize::compare(&corner, 2.0 * PI / 3.0, 0.5, &search).unwrap();
+    let rows = ameoba::analysis::optimize::compare::compare(&corner, 2.0 * PI / 3.0, 0.5, &search).unwrap();
     assert_eq!(rows.len(), 5);
     assert!(rows[0].result.safe, "{:?}", rows[0]);
     let (equal, differential) = (&rows[1].result, &rows[4].result);
@@ -177,7 +180,7 @@ fn side_by_side_turns_faster_but_costs_more_where_the_corridor_allows_it() {
         refine_steps: 0,
         fold_modes: vec![FoldMode::Stopped, FoldMode::Driving],
     };
-    let rows = ameoba::optimize::compare(&corner, 2.0 * PI / 3.0, 0.5, &search).unwrap();
+    let rows = ameoba::analysis::optimize::compare::compare(&corner, 2.0 * PI / 3.0, 0.5, &search).unwrap();
     let (optimal, fixed, sbs) = (&rows[0].result, &rows[1].result, &rows[3].result);
     assert!(optimal.safe && fixed.safe && sbs.safe, "{rows:?}");
     assert!(sbs.min_clearance_m > 0.0);
@@ -227,7 +230,7 @@ fn a_sample_of_the_table2_winners_replays_without_contact() {
     assert_eq!(rows.len(), 48);
     let winners: Vec<&Vec<String>> = rows.iter().filter(|r| !r[col("beta_pi")].is_empty()).collect();
     assert!(winners.len() >= 20, "{} feasible cells", winners.len());
-    let robot = ameoba::validate::robot_of("prototype", &[]).unwrap();
+    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
     let sample: Vec<&&Vec<String>> = winners.iter().step_by(4).collect();
     let jobs: Vec<String> = sample
         .iter()
@@ -238,14 +241,15 @@ fn a_sample_of_the_table2_winners_replays_without_contact() {
                 "driving" => FoldMode::Driving,
                 _ => FoldMode::Stopped,
             };
-            let case = ameoba::optimize::turn_case(&robot, &corner, f("beta_pi") * PI, f("d1_m"), f("d2_m"));
-            ameoba::optimize::manoeuvre_scene(&corner, &case, fold, "")
+            let case = ameoba::analysis::optimize::turn_case(&robot, &corner, f("beta_pi") * PI, f("d1_m"), f("d2_m"));
+            ameoba::spec::source::to_toml(&ameoba::analysis::optimize::manoeuvre_scene(&corner, &case, fold, None))
+                .unwrap()
         })
         .collect();
     let outcomes: Vec<_> = std::thread::scope(|s| {
         let handles: Vec<_> = jobs
             .iter()
-            .map(|t| s.spawn(move || ameoba::cli::run_model(ameoba::model::from_str("t2.toml", t, &[]).unwrap())))
+            .map(|t| s.spawn(move || ameoba::run::run_model(ameoba::model::from_str("t2.toml", t, &[]).unwrap())))
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
@@ -278,7 +282,7 @@ fn a_free_belt_speed_is_searched_and_the_winner_replays_at_its_speed() {
         fold_modes: vec![FoldMode::Stopped],
     };
     let speeds = [0.5, 1.0];
-    let o = ameoba::optimize::optimize_speeds(&corner, &search, &speeds).unwrap();
+    let o = ameoba::analysis::optimize::optimize_speeds(&corner, &search, &speeds).unwrap();
     let best = o.best.clone().unwrap();
     // Every speed was searched, and the winner is the least energy over all of them.
     for v in speeds {
@@ -295,10 +299,13 @@ fn a_free_belt_speed_is_searched_and_the_winner_replays_at_its_speed() {
     }
     assert_eq!(o.corner.v_t_m_s, best.v_t_m_s);
     // The winner replays at its own speed: same energy.
-    let robot = ameoba::validate::robot_of("prototype", &[]).unwrap();
-    let case = ameoba::optimize::turn_case(&robot, &o.corner, best.beta_rad, best.d1_m, best.d2_m);
-    let text = ameoba::optimize::manoeuvre_scene(&o.corner, &case, best.fold, "");
-    let replay = ameoba::cli::run_model(ameoba::model::from_str("v.toml", &text, &[]).unwrap());
+    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let case = ameoba::analysis::optimize::turn_case(&robot, &o.corner, best.beta_rad, best.d1_m, best.d2_m);
+    let text = ameoba::spec::source::to_toml(&ameoba::analysis::optimize::manoeuvre_scene(
+        &o.corner, &case, best.fold, None,
+    ))
+    .unwrap();
+    let replay = ameoba::run::run_model(ameoba::model::from_str("v.toml", &text, &[]).unwrap());
     let m = replay.summary.energy.manoeuvre.unwrap();
     assert!(
         (m.total_j - best.total_j).abs() < 1e-9,

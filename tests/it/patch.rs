@@ -1,7 +1,8 @@
 //! Model A's patch sum against the paper's eqs. 2-3, integrated independently here.
 
-use ameoba::ground::{GroundParams, LumpedModel, PatchModel};
-use ameoba::scene::GroundKind;
+use ameoba::data::ground::GroundParams;
+use ameoba::sim::ground::{LumpedModel, PatchModel};
+use ameoba::spec::scene::GroundKind;
 use nalgebra::Vector2;
 
 fn params(n_l: usize, n_b: usize) -> GroundParams {

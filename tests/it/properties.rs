@@ -6,8 +6,8 @@ use std::f64::consts::PI;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
-use ameoba::cli::{Outcome, run_model};
 use ameoba::model::Model;
+use ameoba::run::{Outcome, run_model};
 
 use crate::common::model;
 
@@ -223,7 +223,7 @@ fn a_wider_corridor_is_never_less_safe() {
     runner
         .run(&strat, |(b1, b2, alpha_pi, beta_pi, f1, f2, w1, w2)| {
             let beta = beta_pi * PI;
-            let case = ameoba::safety::TurnCase {
+            let case = ameoba::analysis::safety::TurnCase {
                 b1_m: b1,
                 b2_m: b2,
                 alpha_rad: alpha_pi * PI,
@@ -232,14 +232,14 @@ fn a_wider_corridor_is_never_less_safe() {
                 d2_m: f2 * b2,
                 radius_m: robot.kinematic_radius_m(beta),
             };
-            let wide = ameoba::safety::TurnCase {
+            let wide = ameoba::analysis::safety::TurnCase {
                 b1_m: b1 + w1,
                 b2_m: b2 + w2,
                 ..case
             };
             let (Ok(n), Ok(w)) = (
-                ameoba::safety::analyse(&robot, &case),
-                ameoba::safety::analyse(&robot, &wide),
+                ameoba::analysis::safety::analyse(&robot, &case),
+                ameoba::analysis::safety::analyse(&robot, &wide),
             ) else {
                 return Ok(());
             };
@@ -302,12 +302,12 @@ fn parse_serialise_parse_gives_the_same_model() {
     let mut runner = runner(300);
     runner
         .run(&scene_text(), |text| {
-            let source = ameoba::scene::Source::inline("random.toml", &text);
-            let spec = ameoba::scene::parse(&source).map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
+            let source = ameoba::spec::source::Source::inline("random.toml", &text);
+            let spec = ameoba::spec::source::parse(&source).map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
             let again_text = toml::to_string(&spec).map_err(|e| TestCaseError::fail(e.to_string()))?;
-            let again_source = ameoba::scene::Source::inline("random.toml", &again_text);
-            let again =
-                ameoba::scene::parse(&again_source).map_err(|e| TestCaseError::fail(format!("{e}\n{again_text}")))?;
+            let again_source = ameoba::spec::source::Source::inline("random.toml", &again_text);
+            let again = ameoba::spec::source::parse(&again_source)
+                .map_err(|e| TestCaseError::fail(format!("{e}\n{again_text}")))?;
             prop_assert_eq!(&spec, &again, "{}\n---\n{}", text, again_text);
             let (m1, m2) = (
                 ameoba::model::compile(&spec, &source),

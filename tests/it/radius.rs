@@ -78,7 +78,7 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
     // docs/PERFORMANCE.md: the defaults (1 ms, 1 substep) are chosen from the accuracy
     // table; at every Fig. 7 point their steady radius must stay within 0.5% of a run with
     // a 0.25 ms step and 4 substeps.
-    use ameoba::accuracy::{REFERENCE, defaults, fig7_betas, radius_m};
+    use ameoba::analysis::accuracy::{REFERENCE, defaults, fig7_betas, radius_m};
     let d = defaults();
     assert_eq!(
         (d.dt_s, d.substeps, d.pgs),

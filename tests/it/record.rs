@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use ameoba::record::{RecordOptions, Recorder};
+use ameoba::output::record::{RecordOptions, Recorder};
 
 use crate::common::{ameoba, temp_dir};
 
@@ -161,7 +161,7 @@ duration_s = 3.0
     let dir = temp_dir("rrd-abort");
     let rrd = dir.join("abort.rrd");
     let mut rec = Recorder::start(&m, &RecordOptions::file(&rrd)).unwrap();
-    let o = ameoba::cli::run_model_with(m, &mut rec);
+    let o = ameoba::run::run_model_with(m, &mut rec);
     let fault = o.fault.as_ref().expect("the guard must stop the run");
     eprintln!("{fault}");
     assert!(
@@ -265,7 +265,7 @@ fn the_recorded_path_is_the_simulated_trajectory() {
     let dir = temp_dir("rrd-path");
     let rrd = dir.join("path.rrd");
     let mut rec = Recorder::start(&m, &RecordOptions::file(&rrd)).unwrap();
-    let o = ameoba::cli::run_model_with(m, &mut rec);
+    let o = ameoba::run::run_model_with(m, &mut rec);
     assert!(o.fault.is_none());
     rec.finish(None).unwrap();
     let levels: Vec<Vec<Vec<[f32; 2]>>> = [

@@ -2,7 +2,7 @@
 
 use std::f64::consts::PI;
 
-use ameoba::cli::run_scene;
+use ameoba::run::run_scene;
 
 #[test]
 fn fold_turn_unfold_follows_its_phases() {

@@ -67,7 +67,7 @@ fn sweep_csv_is_the_same_with_one_and_two_threads() {
     // Grid order: the first axis varies slowest; every run turned.
     assert!(lines[1].starts_with("0,patch,pi/2,ok,,") && lines[4].starts_with("3,lumped,pi/2,ok,,"));
     // Independent check of one row: the same point run as a scene gives the same radius.
-    let o = ameoba::cli::run_model(
+    let o = ameoba::run::run_model(
         ameoba::model::load(
             Path::new("scenes/sweeps/base-steady-turn.toml"),
             &[
@@ -130,10 +130,10 @@ fn a_failed_point_is_a_row_with_its_error_and_the_rest_finish() {
     let log = run_ok(&["sweep", s.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(log.contains("6 runs: 4 ok, 0 collided, 2 error"), "{log}");
     let text = std::fs::read_to_string(&out).unwrap();
-    let recs = ameoba::sweep::csv_records(&text);
+    let recs = ameoba::batch::csv::csv_records(&text);
     assert_eq!(recs.len(), 7);
     for (i, rec) in recs.iter().enumerate().skip(1) {
-        let f = ameoba::sweep::split_csv_line(rec);
+        let f = ameoba::batch::csv::split_csv_line(rec);
         if f[2] == "7.0" {
             assert_eq!(f[3], "error");
             assert!(f[4].contains("control.beta"), "the error names the field: {}", f[4]);

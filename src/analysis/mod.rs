@@ -1,0 +1,11 @@
+//! What the simulator is for, on top of single runs: the paper's safe-turn geometry
+//! ([`safety`]), its validation against simulated manoeuvres ([`validate`]), the
+//! energy-optimal turn and Table 2 ([`optimize`]), time-step accuracy ([`accuracy`]) and
+//! the reproduction report ([`report`]). Scenes are built here as typed values.
+
+pub mod accuracy;
+pub mod optimize;
+pub mod report;
+pub mod safety;
+pub mod scenes;
+pub mod validate;

@@ -1,0 +1,235 @@
+//! The report's closing sections: the paper's conclusions (a)-(c) on a strategy
+//! comparison, and Table 2.
+
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+
+use super::{Doc, Done, MODELS, f3, lookup, model_name, pct, rel, save};
+use crate::error::Error;
+use crate::output::files::write_atomic;
+use crate::output::plot::{Figure, Legend, Mark, Series};
+use crate::spec::scene::GroundKind;
+
+/// The conclusions (a)-(c); returns the strategy comparison's wall time (s).
+pub(super) fn conclusions(
+    doc: &mut Doc,
+    fig7: &Done,
+    fig10: &Done,
+    pts7: &[Vec<(f64, f64)>],
+    pts8: &[Vec<(f64, f64)>],
+) -> Result<f64, Error> {
+    let models = MODELS;
+    let _out = doc.out;
+    let md = &mut doc.md;
+    let _files = &mut doc.files;
+    // Conclusions (a)-(c).
+    let r_beta = &pts7[0];
+    let (rb_lo, rb_hi) = (
+        r_beta.iter().map(|p| p.1).fold(f64::MAX, f64::min),
+        r_beta.iter().map(|p| p.1).fold(f64::MIN, f64::max),
+    );
+    let r_v = &pts8[0];
+    let (rv_lo, rv_hi) = (
+        r_v.iter().map(|p| p.1).fold(f64::MAX, f64::min),
+        r_v.iter().map(|p| p.1).fold(f64::MIN, f64::max),
+    );
+    let corner = crate::analysis::optimize::Corner {
+        robot: "prototype".into(),
+        ground: GroundKind::Patch,
+        b1_m: 1.0,
+        b2_m: 1.0,
+        alpha_rad: 0.5 * PI,
+        v_t_m_s: 1.0,
+    };
+    let tc = std::time::Instant::now();
+    let strategies = crate::analysis::optimize::compare::compare(
+        &corner,
+        2.0 * PI / 3.0,
+        0.5,
+        &crate::analysis::optimize::Search::default(),
+    )?;
+    let compare_s = tc.elapsed().as_secs_f64();
+    let _ = writeln!(
+        md,
+        "## The paper's conclusions\n\n\
+         (a) \"beta regulates r more strongly and more stably than the track speed\": over beta = 0..0.9pi \
+         model A's radius spans {rb_lo:.2}-{rb_hi:.2} m ({:.1} times) with a steady circle everywhere (centre \
+         drift at most {:.2} mm); over v_t = 0.1..4 m/s it spans {rv_lo:.2}-{rv_hi:.2} m ({:.1} times) and the \
+         circle stops closing at 4 m/s. **Agrees.**\n\n\
+         (b) \"line-configuration turning slips less, so costs less energy, than side-by-side skid turning, \
+         which turns faster\", measured on one 1 m wide right-angle corner with `ameoba compare --b1 1.0 \
+         --alpha pi/2` (prototype, model A; {compare_s:.1} s):\n\n\
+         {}",
+        rb_hi / rb_lo,
+        1e3 * {
+            let rows = fig7.rows_where("ground.model", "patch");
+            fig7.xy(&rows, "control.beta", "turn.center_drift_m")
+                .iter()
+                .map(|p| p.1)
+                .fold(0.0, f64::max)
+        },
+        rv_hi / rv_lo,
+        crate::analysis::optimize::compare::strategy_table(&strategies)
+    );
+    let opt = &strategies[0].result;
+    let fixed = &strategies[1].result;
+    let sbs = strategies.iter().find(|s| s.result.beta_rad == 0.0).map(|s| &s.result);
+    if let Some(sbs) = sbs {
+        let _ = writeln!(
+            md,
+            "\nOn the corner the skid turn's turn phase takes {:.2} s against {:.2} s for the line-configuration \
+             turn at 2pi/3 with the same stopped folds, and the whole manoeuvre costs {} more motor energy \
+             than the energy-optimal one ({:.1} vs {:.1} J), most of it the fold to side by side and back.\n",
+            sbs.turn_time_s,
+            fixed.turn_time_s,
+            pct(rel(sbs.total_j, opt.total_j)),
+            sbs.total_j,
+            opt.total_j
+        );
+    }
+    let _ = writeln!(
+        md,
+        "In steady turning (the Fig. 10 sweep, prototype, v_t = 1 m/s):\n\n\
+         | beta | model | yaw rate (rad/s) | motor energy per turn (J) | slip per turn (J) |\n|---|---|---|---|---|"
+    );
+    let mut sbs_faster = true;
+    let mut line_less_slip = true;
+    let (mut line_cheaper, mut sbs_cheaper): (Vec<&str>, Vec<&str>) = (Vec::new(), Vec::new());
+    for m in models {
+        let rows = fig10.rows_where("ground.model", m);
+        let w = fig10.xy(&rows, "control.beta", "turn.omega_rad_s");
+        let e = fig10.xy(&rows, "control.beta", "turn.energy_per_turn_j");
+        let s = fig10.xy(&rows, "control.beta", "turn.slip_per_turn_j");
+        for b in [0.0, 0.5 * PI, 0.9 * PI] {
+            let _ = writeln!(
+                md,
+                "| {:.1}pi | {} | {} | {} | {} |",
+                b / PI,
+                model_name(m),
+                f3(lookup(&w, b).map(f64::abs)),
+                f3(lookup(&e, b)),
+                f3(lookup(&s, b))
+            );
+        }
+        let g = |p: &[(f64, f64)], b: f64| lookup(p, b).unwrap_or(f64::NAN);
+        sbs_faster &= g(&w, 0.0).abs() > g(&w, 0.5 * PI).abs();
+        line_less_slip &= g(&s, 0.5 * PI) < g(&s, 0.0);
+        if g(&e, 0.5 * PI) < g(&e, 0.0) {
+            line_cheaper.push(model_name(m));
+        } else {
+            sbs_cheaper.push(model_name(m));
+        }
+    }
+    let list = |v: &[&str]| {
+        if v.is_empty() {
+            "neither".to_string()
+        } else {
+            v.join(" and ")
+        }
+    };
+    let _ = writeln!(
+        md,
+        "\nSide by side turns faster (higher yaw rate) in both models: **{}**. Line configuration at pi/2 \
+         slips less per turn than side by side in both models: **{}**. Per turn of heading the motor \
+         energy is lower in line configuration (pi/2) in {}, lower side by side in {}; in a corridor the \
+         transformation to side by side and back decides the cost.\n",
+        if sbs_faster { "agrees" } else { "disagrees" },
+        if line_less_slip { "agrees" } else { "disagrees" },
+        list(&line_cheaper),
+        list(&sbs_cheaper)
+    );
+
+    Ok(compare_s)
+}
+
+/// Table 2 (when `table2`): the optimiser over 48 cells; returns its wall time (s).
+pub(super) fn table2(doc: &mut Doc, table2: bool) -> Result<Option<f64>, Error> {
+    let _models = MODELS;
+    let out = doc.out;
+    let md = &mut doc.md;
+    let files = &mut doc.files;
+    // Table 2.
+    let mut table2_s = None;
+    if table2 {
+        let t = std::time::Instant::now();
+        let cells = crate::analysis::optimize::table2::table2(
+            "prototype",
+            GroundKind::Patch,
+            1.0,
+            &crate::analysis::optimize::Search::default(),
+        )?;
+        crate::interrupt::check("Table 2 and REPORT.md")?;
+        table2_s = Some(t.elapsed().as_secs_f64());
+        let t2md = crate::analysis::optimize::table2::table2_md(&cells);
+        write_atomic(&out.join("table2.md"), |w| w.write_all(t2md.as_bytes()))?;
+        write_atomic(&out.join("table2.csv"), |w| {
+            w.write_all(crate::analysis::optimize::table2::table2_csv(&cells).as_bytes())
+        })?;
+        files.push("table2.md".into());
+        files.push("table2.csv".into());
+        let mut s2 = Vec::new();
+        let names = ["pi/6", "pi/3", "pi/2", "2pi/3"];
+        for (k, n) in names.iter().enumerate() {
+            let col: Vec<&crate::analysis::optimize::table2::Table2Cell> = cells.iter().skip(k).step_by(4).collect();
+            s2.push(Series {
+                name: format!("ours, alpha = {n}"),
+                points: col
+                    .iter()
+                    .filter_map(|c| Some((c.b_m, c.optimum.best.as_ref()?.beta_rad / PI)))
+                    .collect(),
+                mark: Mark::LinePoints,
+                color: Some(k),
+            });
+            s2.push(Series {
+                name: format!("paper, alpha = {n}"),
+                points: col.iter().filter_map(|c| Some((c.b_m, c.paper_beta_pi?))).collect(),
+                mark: Mark::Dashed,
+                color: Some(k),
+            });
+        }
+        save(
+            &Figure {
+                title: "Table 2: energy-optimal configuration angle vs corridor width (prototype)".into(),
+                x_label: "corridor width B (m)".into(),
+                y_label: "optimal beta (units of pi)".into(),
+                series: s2,
+                equal_aspect: false,
+                y_range: Some((0.0, 1.0)),
+                legend: Legend::LowerRight,
+            },
+            out,
+            "table2-beta-vs-width",
+            files,
+        )?;
+        let _ = writeln!(
+            md,
+            "## Table 2: energy-optimal configuration angle\n\n\
+             The optimiser over the 48 cells ({:.0} s; `table2.md`, `table2.csv` here, the discussion in \
+             `docs/table2/README.md`).\n\n![Table 2](table2-beta-vs-width.png)\n\n\
+             | objective | feasibility match | feasible in both | within 0.05pi | mean abs. difference |\n|---|---|---|---|---|",
+            table2_s.unwrap_or(0.0)
+        );
+        for o in crate::analysis::optimize::table2::Objective::ALL {
+            let a = crate::analysis::optimize::table2::agreement(&cells, o);
+            let _ = writeln!(
+                md,
+                "| {} | {} of 48 | {} | {} | {:.3}pi |",
+                o.name(),
+                a.feasibility_match,
+                a.both_feasible,
+                a.within_005pi,
+                a.mean_abs_diff_pi
+            );
+        }
+        let _ = writeln!(
+            md,
+            "\n**Feasibility agrees, the optimal angles do not.** The paper explains its falling optimum as a \
+             shorter turning path at a smaller beta saving more turn energy than the deeper fold costs. In \
+             the simulation the turn energy per metre of arc rises as the V tightens (more slip), so once the \
+             width stops binding our optimum stays at 0.55-0.77pi. The paper's numbers are closest to the \
+             smallest safe beta, i.e. to a cost that keeps falling with beta.\n"
+        );
+    }
+
+    Ok(table2_s)
+}

@@ -1,0 +1,133 @@
+//! Scenes built in code, as typed values compiled directly: the robot of a preset, the
+//! turn manoeuvre of a corner case (what `validate` and the optimiser simulate, and what
+//! `optimize --write-scene` saves), the steady turns of the calibration and of the
+//! accuracy table. Generated numbers keep the rounding they had when these scenes were
+//! text (corridor lengths to 1 mm, durations to 0.1 s), so results are unchanged.
+
+use std::f64::consts::PI;
+
+use crate::analysis::safety::TurnCase;
+use crate::data::plan::FoldMode;
+use crate::data::robot::Robot;
+use crate::error::InputError;
+use crate::model::compile_generated;
+use crate::spec::angle::Angle;
+use crate::spec::corridor::{CorridorSpec, SegmentSpec};
+use crate::spec::scene::{
+    ControlKind, ControlSpec, GroundKind, GroundSpec, MeasureSpec, RobotSpec, SceneSpec, SimSpec,
+};
+
+/// `x` rounded to `decimals` decimals as a decimal number: the value that writing
+/// `{x:.decimals$}` into a scene file and reading it back gives.
+pub fn round_to(x: f64, decimals: usize) -> f64 {
+    format!("{x:.decimals$}").parse().unwrap_or(x)
+}
+
+/// Constant inputs: configuration angle `beta_rad`, both belts at `v_t_m_s`.
+pub fn constant(beta_rad: f64, v_t_m_s: f64) -> ControlSpec {
+    ControlSpec {
+        beta: Some(Angle::from_rad(beta_rad)),
+        v_t_m_s: Some(v_t_m_s),
+        ..ControlSpec::empty(ControlKind::Constant)
+    }
+}
+
+/// The robot of a preset, with `robot.*` overrides (`path=value`).
+pub fn robot_of(preset: &str, overrides: &[String]) -> Result<Robot, InputError> {
+    let spec = SceneSpec::new(RobotSpec::preset(preset), constant(PI, 0.0));
+    Ok(compile_generated(&format!("--robot {preset}"), &spec, overrides)?.robot)
+}
+
+/// The turn manoeuvre of `case`: a two-segment corridor long enough to settle before and
+/// after the corner, the closed-loop turn controller at 1 m/s, stopping when done.
+pub fn turn_scene(preset: &str, ground: GroundKind, case: &TurnCase, radius_model: Option<&str>) -> SceneSpec {
+    let r = case.radius_m.max(0.3);
+    let l1 = 2.5 + 2.0 * r;
+    let l2 = 1.6 + 1.5 * r;
+    let duration_s = 10.0 + (case.alpha_rad * r + l2) / 0.6;
+    let control = ControlSpec {
+        beta: Some(Angle::from_rad(case.beta_rad)),
+        v_t_m_s: Some(1.0),
+        d1_m: Some(case.d1_m),
+        d2_m: Some(case.d2_m),
+        radius_model: radius_model.map(str::to_owned),
+        ..ControlSpec::empty(ControlKind::Turn)
+    };
+    SceneSpec {
+        name: Some(format!(
+            "turn B={:.3} alpha={:.4}pi beta={:.4}pi d1={:.3}",
+            case.b1_m,
+            case.alpha_rad / PI,
+            case.beta_rad / PI,
+            case.d1_m
+        )),
+        ground: GroundSpec {
+            model: Some(ground),
+            ..GroundSpec::default()
+        },
+        sim: SimSpec {
+            duration_s: Some(round_to(duration_s, 1)),
+            record_every: Some(50),
+            stop_when_done: Some(true),
+            ..SimSpec::default()
+        },
+        corridor: Some(CorridorSpec {
+            segment: vec![
+                SegmentSpec {
+                    turn: None,
+                    length_m: round_to(l1, 3),
+                    width_m: case.b1_m,
+                },
+                SegmentSpec {
+                    turn: Some(Angle::from_rad(-case.alpha_rad)),
+                    length_m: round_to(l2, 3),
+                    width_m: case.b2_m,
+                },
+            ],
+            ..CorridorSpec::default()
+        }),
+        ..SceneSpec::new(RobotSpec::preset(preset), control)
+    }
+}
+
+/// The optimiser's manoeuvre: [`turn_scene`] at belt speed `v_t_m_s` with fold mode
+/// `fold` (and track 2 at `turn_v2t_ratio` of track 1 in the turn, if set), ending at
+/// the first contact (only a colliding candidate's verdict matters); a slower belt gets
+/// proportionally longer to finish.
+pub fn manoeuvre_scene(
+    preset: &str,
+    ground: GroundKind,
+    v_t_m_s: f64,
+    case: &TurnCase,
+    fold: FoldMode,
+    turn_v2t_ratio: Option<f64>,
+) -> SceneSpec {
+    let slow = (1.0 / v_t_m_s).max(1.0);
+    let mut s = turn_scene(preset, ground, case, None);
+    s.sim.duration_s = s.sim.duration_s.map(|d| round_to(d * slow, 1));
+    s.sim.stop_at_contact = Some(true);
+    s.control.v_t_m_s = Some(v_t_m_s);
+    s.control.fold = Some(fold.as_str().to_owned());
+    s.control.turn_v2t_ratio = turn_v2t_ratio;
+    s
+}
+
+/// A steady turn at `beta_rad`, both belts at `v_t_m_s`, for 16 s fitted over 6-16 s: one
+/// point of the radius calibration.
+pub fn calibration_scene(preset: &str, ground: GroundKind, v_t_m_s: f64, beta_rad: f64) -> SceneSpec {
+    SceneSpec {
+        ground: GroundSpec {
+            model: Some(ground),
+            ..GroundSpec::default()
+        },
+        sim: SimSpec {
+            duration_s: Some(16.0),
+            ..SimSpec::default()
+        },
+        measure: MeasureSpec {
+            fit_from_s: Some(6.0),
+            fit_to_s: None,
+        },
+        ..SceneSpec::new(RobotSpec::preset(preset), constant(beta_rad, v_t_m_s))
+    }
+}

@@ -1,0 +1,159 @@
+//! The command line: flag parsing and the thin layer from flags to library calls.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::InputError;
+
+mod accuracy;
+mod calibrate;
+mod check;
+mod compare;
+mod drive;
+mod optimize;
+mod plot;
+mod reproduce;
+pub mod run;
+mod safety;
+mod sweep;
+mod validate;
+
+/// Ameoba-II steering simulator.
+#[derive(Debug, Parser)]
+#[command(name = "ameoba", version, about, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scene headless and print its summary.
+    Run(run::RunArgs),
+    /// Run scenes and check their [expect] tables (exit 1 on any failure).
+    Check(check::CheckArgs),
+    /// Safe-turn analysis of a corner: the paper's eqs. 20-23 and the exact footprint.
+    Safety(safety::SafetyArgs),
+    /// Compare the analytic safe-turn verdicts with simulated manoeuvres over a grid.
+    Validate(validate::ValidateArgs),
+    /// Measure steady-turn radii over a beta grid and write a calibration file.
+    Calibrate(calibrate::CalibrateArgs),
+    /// Energy-optimal turn through a corner (eq. 30), or the whole Table 2 with --table.
+    Optimize(optimize::OptimizeArgs),
+    /// Compare turning strategies on one corner: optimal, fixed beta, skid, differential.
+    Compare(compare::CompareArgs),
+    /// Drive a multi-corner corridor end to end, each corner planned by the optimiser.
+    Drive(drive::DriveArgs),
+    /// Run a parameter sweep (a base scene and a grid) to one CSV row per run.
+    Sweep(sweep::SweepArgs),
+    /// Join the shard CSVs of a sweep into the file an unsharded run writes.
+    Merge(sweep::MergeArgs),
+    /// Plot sweep CSV columns against each other (PNG or SVG).
+    Plot(plot::PlotArgs),
+    /// Run the bundled sweeps and write the plots and REPORT.md beside the paper's numbers.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Steady-radius error against a 0.25 ms reference for time steps and solver settings.
+    Accuracy(accuracy::AccuracyArgs),
+}
+
+/// The ground model named by `--ground`.
+pub(crate) fn ground_kind(name: &str) -> Result<crate::spec::scene::GroundKind, InputError> {
+    crate::spec::scene::GroundKind::from_name(name)
+        .ok_or_else(|| bad("--ground", format!("`{name}`: allowed patch, lumped")))
+}
+
+/// A bad value of a command-line flag.
+pub(crate) fn bad(flag: &str, message: String) -> InputError {
+    InputError::Cli {
+        flag: flag.into(),
+        message,
+    }
+}
+
+/// Parses `lo:hi:step` (inclusive) or `a,b,c`; items are numbers or pi multiples.
+pub fn parse_values(flag: &str, text: &str) -> Result<Vec<f64>, InputError> {
+    let bad = |m: String| InputError::Cli {
+        flag: flag.into(),
+        message: m,
+    };
+    let one = |t: &str| crate::spec::angle::parse_angle(t.trim()).map_err(|m| bad(m));
+    let parts: Vec<&str> = text.split(':').collect();
+    let out = match parts.as_slice() {
+        [lo, hi, step] => {
+            let (lo, hi, step) = (one(lo)?, one(hi)?, one(step)?);
+            if !(step > 0.0) || hi < lo {
+                return Err(bad(format!("`{text}`: need lo <= hi and step > 0")));
+            }
+            let n = ((hi - lo) / step + 1e-9).floor() as usize;
+            if n > 100_000 {
+                return Err(bad(format!("`{text}` has more than 100000 values")));
+            }
+            (0..=n).map(|k| lo + k as f64 * step).collect()
+        }
+        [_] => text.split(',').map(one).collect::<Result<Vec<_>, _>>()?,
+        _ => return Err(bad(format!("`{text}` is neither `lo:hi:step` nor a list `a,b,c`"))),
+    };
+    if out.is_empty() {
+        return Err(bad("no values".into()));
+    }
+    Ok(out)
+}
+
+/// [`parse_values`], then checks every value lies in `range`: closed `[lo, hi]` or open
+/// `(lo, hi)`.
+pub fn parse_in(flag: &str, text: &str, range: (f64, f64), closed: bool) -> Result<Vec<f64>, InputError> {
+    let values = parse_values(flag, text)?;
+    let (lo, hi) = range;
+    let inside = |v: f64| if closed { v >= lo && v <= hi } else { v > lo && v < hi };
+    match values.iter().find(|v| !inside(**v)) {
+        None => Ok(values),
+        Some(v) => Err(InputError::Cli {
+            flag: flag.into(),
+            message: if closed {
+                format!("{v:.4}: allowed [{lo:.4}, {hi:.4}]")
+            } else {
+                format!("{v:.4}: allowed ({lo:.4}, {hi:.4})")
+            },
+        }),
+    }
+}
+
+/// Runs the command line: parses `args`, dispatches, prints any error once, returns the
+/// exit code (0 ok, 1 failed expectation, 2 bad input, 3 simulation fault).
+pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    crate::interrupt::install();
+    let result = match &cli.command {
+        Command::Run(a) => run::cmd_run(a),
+        Command::Check(a) => check::cmd_check(a),
+        Command::Safety(a) => safety::cmd_safety(a),
+        Command::Validate(a) => validate::cmd_validate(a),
+        Command::Calibrate(a) => calibrate::cmd_calibrate(a),
+        Command::Optimize(a) => optimize::cmd_optimize(a),
+        Command::Compare(a) => compare::cmd_compare(a),
+        Command::Drive(a) => drive::cmd_drive(a),
+        Command::Sweep(a) => sweep::cmd_sweep(a),
+        Command::Merge(a) => sweep::cmd_merge(a),
+        Command::Plot(a) => plot::cmd_plot(a),
+        Command::Reproduce(a) => reproduce::cmd_reproduce(a),
+        Command::Accuracy(a) => accuracy::cmd_accuracy(a),
+    };
+    // A command that computed through an interruption printed what it had; say so.
+    let result = result.and_then(|code| crate::interrupt::check("complete results").map(|_| code));
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("ameoba: error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

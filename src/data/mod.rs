@@ -1,0 +1,10 @@
+//! The data of a compiled scene, low enough for every layer to use: robot geometry and
+//! footprints, corridor shapes, ground parameters, controller plans and body states.
+//! Plain values and the geometry formulas of MODEL.md; no rapier world, no controller.
+
+pub mod corridor;
+pub mod footprint;
+pub mod ground;
+pub mod plan;
+pub mod robot;
+pub mod state;

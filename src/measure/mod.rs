@@ -1,0 +1,6 @@
+//! Measurements of a run: the steady-turn circle fit and the summary (every field of
+//! `ameoba run --json`, the energy ledger's totals, the `[expect]` checks). A new summary
+//! field goes into [`summary::Summary`].
+
+pub mod fit;
+pub mod summary;

@@ -1,0 +1,310 @@
+//! The robot and the ground, compiled: a preset or robot file merged with the scene's
+//! overrides, masses and inertias defaulted (eq. 19), ranges checked; the time-step
+//! limits the ground's and the actuators' stiffness impose on the explicit step.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use crate::data::ground::GroundParams;
+use crate::data::robot::{JointParams, PRESETS, Robot};
+use crate::error::InputError;
+use crate::model::Ctx;
+use crate::spec::scene::{GroundKind, RobotSpec, SceneSpec};
+
+/// Parses a bundled robot preset by name.
+pub fn preset(name: &str) -> Option<RobotSpec> {
+    PRESETS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .and_then(|(_, text)| toml::from_str(text).ok())
+}
+
+pub(super) fn overlay(base: RobotSpec, top: &RobotSpec) -> RobotSpec {
+    macro_rules! pick {
+        ($($f:ident),*) => { RobotSpec { preset: None, file: None, $($f: top.$f.clone().or(base.$f),)* joint: None, drive: None } };
+    }
+    let mut out = pick!(
+        name,
+        track_length_m,
+        track_width_m,
+        pitch_length_m,
+        joint_spacing_m,
+        link_width_m,
+        arm_width_m,
+        drive_mass_kg,
+        link_mass_kg,
+        drive_inertia_kg_m2,
+        link_inertia_kg_m2
+    );
+    let bj = base.joint.unwrap_or_default();
+    let tj = top.joint.clone().unwrap_or_default();
+    out.joint = Some(crate::spec::scene::JointSpec {
+        kp_nm_rad: tj.kp_nm_rad.or(bj.kp_nm_rad),
+        kd_nm_s_rad: tj.kd_nm_s_rad.or(bj.kd_nm_s_rad),
+        ki_nm_rad_s: tj.ki_nm_rad_s.or(bj.ki_nm_rad_s),
+        max_torque_nm: tj.max_torque_nm.or(bj.max_torque_nm),
+        limit: tj.limit.or(bj.limit),
+        max_fold_rate_rad_s: tj.max_fold_rate_rad_s.or(bj.max_fold_rate_rad_s),
+    });
+    let bd = base.drive.unwrap_or_default();
+    let td = top.drive.clone().unwrap_or_default();
+    out.drive = Some(crate::spec::scene::DriveSpec {
+        efficiency: td.efficiency.or(bd.efficiency),
+        internal_loss_torque_nm: td.internal_loss_torque_nm.or(bd.internal_loss_torque_nm),
+        sprocket_radius_m: td.sprocket_radius_m.or(bd.sprocket_radius_m),
+    });
+    out
+}
+
+pub(super) fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Result<Robot, InputError> {
+    let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+    let base = match (&spec.preset, &spec.file) {
+        (Some(_), Some(_)) => {
+            return Err(cx.err("robot.file", "give either robot.preset or robot.file, not both"));
+        }
+        (Some(p), None) => preset(p).ok_or_else(|| {
+            cx.err(
+                "robot.preset",
+                format!("unknown preset `{p}`; allowed: {}", names.join(", ")),
+            )
+        })?,
+        (None, Some(f)) => {
+            let path = scene_dir.join(f);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| cx.err("robot.file", format!("cannot read robot file {}: {e}", path.display())))?;
+            let rs: RobotSpec = toml::from_str(&text).map_err(|e| {
+                let (line, col) = e.span().map_or((0, 0), |s| {
+                    let before = &text[..s.start];
+                    (
+                        before.matches('\n').count() + 1,
+                        before.rsplit('\n').next().map_or(0, str::len) + 1,
+                    )
+                });
+                InputError::Syntax {
+                    path: path.clone(),
+                    line,
+                    col,
+                    message: e.message().trim().to_owned(),
+                }
+            })?;
+            if rs.preset.is_some() || rs.file.is_some() {
+                return Err(InputError::Syntax {
+                    path,
+                    line: 0,
+                    col: 0,
+                    message: "a robot file cannot itself name a preset or file".into(),
+                });
+            }
+            rs
+        }
+        (None, None) => RobotSpec::default(),
+    };
+    let name_default = spec
+        .preset
+        .clone()
+        .or_else(|| {
+            spec.file.as_ref().map(|f| {
+                Path::new(f)
+                    .file_stem()
+                    .map_or(f.clone(), |s| s.to_string_lossy().into())
+            })
+        })
+        .unwrap_or_else(|| "custom".into());
+    let r = overlay(base, spec);
+    let hint = format!("set it, or use a preset ({})", names.join(", "));
+    let len = |field: &str, v: Option<f64>| -> Result<f64, InputError> {
+        cx.positive(
+            &format!("robot.{field}"),
+            cx.required(&format!("robot.{field}"), v, &hint)?,
+            10.0,
+            " m",
+        )
+    };
+    let l = len("track_length_m", r.track_length_m)?;
+    let b = len("track_width_m", r.track_width_m)?;
+    let p = len("pitch_length_m", r.pitch_length_m)?;
+    let d = len("joint_spacing_m", r.joint_spacing_m)?;
+    let link_w = len("link_width_m", r.link_width_m.or(Some(b)))?;
+    let arm_w = len("arm_width_m", r.arm_width_m.or(Some(0.05)))?;
+    let m = cx.positive(
+        "robot.drive_mass_kg",
+        cx.required("robot.drive_mass_kg", r.drive_mass_kg, &hint)?,
+        1000.0,
+        " kg",
+    )?;
+    let m3 = cx.positive(
+        "robot.link_mass_kg",
+        cx.required("robot.link_mass_kg", r.link_mass_kg, &hint)?,
+        1000.0,
+        " kg",
+    )?;
+    let i1 = cx.positive(
+        "robot.drive_inertia_kg_m2",
+        r.drive_inertia_kg_m2.unwrap_or(m * l * l / 12.0),
+        1e4,
+        " kg m^2",
+    )?;
+    let i3 = cx.positive(
+        "robot.link_inertia_kg_m2",
+        r.link_inertia_kg_m2.unwrap_or(m3 * d * d / 12.0),
+        1e4,
+        " kg m^2",
+    )?;
+    let j = r.joint.unwrap_or_default();
+    let joint = JointParams {
+        kp_nm_rad: cx.positive("robot.joint.kp_nm_rad", j.kp_nm_rad.unwrap_or(400.0), 1e7, " N m/rad")?,
+        kd_nm_s_rad: cx.range(
+            "robot.joint.kd_nm_s_rad",
+            j.kd_nm_s_rad.unwrap_or(4.0),
+            0.0,
+            1e6,
+            false,
+            " N m s/rad",
+        )?,
+        ki_nm_rad_s: cx.range(
+            "robot.joint.ki_nm_rad_s",
+            j.ki_nm_rad_s.unwrap_or(2000.0),
+            0.0,
+            1e8,
+            false,
+            " N m/(rad s)",
+        )?,
+        max_torque_nm: cx.positive(
+            "robot.joint.max_torque_nm",
+            j.max_torque_nm.unwrap_or(30.0),
+            1e5,
+            " N m",
+        )?,
+        limit_rad: cx.range(
+            "robot.joint.limit",
+            j.limit.map_or(0.55 * PI, |a| a.rad),
+            0.0,
+            PI,
+            true,
+            " rad (0 < limit <= pi)",
+        )?,
+        max_fold_rate_rad_s: cx.range(
+            "robot.joint.max_fold_rate_rad_s",
+            j.max_fold_rate_rad_s.unwrap_or(0.0),
+            0.0,
+            100.0,
+            false,
+            " rad/s (0 = no limit)",
+        )?,
+    };
+    Ok(Robot {
+        name: r.name.unwrap_or(name_default),
+        track_length_m: l,
+        track_width_m: b,
+        pitch_length_m: p,
+        joint_spacing_m: d,
+        link_width_m: link_w,
+        arm_width_m: arm_w,
+        drive_mass_kg: m,
+        link_mass_kg: m3,
+        drive_inertia_kg_m2: i1,
+        link_inertia_kg_m2: i3,
+        joint,
+        drive: {
+            let d = r.drive.clone().unwrap_or_default();
+            crate::data::robot::DriveParams {
+                efficiency: cx.positive("robot.drive.efficiency", d.efficiency.unwrap_or(1.0), 1.0, "")?,
+                internal_loss_torque_nm: cx.range(
+                    "robot.drive.internal_loss_torque_nm",
+                    d.internal_loss_torque_nm.unwrap_or(0.0),
+                    0.0,
+                    100.0,
+                    false,
+                    " N m",
+                )?,
+                sprocket_radius_m: cx.positive(
+                    "robot.drive.sprocket_radius_m",
+                    d.sprocket_radius_m.unwrap_or(0.04),
+                    1.0,
+                    " m",
+                )?,
+            }
+        },
+    })
+}
+
+pub(super) fn compile_ground(cx: &Ctx, spec: &SceneSpec) -> Result<GroundParams, InputError> {
+    let g = &spec.ground;
+    let d = GroundParams::default();
+    let mu_y = cx.range("ground.mu_y", g.mu_y.unwrap_or(d.mu_y), 0.0, 5.0, false, "")?;
+    Ok(GroundParams {
+        kind: g.model.unwrap_or(d.kind),
+        mu_x: cx.range("ground.mu_x", g.mu_x.unwrap_or(d.mu_x), 0.0, 5.0, false, "")?,
+        mu_y,
+        mu_d: cx.positive("ground.mu_d", g.mu_d.unwrap_or(d.mu_d), 5.0, "")?,
+        k: cx.positive("ground.k", g.k.unwrap_or(d.k), 100.0, "")?,
+        mu_r: cx.range("ground.mu_r", g.mu_r.unwrap_or(mu_y), 0.0, 5.0, false, "")?,
+        link_mu_y: cx.range("ground.link_mu_y", g.link_mu_y.unwrap_or(mu_y), 0.0, 5.0, false, "")?,
+        g_m_s2: cx.positive("ground.g_m_s2", g.g_m_s2.unwrap_or(d.g_m_s2), 100.0, " m/s^2")?,
+        n_l: cx.count("ground.n_l", g.n_l.unwrap_or(d.n_l as i64), 1, 1000)?,
+        n_b: cx.count("ground.n_b", g.n_b.unwrap_or(d.n_b as i64), 1, 100)?,
+        v_floor_m_s: cx.positive(
+            "ground.v_floor_m_s",
+            g.v_floor_m_s.unwrap_or(d.v_floor_m_s),
+            10.0,
+            " m/s",
+        )?,
+        v_eps_m_s: cx.positive("ground.v_eps_m_s", g.v_eps_m_s.unwrap_or(d.v_eps_m_s), 1.0, " m/s")?,
+    })
+}
+
+/// Explicit-integration limits of the time step: each stiff term of the ground model
+/// and the joint actuators, as `(what, field to change, dt_max)`. The ground forces are
+/// computed from the velocities at the start of a step and held over it, so a term of
+/// slope `c` (N per m/s) on a mass `m` needs `c dt / m <= 1` to stay non-oscillating.
+pub fn dt_limits(robot: &Robot, g: &GroundParams) -> Vec<(&'static str, &'static str, f64)> {
+    let (l, b) = (robot.track_length_m, robot.track_width_m);
+    let shape = 1.0 + (b / l).powi(2);
+    let mut out = vec![
+        (
+            "slip stiffness of the track patch at rest (mu_d g k / v_floor)",
+            "ground.v_floor_m_s",
+            g.v_floor_m_s / (g.mu_d * g.g_m_s2 * g.k * shape),
+        ),
+        (
+            "rolling resistance regularisation (mu_x g / v_eps)",
+            "ground.v_eps_m_s",
+            g.v_eps_m_s / (g.mu_x * g.g_m_s2).max(1e-300),
+        ),
+        (
+            "link lateral resistance regularisation (link_mu_y g / v_eps)",
+            "ground.v_eps_m_s",
+            g.v_eps_m_s / (g.link_mu_y * g.g_m_s2).max(1e-300),
+        ),
+    ];
+    if g.kind == GroundKind::Lumped {
+        out.push((
+            "lateral resistance regularisation (mu_y g / v_eps)",
+            "ground.v_eps_m_s",
+            g.v_eps_m_s / (g.mu_y * g.g_m_s2).max(1e-300),
+        ));
+        out.push((
+            "turning moment regularisation (mu_r g / v_eps)",
+            "ground.v_eps_m_s",
+            g.v_eps_m_s / (g.mu_r * g.g_m_s2 * shape).max(1e-300),
+        ));
+    }
+    // Lightest joint mode: the link rotating between the two nearly aligned modules
+    // (beta near pi), where both joint torques act on the link's own inertia. The
+    // explicit PD needs 2 kd dt / I3 < 2 (1.5 kept as margin) and sqrt(2 kp / I3) dt <= 0.5.
+    let i3 = robot.link_inertia_kg_m2;
+    let j = &robot.joint;
+    out.push((
+        "joint actuator stiffness on the link inertia (2 kp / I3)",
+        "robot.joint.kp_nm_rad",
+        0.5 / (2.0 * j.kp_nm_rad / i3).sqrt(),
+    ));
+    if j.kd_nm_s_rad > 0.0 {
+        out.push((
+            "joint actuator damping on the link inertia (2 kd / I3)",
+            "robot.joint.kd_nm_s_rad",
+            1.5 * i3 / (2.0 * j.kd_nm_s_rad),
+        ));
+    }
+    out
+}

@@ -1,0 +1,403 @@
+//! Wall contacts and clearances: every contact start and end between a robot part and a
+//! wall (time, point, penetration), and each body's minimum clearance to the walls over
+//! the run, from parry distance queries.
+//!
+//! Clearance queries are skipped while a bound proves they cannot lower the minimum: a
+//! body whose clearance was `c` when last measured, and which has since moved by at most
+//! `D` (speed plus yaw rate times its radius, summed over the steps), is at least `c - D`
+//! from every wall; only when `c - D` drops below the minimum found so far is it measured
+//! again. When it is, each part-wall pair has the same kind of bound (its last distance
+//! minus how far the body may have moved since); pairs are measured nearest bound first
+//! and a pair whose bound is beyond the least distance already found is not measured
+//! (the far wall, mostly). The minimum is therefore exact at step resolution.
+
+use std::sync::mpsc::{Receiver, channel};
+
+use rapier2d::prelude::*;
+use serde::Serialize;
+
+use crate::data::corridor::Corridor;
+use crate::data::robot::BODY_NAMES;
+use crate::data::state::BodyState;
+use crate::sim::{ROBOT_GROUP, WALL_GROUP};
+
+/// A pair touches when its deepest contact point is closer than this (m). rapier keeps
+/// speculative contact points up to its prediction distance (2 cm) and resting contacts
+/// settle within a fraction of a millimetre of zero, on either side.
+pub const TOUCH_M: f32 = 1e-3;
+
+/// Start or end of a contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactKind {
+    /// The part started touching the wall.
+    Start,
+    /// The part stopped touching the wall.
+    End,
+}
+
+/// One contact event.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContactEvent {
+    /// Start or end.
+    pub kind: ContactKind,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Step index.
+    pub step: u64,
+    /// Body (`module1`, `module2`, `link`).
+    pub body: &'static str,
+    /// Part of the body (`track`, `arm`, `link`).
+    pub part: &'static str,
+    /// Wall name.
+    pub wall: String,
+    /// Deepest contact point (world, m).
+    pub point_m: [f64; 2],
+    /// Penetration depth (m): at the start, the depth then; at the end, the largest depth
+    /// during the contact.
+    pub penetration_m: f64,
+}
+
+impl ContactEvent {
+    /// One line for logs: `module2 track touches end cap at (1.999, 0.000) m, penetration 0.00 mm`.
+    pub fn describe(&self) -> String {
+        match self.kind {
+            ContactKind::Start => format!(
+                "{} {} touches {} at ({:.3}, {:.3}) m, penetration {:.2} mm",
+                self.body,
+                self.part,
+                self.wall,
+                self.point_m[0],
+                self.point_m[1],
+                self.penetration_m * 1e3
+            ),
+            ContactKind::End => {
+                format!(
+                    "{} {} leaves {} (deepest {:.2} mm)",
+                    self.body,
+                    self.part,
+                    self.wall,
+                    self.penetration_m * 1e3
+                )
+            }
+        }
+    }
+}
+
+/// Minimum clearance of each body to the walls over a run (m; 0 when touching).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Clearance {
+    /// Module 1 (track and arm).
+    pub module1: f64,
+    /// Module 2 (track and arm).
+    pub module2: f64,
+    /// Link module.
+    pub link: f64,
+    /// The smallest of the three.
+    pub overall: f64,
+}
+
+struct Active {
+    robot: ColliderHandle,
+    wall: ColliderHandle,
+    touching: bool,
+    max_penetration: f64,
+    /// Penetration at the last step (0 when not touching).
+    pen_now: f64,
+    last_point: [f64; 2],
+}
+
+/// Watches contacts and clearances; owned by the simulation when it has walls.
+pub struct ContactMonitor {
+    /// Robot colliders: (handle, body index, part name).
+    parts: Vec<(ColliderHandle, usize, &'static str)>,
+    /// Wall colliders and names.
+    walls: Vec<(ColliderHandle, String)>,
+    rx: Receiver<CollisionEvent>,
+    collector: ChannelEventCollector,
+    active: Vec<Active>,
+    /// Contact events so far.
+    pub events: Vec<ContactEvent>,
+    min: [f64; 3],
+    last: [f64; 3],
+    /// The body's odometer when `last` was measured.
+    last_at: [f64; 3],
+    radius: [f64; 3],
+    /// Distance each body could have moved since the start (the bound's sum, never reset).
+    odometer: [f64; 3],
+    /// For each (part, wall) pair, in `parts` x `walls` order: the distance when last
+    /// measured and the body's odometer then. `distance - (odometer now - then)` is a lower
+    /// bound on the pair's distance now.
+    pair_last: Vec<(f64, f64)>,
+    /// Scratch list of (bound, pair) for [`Self::body_clearance`], kept to not allocate
+    /// in the step.
+    pair_order: Vec<(f64, usize)>,
+}
+
+/// A pair is skipped only when its lower bound exceeds the body's minimum so far by this
+/// much (m): more than parry's f32 rounding, so a skipped pair cannot be the minimum.
+const PAIR_BOUND_MARGIN_M: f64 = 1e-5;
+
+impl ContactMonitor {
+    /// Adds the corridor's walls to the collider set and watches the robot's colliders
+    /// (`parts`: handle, body index, part name); `radius` bounds each body's extent from
+    /// its centre.
+    pub fn new(
+        corridor: &Corridor,
+        colliders: &mut ColliderSet,
+        parts: Vec<(ColliderHandle, usize, &'static str)>,
+        radius: [f64; 3],
+    ) -> Self {
+        let groups = InteractionGroups::new(WALL_GROUP, ROBOT_GROUP, InteractionTestMode::And);
+        let walls = corridor
+            .walls
+            .iter()
+            .map(|w| {
+                let pts: Vec<Vector> = w.points.iter().map(|p| Vector::new(p.x as f32, p.y as f32)).collect();
+                let c = ColliderBuilder::polyline(pts, None)
+                    .friction(0.3)
+                    .collision_groups(groups)
+                    .active_events(ActiveEvents::COLLISION_EVENTS)
+                    .build();
+                (colliders.insert(c), w.name.clone())
+            })
+            .collect();
+        for (h, _, _) in &parts {
+            if let Some(c) = colliders.get_mut(*h) {
+                c.set_active_events(ActiveEvents::COLLISION_EVENTS);
+            }
+        }
+        let n_pairs = parts.len() * corridor.walls.len();
+        let (tx, rx) = channel();
+        let (ftx, _frx) = channel();
+        let (stx, _srx) = channel();
+        Self {
+            parts,
+            walls,
+            rx,
+            collector: ChannelEventCollector::new(tx, ftx, stx),
+            active: Vec::new(),
+            events: Vec::new(),
+            min: [f64::INFINITY; 3],
+            // Forces a measurement at the first step.
+            last: [f64::NEG_INFINITY; 3],
+            last_at: [0.0; 3],
+            radius,
+            odometer: [0.0; 3],
+            pair_last: vec![(f64::NEG_INFINITY, 0.0); n_pairs],
+            pair_order: Vec::with_capacity(n_pairs),
+        }
+    }
+
+    /// The event handler to pass to the physics step.
+    pub fn collector(&self) -> &ChannelEventCollector {
+        &self.collector
+    }
+
+    /// Current clearance of each body to the walls (exact, m).
+    pub fn clearance_now(&self, colliders: &ColliderSet) -> [f64; 3] {
+        let mut out = [f64::INFINITY; 3];
+        for (h, body, _) in &self.parts {
+            let c = &colliders[*h];
+            for (w, _) in &self.walls {
+                let wc = &colliders[*w];
+                if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
+                    out[*body] = out[*body].min(d.distance.max(0.0) as f64);
+                }
+            }
+        }
+        out
+    }
+
+    /// The body's clearance: the least distance of its parts to the walls. Pairs are
+    /// measured nearest-bound first; a pair whose lower bound (its last distance minus
+    /// how far the body may have moved since) is already beyond the least distance
+    /// found cannot be the minimum and is not measured (the far wall, mostly), so the
+    /// value is the same as measuring every pair.
+    fn body_clearance(&mut self, colliders: &ColliderSet, body: usize) -> f64 {
+        let n_walls = self.walls.len();
+        let odometer = self.odometer[body];
+        let mut pairs = std::mem::take(&mut self.pair_order);
+        pairs.clear();
+        for (k, (_, b, _)) in self.parts.iter().enumerate() {
+            if *b == body {
+                for w in 0..n_walls {
+                    let (d, at) = self.pair_last[k * n_walls + w];
+                    pairs.push((d - (odometer - at), k * n_walls + w));
+                }
+            }
+        }
+        pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut m = f64::INFINITY;
+        for &(bound, p) in &pairs {
+            if bound > m + PAIR_BOUND_MARGIN_M {
+                break;
+            }
+            let c = &colliders[self.parts[p / n_walls].0];
+            let wc = &colliders[self.walls[p % n_walls].0];
+            if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
+                let d = d.distance.max(0.0) as f64;
+                self.pair_last[p] = (d, odometer);
+                m = m.min(d);
+            }
+        }
+        self.pair_order = pairs;
+        m
+    }
+
+    fn part(&self, h: ColliderHandle) -> Option<(usize, &'static str)> {
+        self.parts.iter().find(|(p, _, _)| *p == h).map(|(_, b, n)| (*b, *n))
+    }
+
+    fn wall_name(&self, h: ColliderHandle) -> Option<&str> {
+        self.walls.iter().find(|(w, _)| *w == h).map(|(_, n)| n.as_str())
+    }
+
+    /// Penetration, deepest point and whether the pair touches (closer than
+    /// [`TOUCH_M`]), from a parry contact query on the current poses. (The manifolds of
+    /// the narrow phase are recycled between steps while bodies move little, so their
+    /// distances can be stale.)
+    fn deepest(
+        _narrow: &NarrowPhase,
+        colliders: &ColliderSet,
+        robot: ColliderHandle,
+        wall: ColliderHandle,
+    ) -> Option<(f64, [f64; 2], bool)> {
+        let (c, w) = (&colliders[robot], &colliders[wall]);
+        match parry2d::query::contact(c.position(), c.shape(), w.position(), w.shape(), TOUCH_M) {
+            Ok(Some(k)) => Some((
+                (-k.dist).max(0.0) as f64,
+                [k.point1.x as f64, k.point1.y as f64],
+                k.dist <= TOUCH_M,
+            )),
+            Ok(None) => Some((0.0, [f64::NAN; 2], false)),
+            Err(_) => None,
+        }
+    }
+
+    fn push_event(&mut self, kind: ContactKind, c: &Active, time_s: f64, step: u64) {
+        let Some((body, part)) = self.part(c.robot) else { return };
+        let wall = self.wall_name(c.wall).unwrap_or("?").to_owned();
+        self.events.push(ContactEvent {
+            kind,
+            time_s,
+            step,
+            body: BODY_NAMES[body],
+            part,
+            wall,
+            point_m: c.last_point,
+            penetration_m: c.max_penetration,
+        });
+    }
+
+    /// After a physics step: turns collision events into contact records, tracks
+    /// penetration of ongoing contacts, and updates the clearance minima.
+    pub fn after_step(
+        &mut self,
+        narrow: &NarrowPhase,
+        colliders: &ColliderSet,
+        time_s: f64,
+        step: u64,
+        dt: f64,
+        states: &[BodyState; 3],
+    ) {
+        // rapier reports a pair as soon as a contact point lies within its prediction
+        // distance; a contact here is a real touch: the deepest point within TOUCH_M.
+        while let Ok(ev) = self.rx.try_recv() {
+            let (a, b) = (ev.collider1(), ev.collider2());
+            let (robot, wall) = if self.part(a).is_some() { (a, b) } else { (b, a) };
+            if self.part(robot).is_none() || self.wall_name(wall).is_none() {
+                continue;
+            }
+            let known = self.active.iter().position(|c| c.robot == robot && c.wall == wall);
+            match (ev.started(), known) {
+                (true, None) => self.active.push(Active {
+                    robot,
+                    wall,
+                    touching: false,
+                    max_penetration: 0.0,
+                    pen_now: 0.0,
+                    last_point: [f64::NAN; 2],
+                }),
+                (false, Some(i)) => {
+                    let c = self.active.swap_remove(i);
+                    if c.touching {
+                        self.push_event(ContactKind::End, &c, time_s, step);
+                    }
+                }
+                _ => {}
+            }
+        }
+        for k in 0..self.active.len() {
+            let (r, w) = (self.active[k].robot, self.active[k].wall);
+            let Some((pen, point, touching)) = Self::deepest(narrow, colliders, r, w) else {
+                continue;
+            };
+            let was = self.active[k].touching;
+            {
+                let c = &mut self.active[k];
+                if touching {
+                    c.max_penetration = if was { c.max_penetration.max(pen) } else { pen };
+                    c.last_point = point;
+                }
+                c.pen_now = if touching { pen } else { 0.0 };
+                c.touching = touching;
+            }
+            if touching != was {
+                let c = &self.active[k];
+                let kind = if touching { ContactKind::Start } else { ContactKind::End };
+                let ev = Active {
+                    robot: c.robot,
+                    wall: c.wall,
+                    touching,
+                    max_penetration: c.max_penetration,
+                    pen_now: c.pen_now,
+                    last_point: c.last_point,
+                };
+                self.push_event(kind, &ev, time_s, step);
+            }
+        }
+        for i in 0..3 {
+            let s = &states[i];
+            self.odometer[i] += (s.vel.norm() + s.omega_rad_s.abs() * self.radius[i]) * dt;
+            if self.last[i] - (self.odometer[i] - self.last_at[i]) < self.min[i] {
+                let c = self.body_clearance(colliders, i);
+                self.last[i] = c;
+                self.last_at[i] = self.odometer[i];
+                self.min[i] = self.min[i].min(c);
+            }
+        }
+    }
+
+    /// The deepest penetration of a wall at the last step: (body index, part, depth in m).
+    pub fn deepest_now(&self) -> Option<(usize, &'static str, f64)> {
+        self.active
+            .iter()
+            .filter(|c| c.touching)
+            .filter_map(|c| self.part(c.robot).map(|(b, p)| (b, p, c.pen_now)))
+            .max_by(|a, b| a.2.total_cmp(&b.2))
+    }
+
+    /// Contacts still going on: (body, part, wall).
+    pub fn ongoing(&self) -> Vec<(&'static str, &'static str, String)> {
+        self.active
+            .iter()
+            .filter(|c| c.touching)
+            .filter_map(|c| {
+                let (b, p) = self.part(c.robot)?;
+                Some((BODY_NAMES[b], p, self.wall_name(c.wall)?.to_owned()))
+            })
+            .collect()
+    }
+
+    /// Minimum clearances so far.
+    pub fn min_clearance(&self) -> Clearance {
+        let [m1, m2, l] = self.min;
+        Clearance {
+            module1: m1,
+            module2: m2,
+            link: l,
+            overall: m1.min(m2).min(l),
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! A whole run: the simulation stepped to its end (or until it is done and at rest, or
+//! at the first contact), its trajectory sampled into a [`Run`], observers called.
+
+use super::*;
+
+/// The result of a whole run.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// Trajectory samples (every `sim.record_every` steps, plus the first and last).
+    pub samples: Vec<Sample>,
+    /// Names of the controller's phases in order of entry, with their start times.
+    pub phases: Vec<(f64, String)>,
+    /// The energy ledger at the start of each phase (aligned with `phases`).
+    pub phase_ledgers: Vec<Ledger>,
+    /// Final energy ledger.
+    pub ledger: Ledger,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// Wall contact events (empty without a corridor).
+    pub contacts: Vec<ContactEvent>,
+    /// Minimum clearance of each body to the walls (`None` without a corridor).
+    pub min_clearance: Option<Clearance>,
+    /// Why the run ended before its duration (`done`, `contact`), if it did.
+    pub stopped: Option<&'static str>,
+    /// The ledger at the first step at or after the fit window's start and end (`None`
+    /// where the run did not get there), for the energy of the steady turn.
+    pub window_ledgers: [Option<Ledger>; 2],
+    /// Largest distance between the two halves of a joint over the run (m).
+    pub max_joint_separation_m: f64,
+}
+
+struct Recorder<'a> {
+    /// The latest step's sample, recorded or not (the last sample of a run that stops early).
+    latest: Option<Sample>,
+    window_s: [f64; 2],
+    window_ledgers: [Option<Ledger>; 2],
+    every: u64,
+    samples: Vec<Sample>,
+    phases: Vec<(f64, String)>,
+    /// The ledger when each phase began.
+    phase_ledgers: Vec<Ledger>,
+    /// The ledger after the last step.
+    ledger: Ledger,
+    last_step: u64,
+    extra: &'a mut dyn Observer,
+}
+
+impl Observer for Recorder<'_> {
+    fn step(&mut self, sim: &Simulation, info: &StepInfo) {
+        let sample = Sample {
+            time_s: info.time_s,
+            bodies: info.bodies,
+            command: info.command,
+            beta_rad: info.beta_rad,
+            phase: self.phases.len().saturating_sub(1),
+        };
+        if info.step % self.every == 0 || info.step == self.last_step {
+            self.samples.push(sample);
+            self.latest = None;
+        } else {
+            self.latest = Some(sample);
+        }
+        self.ledger = info.ledger;
+        for k in 0..2 {
+            if self.window_ledgers[k].is_none() && info.time_s >= self.window_s[k] - 1e-9 {
+                self.window_ledgers[k] = Some(info.ledger);
+            }
+        }
+        self.extra.step(sim, info);
+    }
+
+    fn start(&mut self, sim: &Simulation) {
+        self.ledger = *sim.ledger();
+        self.extra.start(sim);
+    }
+
+    fn phase(&mut self, time_s: f64, name: &str) {
+        self.phases.push((time_s, name.to_owned()));
+        self.phase_ledgers.push(self.ledger);
+        self.extra.phase(time_s, name);
+    }
+}
+
+/// An observer that does nothing.
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn step(&mut self, _sim: &Simulation, _info: &StepInfo) {}
+}
+
+/// Below these speeds a body counts as at rest (for `sim.stop_when_done`).
+const REST_SPEED_M_S: f64 = 1e-3;
+const REST_YAW_RATE_RAD_S: f64 = 5e-3;
+
+/// Runs a model for its whole duration, recording the trajectory; `observer` sees every
+/// step. On a simulation fault, returns the error with the run so far.
+pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError, Run)> {
+    let mut sim = Simulation::new(model);
+    let first = Sample {
+        time_s: 0.0,
+        bodies: sim.states(),
+        command: Command {
+            beta_rad: model.initial.beta_rad,
+            v1t_m_s: 0.0,
+            v2t_m_s: 0.0,
+        },
+        beta_rad: sim.beta_rad(),
+        phase: 0,
+    };
+    let mut rec = Recorder {
+        latest: None,
+        window_s: [model.fit_from_s, model.fit_to_s],
+        window_ledgers: [None; 2],
+        every: model.sim.record_every,
+        samples: vec![first],
+        phases: Vec::new(),
+        phase_ledgers: Vec::new(),
+        ledger: Ledger::default(),
+        last_step: model.sim.steps,
+        extra: observer,
+    };
+    rec.start(&sim);
+    let mut stopped = None;
+    for _ in 0..model.sim.steps {
+        if let Err(e) = sim.step(&mut rec) {
+            // The trajectory ends at the last step completed.
+            if let Some(s) = rec.latest.take() {
+                rec.samples.push(s);
+            }
+            let partial = Run {
+                samples: rec.samples,
+                phases: rec.phases,
+                phase_ledgers: rec.phase_ledgers,
+                ledger: *sim.ledger(),
+                steps: sim.steps(),
+                duration_s: sim.time_s(),
+                contacts: sim.contacts().map_or_else(Vec::new, |m| m.events.clone()),
+                min_clearance: sim.contacts().map(|m| m.min_clearance()),
+                window_ledgers: rec.window_ledgers,
+                stopped: None,
+                max_joint_separation_m: sim.max_joint_separation_m(),
+            };
+            return Err((e, partial));
+        }
+        // Done, and come to rest: a robot still sliding after its last command can touch a wall.
+        let done = model.sim.stop_when_done
+            && rec.phases.last().is_some_and(|p| p.1 == "done")
+            && sim
+                .states()
+                .iter()
+                .all(|b| b.vel.norm() < REST_SPEED_M_S && b.omega_rad_s.abs() < REST_YAW_RATE_RAD_S);
+        let touched = model.sim.stop_at_contact && sim.contacts().is_some_and(|m| !m.events.is_empty());
+        if done || touched {
+            if let Some(s) = rec.latest.take() {
+                rec.samples.push(s);
+            }
+            stopped = Some(if touched { "contact" } else { "done" });
+            break;
+        }
+    }
+    Ok(Run {
+        samples: rec.samples,
+        phases: rec.phases,
+        phase_ledgers: rec.phase_ledgers,
+        ledger: *sim.ledger(),
+        steps: sim.steps(),
+        duration_s: sim.time_s(),
+        contacts: sim.contacts().map_or_else(Vec::new, |m| m.events.clone()),
+        min_clearance: sim.contacts().map(|m| m.min_clearance()),
+        window_ledgers: [rec.window_ledgers[0], rec.window_ledgers[1].or(Some(*sim.ledger()))],
+        stopped,
+        max_joint_separation_m: sim.max_joint_separation_m(),
+    })
+}

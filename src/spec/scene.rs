@@ -1,0 +1,425 @@
+//! Scene files: what the user wrote (the spec), before any checks.
+//!
+//! A scene is a TOML file (`scenes/*.toml`); these are its types, field for field.
+//! [`crate::spec::source::load`] reads one (syntax, unknown keys and types are reported
+//! with file, line and column) and applies `--set` overrides. Semantic checks (ranges,
+//! geometry, stability) all live in [`crate::model::compile`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::spec::angle::Angle;
+
+/// Whether `t` is its type's default (a table left out when a scene is written).
+fn is_default<T: Default + PartialEq>(t: &T) -> bool {
+    *t == T::default()
+}
+
+/// A whole scene file.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    /// Short name shown in summaries (default: the file stem).
+    pub name: Option<String>,
+    /// Free text.
+    pub description: Option<String>,
+    /// The robot: a preset and any overridden fields.
+    pub robot: RobotSpec,
+    /// Track-ground force model and its coefficients.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub ground: GroundSpec,
+    /// What drives the robot.
+    pub control: ControlSpec,
+    /// Time step, duration, solver settings.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub sim: SimSpec,
+    /// Where and how the robot starts.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub initial: InitialSpec,
+    /// Settings of the measurements (steady-turn fit window).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub measure: MeasureSpec,
+    /// Optional expectations; a failed one makes `ameoba run` exit with code 1.
+    pub expect: Option<ExpectSpec>,
+    /// Optional corridor walls.
+    pub corridor: Option<crate::spec::corridor::CorridorSpec>,
+}
+
+/// Robot parameters: `preset` (a robot in `assets/robots/`) or `file` (a robot file
+/// relative to the scene), then any field overridden. Robot files use the same fields,
+/// without `preset` and `file`.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// Name of a bundled robot: `prototype` or `paper-sim`.
+    pub preset: Option<String>,
+    /// Path of a robot file (same fields as this table), relative to the scene file.
+    pub file: Option<String>,
+    /// Human name of the robot.
+    pub name: Option<String>,
+    /// Track contact length l (m).
+    pub track_length_m: Option<f64>,
+    /// Track width b (m).
+    pub track_width_m: Option<f64>,
+    /// Effective pitch arm length p, joint to track end (m).
+    pub pitch_length_m: Option<f64>,
+    /// Distance d between the two joints on the link module (m).
+    pub joint_spacing_m: Option<f64>,
+    /// Width of the link module's footprint (m; default: the track width).
+    pub link_width_m: Option<f64>,
+    /// Width of the pitch arm's footprint (m; default 0.05).
+    pub arm_width_m: Option<f64>,
+    /// Mass of each drive module m1 = m2 (kg).
+    pub drive_mass_kg: Option<f64>,
+    /// Mass of the link module m3 (kg).
+    pub link_mass_kg: Option<f64>,
+    /// Inertia of a drive module about its centre (kg m^2; default m l^2 / 12, eq. 19).
+    pub drive_inertia_kg_m2: Option<f64>,
+    /// Inertia of the link module about its centre (kg m^2; default m3 d^2 / 12, eq. 19).
+    pub link_inertia_kg_m2: Option<f64>,
+    /// Joint actuators.
+    pub joint: Option<JointSpec>,
+    /// Drive train: `{ efficiency, internal_loss_torque_nm, sprocket_radius_m }`.
+    pub drive: Option<DriveSpec>,
+}
+
+/// Drive train of the energy model.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DriveSpec {
+    /// Transmission efficiency eta in (0, 1] (default 1).
+    pub efficiency: Option<f64>,
+    /// Internal friction torque tau_ci of a track drive (N m, default 0).
+    pub internal_loss_torque_nm: Option<f64>,
+    /// Drive sprocket radius (m, default 0.04).
+    pub sprocket_radius_m: Option<f64>,
+}
+
+/// Joint actuator (PD position control with a torque limit) and joint limits.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct JointSpec {
+    /// Proportional gain (N m / rad).
+    pub kp_nm_rad: Option<f64>,
+    /// Derivative gain (N m s / rad).
+    pub kd_nm_s_rad: Option<f64>,
+    /// Integral gain (N m / (rad s)), with anti-windup at the torque limit.
+    pub ki_nm_rad_s: Option<f64>,
+    /// Actuator torque limit (N m).
+    pub max_torque_nm: Option<f64>,
+    /// Joint limit |q| <= limit (rad or pi multiple).
+    pub limit: Option<Angle>,
+    /// Fold speed limit of the target: the commanded beta moves at most this fast
+    /// (rad/s; 0 = jump).
+    pub max_fold_rate_rad_s: Option<f64>,
+}
+
+/// Which track-ground force model.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum GroundKind {
+    /// Model A: contact patch split into `n_l x n_b` elements.
+    #[default]
+    Patch,
+    /// Model B: the paper's lumped equations.
+    Lumped,
+}
+
+/// Ground model and coefficients (MODEL.md section 5).
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GroundSpec {
+    /// `patch` (model A, default) or `lumped` (model B).
+    pub model: Option<GroundKind>,
+    /// Longitudinal track resistance coefficient (default 0.2).
+    pub mu_x: Option<f64>,
+    /// Lateral resistance coefficient (default 0.25).
+    pub mu_y: Option<f64>,
+    /// Adhesion coefficient (default 0.5).
+    pub mu_d: Option<f64>,
+    /// Slip exponent k (default 3.5).
+    pub k: Option<f64>,
+    /// Friction coefficient of the turning moment, eq. 3, model B (default: mu_y).
+    pub mu_r: Option<f64>,
+    /// Lateral resistance coefficient of the link module's wheels (default: mu_y).
+    pub link_mu_y: Option<f64>,
+    /// Gravity setting the normal loads (m/s^2, default 9.81).
+    pub g_m_s2: Option<f64>,
+    /// Patch elements along the track (default 20).
+    pub n_l: Option<i64>,
+    /// Patch elements across the track (default 4).
+    pub n_b: Option<i64>,
+    /// Floor of the slip-ratio denominator (m/s, default 0.05).
+    pub v_floor_m_s: Option<f64>,
+    /// Regularisation speed of the Coulomb sign terms, `tanh(v / v_eps)` (m/s, default 0.01).
+    pub v_eps_m_s: Option<f64>,
+}
+
+/// Controller type.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlKind {
+    /// Constant inputs: `beta`, `v1t_m_s`, `v2t_m_s` (or `v_t_m_s` for both).
+    Constant,
+    /// The closed-loop corner manoeuvre (needs a segment-chain corridor): `beta`,
+    /// `v_t_m_s`, `corner`, `d1_m`, `d2_m`, `radius_model`.
+    Turn,
+    /// A whole segment-chain corridor: one `[[control.plan]]` per corner (`ameoba drive`
+    /// fills them with the optimiser), optionally `stop_before_corner`.
+    Drive,
+    /// Piecewise-constant or ramped phases: `[[control.phase]]`.
+    Schedule,
+}
+
+/// The controller.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSpec {
+    /// `constant` or `schedule`.
+    #[serde(rename = "type")]
+    pub kind: ControlKind,
+    /// Configuration angle (constant controller).
+    pub beta: Option<Angle>,
+    /// Both track speeds (constant controller).
+    pub v_t_m_s: Option<f64>,
+    /// Track 1 belt speed (constant controller).
+    pub v1t_m_s: Option<f64>,
+    /// Track 2 belt speed (constant controller).
+    pub v2t_m_s: Option<f64>,
+    /// Phases of a schedule, in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub phase: Vec<PhaseSpec>,
+    /// Turn: index of the corridor corner (default 0).
+    pub corner: Option<i64>,
+    /// Turn: offset of the link centre from the inner wall before the turn (m; default
+    /// half the width).
+    pub d1_m: Option<f64>,
+    /// Turn: offset from the inner wall after the turn (m; default half the width).
+    pub d2_m: Option<f64>,
+    /// Turn: `kinematic` (default) or `calibrated`.
+    pub radius_model: Option<String>,
+    /// Turn: calibration file for `radius_model = "calibrated"`, relative to the scene.
+    pub calibration: Option<String>,
+    /// Turn: `stopped` (default: fold and unfold with the tracks stopped) or `driving`.
+    pub fold: Option<String>,
+    /// Turn: track 2's belt speed as a fraction of track 1's during the turn (default 1;
+    /// in [-1, 1]), the differential steering of Fig. 9.
+    pub turn_v2t_ratio: Option<f64>,
+    /// Drive: one plan per corner driven through.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plan: Vec<CornerPlanSpec>,
+    /// Drive: stop on the segment before this corner (an impossible one).
+    pub stop_before_corner: Option<i64>,
+}
+
+impl SceneSpec {
+    /// A scene of `robot` driven by `control`, every other table at its defaults: the
+    /// start of a scene built in code.
+    pub fn new(robot: RobotSpec, control: ControlSpec) -> Self {
+        Self {
+            name: None,
+            description: None,
+            robot,
+            ground: GroundSpec::default(),
+            control,
+            sim: SimSpec::default(),
+            initial: InitialSpec::default(),
+            measure: MeasureSpec::default(),
+            expect: None,
+            corridor: None,
+        }
+    }
+}
+
+impl RobotSpec {
+    /// A bundled robot (`prototype`, `paper-sim`) with no field overridden.
+    pub fn preset(name: &str) -> Self {
+        Self {
+            preset: Some(name.to_owned()),
+            ..Self::default()
+        }
+    }
+}
+
+impl GroundKind {
+    /// As written in scene files (`ground.model`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            GroundKind::Patch => "patch",
+            GroundKind::Lumped => "lumped",
+        }
+    }
+
+    /// The model named `name` as written in scene files and on the command line.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "patch" => Some(GroundKind::Patch),
+            "lumped" => Some(GroundKind::Lumped),
+            _ => None,
+        }
+    }
+}
+
+impl ControlSpec {
+    /// A controller spec of `kind` with every optional field unset.
+    pub fn empty(kind: ControlKind) -> Self {
+        Self {
+            kind,
+            beta: None,
+            v_t_m_s: None,
+            v1t_m_s: None,
+            v2t_m_s: None,
+            phase: Vec::new(),
+            corner: None,
+            d1_m: None,
+            d2_m: None,
+            radius_model: None,
+            calibration: None,
+            fold: None,
+            turn_v2t_ratio: None,
+            plan: Vec::new(),
+            stop_before_corner: None,
+        }
+    }
+}
+
+/// How to turn through one corner of a drive.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CornerPlanSpec {
+    /// Configuration angle of the turn, in [0, pi).
+    pub beta: Angle,
+    /// Offset of the link centre from the corner's inner wall before it (m).
+    pub d1_m: f64,
+    /// Offset after it (m).
+    pub d2_m: f64,
+    /// `stopped` (default) or `driving`.
+    pub fold: Option<String>,
+}
+
+/// How a phase moves from the previous phase's values to its own.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Ramp {
+    /// Jump at the phase start.
+    #[default]
+    Step,
+    /// Linear interpolation over the phase.
+    Linear,
+}
+
+/// One phase of a schedule; unset inputs keep the previous phase's values.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseSpec {
+    /// Name shown in events (e.g. `fold`, `turn`, `unfold`).
+    pub name: Option<String>,
+    /// Length of the phase (s).
+    pub duration_s: f64,
+    /// Configuration angle at the end of the phase.
+    pub beta: Option<Angle>,
+    /// Both track speeds.
+    pub v_t_m_s: Option<f64>,
+    /// Track 1 belt speed.
+    pub v1t_m_s: Option<f64>,
+    /// Track 2 belt speed.
+    pub v2t_m_s: Option<f64>,
+    /// `step` (default) or `linear`.
+    pub ramp: Option<Ramp>,
+}
+
+/// Simulation settings.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimSpec {
+    /// Time step (s, default 0.001).
+    pub dt_s: Option<f64>,
+    /// Simulated time (s, default 10).
+    pub duration_s: Option<f64>,
+    /// rapier solver iterations per step, i.e. substeps (default 1; see docs/PERFORMANCE.md).
+    pub solver_iterations: Option<i64>,
+    /// rapier PGS iterations inside each substep (default 1).
+    pub pgs_iterations: Option<i64>,
+    /// End the run once the controller is `done` and every body has come to rest (default
+    /// false).
+    pub stop_when_done: Option<bool>,
+    /// End the run at the first wall contact (default false).
+    pub stop_at_contact: Option<bool>,
+    /// Record a trajectory sample every this many steps (default 10).
+    pub record_every: Option<i64>,
+}
+
+/// Initial pose of the link module and initial configuration.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Link centre x (m, default 0).
+    pub x_m: Option<f64>,
+    /// Link centre y (m, default 0).
+    pub y_m: Option<f64>,
+    /// Heading of the link's +x axis (rad or pi multiple, default 0).
+    pub heading: Option<Angle>,
+    /// Initial configuration angle (default: the controller's first beta).
+    pub beta: Option<Angle>,
+}
+
+/// Measurement settings.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MeasureSpec {
+    /// Start of the steady-turn fit window (s, default: half the duration).
+    pub fit_from_s: Option<f64>,
+    /// End of the fit window (s, default: the duration).
+    pub fit_to_s: Option<f64>,
+}
+
+/// A measured value with a tolerance.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Tolerance {
+    /// Expected value.
+    pub value: f64,
+    /// Allowed relative deviation (fraction of `value`).
+    pub rel_tol: Option<f64>,
+    /// Allowed absolute deviation.
+    pub abs_tol: Option<f64>,
+}
+
+/// Expectations checked after the run.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ExpectSpec {
+    /// Steady-turn radius of the link centre (m).
+    pub radius_m: Option<Tolerance>,
+    /// Steady yaw rate (rad/s).
+    pub omega_rad_s: Option<Tolerance>,
+    /// Mean speed of the link centre over the fit window (m/s).
+    pub speed_m_s: Option<Tolerance>,
+    /// Final link centre x (m).
+    pub final_x_m: Option<Tolerance>,
+    /// Final link centre y (m).
+    pub final_y_m: Option<Tolerance>,
+    /// Final heading of the link (rad).
+    pub final_heading_rad: Option<Tolerance>,
+    /// Upper bound of the energy identity's relative residual.
+    pub max_identity_residual: Option<f64>,
+    /// Whether the robot touches a wall (`true`) or not (`false`).
+    pub collision: Option<bool>,
+    /// Which body touches a wall first (`module1`, `module2`, `link`).
+    pub first_contact: Option<String>,
+    /// Bounds on the minimum clearance to the walls over the run (m).
+    pub min_clearance_m: Option<Bounds>,
+    /// Heading change of the link from start to end (rad; e.g. -pi/2 for a right turn).
+    pub heading_change_rad: Option<Tolerance>,
+    /// Energy drawn by the motors over the run (J).
+    pub electrical_j: Option<Tolerance>,
+}
+
+/// Lower and/or upper bounds.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Lower bound.
+    pub min: Option<f64>,
+    /// Upper bound.
+    pub max: Option<f64>,
+}
