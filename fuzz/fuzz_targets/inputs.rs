@@ -43,7 +43,8 @@ fuzz_target!(|data: &[u8]| {
             }
         }
         _ => {
-            if let Ok(walls) = ameoba::data::corridor::Corridor::parse_wall_file(&text, Path::new("fuzz.txt")) {
+            if let Ok(walls) = ameoba::spec::corridor::parse_wall_file(&text, Path::new("fuzz.txt")) {
+                let walls = walls.iter().enumerate().map(|(i, w)| ameoba::data::corridor::Wall::from_spec(w, i)).collect();
                 let _ = ameoba::data::corridor::Corridor::from_walls(walls, "corridor.file");
             }
         }

@@ -4,6 +4,7 @@
 //! the reproduction report ([`report`]). Scenes are built here as typed values.
 
 pub mod accuracy;
+pub mod drive;
 pub mod optimize;
 pub mod report;
 pub mod safety;

@@ -7,14 +7,11 @@
 //! lines of the centreline, each corner's wall points are the intersections of the two
 //! offset lines (proper mitres, also for different widths). Ends are open or closed by a
 //! cap across the corridor.
-//!
-//! Wall file format: `#` starts a comment; a line `wall NAME` starts a polyline; every
-//! other non-empty line is `x y` in metres.
+//! Wall files are read by [`crate::spec::corridor::parse_wall_file`].
 
 use std::f64::consts::PI;
-use std::path::Path;
 
-use crate::spec::corridor::{Ends, SegmentSpec};
+use crate::spec::corridor::{Ends, SegmentSpec, WallSpec};
 use nalgebra::Vector2;
 
 /// A wall polyline.
@@ -24,6 +21,16 @@ pub struct Wall {
     pub name: String,
     /// Vertices (m).
     pub points: Vec<Vector2<f64>>,
+}
+
+impl Wall {
+    /// The wall `w` of a scene or wall file, the `i`-th: named `wall i` if it has no name.
+    pub fn from_spec(w: &WallSpec, i: usize) -> Self {
+        Wall {
+            name: w.name.clone().unwrap_or_else(|| format!("wall {i}")),
+            points: w.points.iter().map(|p| Vector2::new(p[0], p[1])).collect(),
+        }
+    }
 }
 
 /// One segment of a compiled chain.
@@ -315,62 +322,6 @@ impl Corridor {
         Ok(())
     }
 
-    /// Parses a wall file (see the module docs).
-    pub fn parse_wall_file(text: &str, path: &Path) -> Result<Vec<Wall>, String> {
-        let mut walls: Vec<Wall> = Vec::new();
-        for (n, raw) in text.lines().enumerate() {
-            let line = raw.split('#').next().unwrap_or("").trim();
-            if line.is_empty() {
-                continue;
-            }
-            if let Some(name) = line.strip_prefix("wall") {
-                walls.push(Wall {
-                    name: name.trim().to_owned(),
-                    points: Vec::new(),
-                });
-                continue;
-            }
-            let nums: Vec<f64> = line
-                .split_whitespace()
-                .map(str::parse)
-                .collect::<Result<_, _>>()
-                .map_err(|_| {
-                    format!(
-                        "{}:{}: expected `x y` in metres or `wall NAME`, got `{line}`",
-                        path.display(),
-                        n + 1
-                    )
-                })?;
-            if nums.len() != 2 {
-                return Err(format!(
-                    "{}:{}: expected two numbers `x y`, got `{line}`",
-                    path.display(),
-                    n + 1
-                ));
-            }
-            let Some(w) = walls.last_mut() else {
-                return Err(format!(
-                    "{}:{}: a point before the first `wall NAME` line",
-                    path.display(),
-                    n + 1
-                ));
-            };
-            w.points.push(Vector2::new(nums[0], nums[1]));
-        }
-        if walls.is_empty() {
-            return Err(format!(
-                "{}: no walls (a wall starts with a line `wall NAME`)",
-                path.display()
-            ));
-        }
-        for (i, w) in walls.iter_mut().enumerate() {
-            if w.name.is_empty() {
-                w.name = format!("wall {i}");
-            }
-        }
-        Ok(walls)
-    }
-
     /// For a segment chain: whether `p` lies inside the corridor (the polygon of the two
     /// side walls, closed across both ends). `None` for explicit walls.
     pub fn contains(&self, p: Vector2<f64>) -> Option<bool> {
@@ -484,22 +435,5 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.1.contains("`z`"), "{e:?}");
-    }
-
-    #[test]
-    fn wall_file_parses() {
-        let walls = Corridor::parse_wall_file(
-            "# test\nwall north\n0 1\n5 1\n\nwall south # s\n0 -1\n5 -1\n",
-            Path::new("x.txt"),
-        )
-        .unwrap();
-        assert_eq!(walls.len(), 2);
-        assert_eq!(walls[1].name, "south");
-        assert_eq!(walls[1].points[1], Vector2::new(5.0, -1.0));
-        assert!(
-            Corridor::parse_wall_file("0 1\n", Path::new("x.txt"))
-                .unwrap_err()
-                .contains("x.txt:1")
-        );
     }
 }

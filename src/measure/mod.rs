@@ -2,5 +2,7 @@
 //! `ameoba run --json`, the energy ledger's totals, the `[expect]` checks). A new summary
 //! field goes into [`summary::Summary`].
 
+mod expect;
 pub mod fit;
 pub mod summary;
+mod text;

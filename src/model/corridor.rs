@@ -50,17 +50,15 @@ pub(super) fn compile_corridor(
                 format!("cannot read corridor file {}: {e}", path.display()),
             )
         })?;
-        let walls = Corridor::parse_wall_file(&text, &path).map_err(|m| cx.err("corridor.file", m))?;
+        let walls = crate::spec::corridor::parse_wall_file(&text, &path).map_err(|m| cx.err("corridor.file", m))?;
+        let walls = walls.iter().enumerate().map(|(i, w)| Wall::from_spec(w, i)).collect();
         return Corridor::from_walls(walls, "corridor.file").map_err(fail);
     }
     let walls = spec
         .wall
         .iter()
         .enumerate()
-        .map(|(i, w)| Wall {
-            name: w.name.clone().unwrap_or_else(|| format!("wall {i}")),
-            points: w.points.iter().map(|p| Vector2::new(p[0], p[1])).collect(),
-        })
+        .map(|(i, w)| Wall::from_spec(w, i))
         .collect();
     Corridor::from_walls(walls, "corridor.wall").map_err(fail)
 }

@@ -1,5 +1,10 @@
 //! `[corridor]` as written in a scene: a segment chain, explicit walls, or a wall file.
 //! [`crate::data::corridor::Corridor`] is what the compile step builds from it.
+//!
+//! Wall file format (`assets/corridors/*.txt`): `#` starts a comment; a line `wall NAME`
+//! starts a polyline; every other non-empty line is `x y` in metres.
+
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
@@ -61,4 +66,80 @@ pub struct WallSpec {
     pub name: Option<String>,
     /// Polyline vertices `[[x, y], ...]` (m).
     pub points: Vec<[f64; 2]>,
+}
+
+/// Parses a wall file (see the module docs).
+pub fn parse_wall_file(text: &str, path: &Path) -> Result<Vec<WallSpec>, String> {
+    let mut walls: Vec<WallSpec> = Vec::new();
+    for (n, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        if let Some(name) = line.strip_prefix("wall") {
+            walls.push(WallSpec {
+                name: Some(name.trim().to_owned()).filter(|n| !n.is_empty()),
+                points: Vec::new(),
+            });
+            continue;
+        }
+        let nums: Vec<f64> = line
+            .split_whitespace()
+            .map(str::parse)
+            .collect::<Result<_, _>>()
+            .map_err(|_| {
+                format!(
+                    "{}:{}: expected `x y` in metres or `wall NAME`, got `{line}`",
+                    path.display(),
+                    n + 1
+                )
+            })?;
+        if nums.len() != 2 {
+            return Err(format!(
+                "{}:{}: expected two numbers `x y`, got `{line}`",
+                path.display(),
+                n + 1
+            ));
+        }
+        let Some(w) = walls.last_mut() else {
+            return Err(format!(
+                "{}:{}: a point before the first `wall NAME` line",
+                path.display(),
+                n + 1
+            ));
+        };
+        w.points.push([nums[0], nums[1]]);
+    }
+    if walls.is_empty() {
+        return Err(format!(
+            "{}: no walls (a wall starts with a line `wall NAME`)",
+            path.display()
+        ));
+    }
+    for (i, w) in walls.iter_mut().enumerate() {
+        w.name.get_or_insert_with(|| format!("wall {i}"));
+    }
+    Ok(walls)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_file_parses() {
+        let walls = parse_wall_file(
+            "# test\nwall north\n0 1\n5 1\n\nwall south # s\n0 -1\n5 -1\n",
+            Path::new("x.txt"),
+        )
+        .unwrap();
+        assert_eq!(walls.len(), 2);
+        assert_eq!(walls[1].name.as_deref(), Some("south"));
+        assert_eq!(walls[1].points[1], [5.0, -1.0]);
+        assert!(
+            parse_wall_file("0 1\n", Path::new("x.txt"))
+                .unwrap_err()
+                .contains("x.txt:1")
+        );
+    }
 }

@@ -20,7 +20,7 @@ fn replay(data: &[u8]) -> Result<(), String> {
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         }
-        _ => ameoba::data::corridor::Corridor::parse_wall_file(&text, Path::new("fuzz.txt")).map(|_| ()),
+        _ => ameoba::spec::corridor::parse_wall_file(&text, Path::new("fuzz.txt")).map(|_| ()),
     }
 }
 

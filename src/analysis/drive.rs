@@ -1,0 +1,151 @@
+//! A multi-corner corridor driven end to end: every distinct corner (widths before and
+//! after, turn angle) planned by the optimiser, the plans put into the scene's
+//! `[control]` as a `drive` controller, stopping before the first corner no fold gets
+//! through.
+
+use std::f64::consts::PI;
+
+use rayon::prelude::*;
+
+use crate::analysis::optimize::{Corner, Optimum, Search, optimize};
+use crate::data::corridor::Corridor;
+use crate::error::InputError;
+use crate::spec::angle::Angle;
+use crate::spec::scene::{ControlKind, ControlSpec, CornerPlanSpec, InitialSpec, SceneSpec};
+use crate::spec::source::Source;
+
+/// The drive of a corridor, planned.
+pub struct DrivePlan {
+    /// The scene with its `[control]` replaced by the plans (and a duration if it had none).
+    pub spec: SceneSpec,
+    /// The corridor, compiled.
+    pub corridor: Corridor,
+    /// Corners with a plan (from the first, in order).
+    pub planned: usize,
+    /// The corner the drive stops before, and why no manoeuvre gets through it.
+    pub stop: Option<(usize, String)>,
+    /// How many distinct corner geometries were optimised.
+    pub distinct_corners: usize,
+}
+
+/// Plans the drive of `spec`'s segment-chain corridor; `quick`: a coarser search (beta by
+/// 0.1pi, centred, no refinement).
+pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<DrivePlan, InputError> {
+    // The corridor and robot, compiled with a placeholder controller.
+    let mut probe = spec.clone();
+    probe.control = ControlSpec {
+        beta: Some(Angle::from_rad(PI)),
+        v_t_m_s: Some(0.0),
+        ..ControlSpec::empty(ControlKind::Constant)
+    };
+    probe.expect = None;
+    // Park the probe robot on the centreline start, with the ends open, so that it cannot
+    // overlap a wall whatever the scene's [initial] says.
+    if let Some(c) = probe.corridor.as_mut() {
+        let start = c.start.unwrap_or([0.0, 0.0]);
+        probe.initial = InitialSpec {
+            x_m: Some(start[0]),
+            y_m: Some(start[1]),
+            heading: c.heading,
+            beta: Some(Angle::from_rad(PI)),
+        };
+        c.ends = Some(crate::spec::corridor::Ends::Open);
+    }
+    let model = crate::model::compile(&probe, &source)?;
+    let bad = |field: &str, m: &str| InputError::Field {
+        location: source.locate(field),
+        field: field.into(),
+        message: m.into(),
+    };
+    let corr = model
+        .corridor
+        .as_ref()
+        .filter(|c| !c.corners.is_empty())
+        .ok_or_else(|| {
+            bad(
+                "corridor",
+                "ameoba drive needs a segment-chain corridor with at least one corner",
+            )
+        })?;
+    let preset = spec.robot.preset.clone().ok_or_else(|| {
+        bad(
+            "robot.preset",
+            "ameoba drive optimises turns for a robot preset (prototype, paper-sim)",
+        )
+    })?;
+    let ground = model.ground.kind;
+    let v = spec.control.v_t_m_s.unwrap_or(1.0);
+    let search = if quick {
+        Search {
+            betas_rad: (1..=9).map(|k| k as f64 * 0.1 * PI).collect(),
+            offset_fracs: vec![0.5],
+            refine_steps: 0,
+            ..Search::default()
+        }
+    } else {
+        Search::default()
+    };
+    // One optimisation per distinct corner geometry.
+    let key = |k: usize| {
+        (
+            corr.segments[k].width_m.to_bits(),
+            corr.segments[k + 1].width_m.to_bits(),
+            corr.corners[k].alpha_rad.abs().to_bits(),
+        )
+    };
+    let mut keys: Vec<(u64, u64, u64)> = (0..corr.corners.len()).map(key).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let optima: Vec<((u64, u64, u64), Optimum)> = keys
+        .par_iter()
+        .map(|k| {
+            let corner = Corner {
+                robot: preset.clone(),
+                ground,
+                b1_m: f64::from_bits(k.0),
+                b2_m: f64::from_bits(k.1),
+                alpha_rad: f64::from_bits(k.2),
+                v_t_m_s: v,
+            };
+            optimize(&corner, &search).map(|o| (*k, o))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut plans = Vec::new();
+    let mut stop: Option<(usize, String)> = None;
+    for k in 0..corr.corners.len() {
+        let o = &optima
+            .iter()
+            .find(|(kk, _)| *kk == key(k))
+            .expect("every corner optimised")
+            .1;
+        match &o.best {
+            Some(b) => plans.push(CornerPlanSpec {
+                beta: Angle::from_rad(b.beta_rad),
+                d1_m: b.d1_m,
+                d2_m: b.d2_m,
+                fold: Some(b.fold.to_string()),
+            }),
+            None => {
+                stop = Some((k, o.why_none.clone().unwrap_or_else(|| "no safe manoeuvre".into())));
+                break;
+            }
+        }
+    }
+    spec.control = ControlSpec {
+        v_t_m_s: Some(v),
+        plan: plans.clone(),
+        stop_before_corner: stop.as_ref().map(|(k, _)| *k as i64),
+        ..ControlSpec::empty(ControlKind::Drive)
+    };
+    if spec.sim.duration_s.is_none() {
+        let length: f64 = corr.segments.iter().map(|s| (s.end - s.start).norm()).sum();
+        spec.sim.duration_s = Some(length / (0.5 * v) + 8.0 * corr.corners.len() as f64);
+    }
+    Ok(DrivePlan {
+        spec,
+        corridor: corr.clone(),
+        planned: plans.len(),
+        stop,
+        distinct_corners: keys.len(),
+    })
+}

@@ -1,0 +1,75 @@
+//! The `[expect]` verdicts of a run: each expectation's quantity measured from the summary
+//! and judged by its criterion, beside the value and tolerance it was held to.
+
+use crate::measure::summary::{ExpectResult, Summary};
+use crate::model::Quantity;
+
+impl Summary {
+    pub(super) fn check(&self, e: &crate::model::Expectation, partial: bool) -> ExpectResult {
+        use crate::model::Criterion;
+        let value = self.measure(e.quantity);
+        let (expected, measured, ok) = match &e.criterion {
+            Criterion::Is(name) => {
+                let first = self
+                    .collisions
+                    .iter()
+                    .find(|c| c.kind == crate::sim::contact::ContactKind::Start)
+                    .map(|c| c.body.to_owned());
+                let ok = first.as_deref() == Some(name.as_str());
+                (name.clone(), Some(first.unwrap_or_else(|| "no contact".into())), ok)
+            }
+            c => {
+                let ok = value.is_some_and(|m| match c {
+                    Criterion::Near { value, tol } => (m - value).abs() <= *tol,
+                    Criterion::AtMost(b) => m <= *b,
+                    Criterion::AtLeast(b) => m >= *b,
+                    Criterion::Within(lo, hi) => m >= *lo && m <= *hi,
+                    Criterion::Is(_) => false,
+                });
+                let expected = match c {
+                    Criterion::Near { value, tol } => format!("{value} +- {tol:.4}"),
+                    Criterion::AtMost(b) => format!("<= {b}"),
+                    Criterion::AtLeast(b) => format!(">= {b}"),
+                    Criterion::Within(lo, hi) => format!("in [{lo}, {hi}]"),
+                    Criterion::Is(n) => n.clone(),
+                };
+                (expected, value.map(|m| format!("{m:.5}")), ok)
+            }
+        };
+        ExpectResult {
+            field: e.quantity.name(),
+            expected,
+            measured,
+            measured_value: value,
+            ok: ok && !partial,
+        }
+    }
+
+    fn measure(&self, q: Quantity) -> Option<f64> {
+        let t = self.turn.as_ref().map(|t| &t.metrics);
+        match q {
+            Quantity::RadiusM => t.and_then(|t| t.radius_m),
+            Quantity::OmegaRadS => t.map(|t| t.omega_rad_s),
+            Quantity::SpeedMS => t.map(|t| t.speed_m_s),
+            Quantity::FinalXM => Some(self.final_pose.x_m),
+            Quantity::FinalYM => Some(self.final_pose.y_m),
+            Quantity::FinalHeadingRad => Some(self.final_pose.heading_rad),
+            Quantity::IdentityResidual => Some(self.energy.identity_residual),
+            Quantity::HeadingChangeRad => Some(self.final_pose.heading_rad - self.initial_heading_rad),
+            Quantity::Collisions => Some(
+                self.collisions
+                    .iter()
+                    .filter(|c| c.kind == crate::sim::contact::ContactKind::Start)
+                    .count() as f64,
+            ),
+            Quantity::MinClearanceM => self.min_clearance_m.map(|c| c.overall),
+            Quantity::FirstContact => None,
+            Quantity::ElectricalJ => Some(self.energy.electrical_j),
+        }
+    }
+
+    /// True when every expectation passed (or there are none).
+    pub fn expectations_ok(&self) -> bool {
+        self.expectations.iter().all(|e| e.ok)
+    }
+}
