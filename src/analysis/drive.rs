@@ -51,7 +51,7 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
         };
         c.ends = Some(crate::spec::corridor::Ends::Open);
     }
-    let model = crate::model::compile(&probe, &source)?;
+    let model = crate::model::compile(&probe, source)?;
     let bad = |field: &str, m: &str| InputError::Field {
         location: source.locate(field),
         field: field.into(),

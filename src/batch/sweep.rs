@@ -73,6 +73,7 @@ impl Sweep {
         Ok(sweep)
     }
 
+    /// Checks every metric path against the summary of the base scene (compiled with the
     /// first grid point, run for 10 ms): a path must name a summary field; a path
     /// through a field that is empty for this run (`turn` of a straight run) passes.
     fn check_metrics(&self) -> Result<(), InputError> {

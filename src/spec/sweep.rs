@@ -312,8 +312,6 @@ impl Sweep {
         Ok(sweep)
     }
 
-    /// Checks every metric path against the summary of the base scene (compiled with the
-
     /// Number of runs in the grid.
     pub fn len(&self) -> usize {
         self.values.iter().map(Vec::len).product()

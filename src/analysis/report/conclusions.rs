@@ -4,7 +4,9 @@
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
-use super::{Doc, Done, MODELS, f3, lookup, model_name, pct, rel, save};
+use super::{Doc, Done, MODELS, center_drift_m, f3, lookup, model_name, pct, rel, save, verdict};
+use crate::analysis::optimize::Evaluation;
+use crate::analysis::optimize::table2::{Objective, Table2Cell};
 use crate::error::Error;
 use crate::output::files::write_atomic;
 use crate::output::plot::{Figure, Legend, Mark, Series};
@@ -14,6 +16,7 @@ use crate::spec::scene::GroundKind;
 pub(super) fn conclusions(
     doc: &mut Doc,
     fig7: &Done,
+    fig8: &Done,
     fig10: &Done,
     pts7: &[Vec<(f64, f64)>],
     pts8: &[Vec<(f64, f64)>],
@@ -49,37 +52,40 @@ pub(super) fn conclusions(
         &crate::analysis::optimize::Search::default(),
     )?;
     let compare_s = tc.elapsed().as_secs_f64();
+    let max_drift_beta = {
+        let rows = fig7.rows_where("ground.model", "patch");
+        fig7.xy(&rows, "control.beta", "turn.center_drift_m")
+            .iter()
+            .map(|p| p.1)
+            .fold(0.0, f64::max)
+    };
+    let spiral = verdict::spirals_at_speed(
+        center_drift_m(fig8, "patch", "4.0"),
+        center_drift_m(fig8, "patch", "1.0"),
+    );
     let _ = writeln!(
         md,
         "## The paper's conclusions\n\n\
          (a) \"beta regulates r more strongly and more stably than the track speed\": over beta = 0..0.9pi \
-         model A's radius spans {rb_lo:.2}-{rb_hi:.2} m ({:.1} times) with a steady circle everywhere (centre \
-         drift at most {:.2} mm); over v_t = 0.1..4 m/s it spans {rv_lo:.2}-{rv_hi:.2} m ({:.1} times) and the \
-         circle stops closing at 4 m/s. **Agrees.**\n\n\
+         model A's radius spans {rb_lo:.2}-{rb_hi:.2} m, over v_t = 0.1..4 m/s {rv_lo:.2}-{rv_hi:.2} m. Verdict: {}.\n\n\
          (b) \"line-configuration turning slips less, so costs less energy, than side-by-side skid turning, \
          which turns faster\", measured on one 1 m wide right-angle corner with `ameoba compare --b1 1.0 \
          --alpha pi/2` (prototype, model A; {compare_s:.1} s):\n\n\
          {}",
-        rb_hi / rb_lo,
-        1e3 * {
-            let rows = fig7.rows_where("ground.model", "patch");
-            fig7.xy(&rows, "control.beta", "turn.center_drift_m")
-                .iter()
-                .map(|p| p.1)
-                .fold(0.0, f64::max)
-        },
-        rv_hi / rv_lo,
+        verdict::beta_beats_speed(r_beta, max_drift_beta, r_v, &spiral).md(),
         crate::analysis::optimize::compare::strategy_table(&strategies)
     );
     let opt = &strategies[0].result;
     let fixed = &strategies[1].result;
     let sbs = strategies.iter().find(|s| s.result.beta_rad == 0.0).map(|s| &s.result);
     if let Some(sbs) = sbs {
+        let (d_transform, d_turn) = (sbs.transform_j - opt.transform_j, sbs.turn_j - opt.turn_j);
         let _ = writeln!(
             md,
             "\nOn the corner the skid turn's turn phase takes {:.2} s against {:.2} s for the line-configuration \
-             turn at 2pi/3 with the same stopped folds, and the whole manoeuvre costs {} more motor energy \
-             than the energy-optimal one ({:.1} vs {:.1} J), most of it the fold to side by side and back.\n",
+             turn at 2pi/3 with the same stopped folds, and the whole manoeuvre costs {} motor energy \
+             against the energy-optimal one ({:.1} vs {:.1} J): {d_transform:+.1} J in the transformation, \
+             {d_turn:+.1} J in the turn.\n",
             sbs.turn_time_s,
             fixed.turn_time_s,
             pct(rel(sbs.total_j, opt.total_j)),
@@ -129,10 +135,10 @@ pub(super) fn conclusions(
     };
     let _ = writeln!(
         md,
-        "\nSide by side turns faster (higher yaw rate) in both models: **{}**. Line configuration at pi/2 \
-         slips less per turn than side by side in both models: **{}**. Per turn of heading the motor \
-         energy is lower in line configuration (pi/2) in {}, lower side by side in {}; in a corridor the \
-         transformation to side by side and back decides the cost.\n",
+        "\nSide by side turns faster: **{}** (criterion: a higher yaw rate at beta = 0 than at pi/2 in both \
+         models). Line configuration slips less: **{}** (criterion: less slip dissipation per turn at pi/2 than \
+         at beta = 0 in both models). Per turn of heading the motor \
+         energy is lower in line configuration (pi/2) in {}, lower side by side in {}.\n",
         if sbs_faster { "agrees" } else { "disagrees" },
         if line_less_slip { "agrees" } else { "disagrees" },
         list(&line_cheaper),
@@ -144,33 +150,40 @@ pub(super) fn conclusions(
 
 /// Table 2 (when `table2`): the optimiser over 48 cells; returns its wall time (s).
 pub(super) fn table2(doc: &mut Doc, table2: bool) -> Result<Option<f64>, Error> {
-    let _models = MODELS;
+    if !table2 {
+        return Ok(None);
+    }
+    let t = std::time::Instant::now();
+    let cells = crate::analysis::optimize::table2::table2(
+        "prototype",
+        GroundKind::Patch,
+        1.0,
+        &crate::analysis::optimize::Search::default(),
+    )?;
+    crate::interrupt::check("Table 2 and REPORT.md")?;
+    let table2_s = t.elapsed().as_secs_f64();
+    table2_section(doc, &cells, table2_s)?;
+    Ok(Some(table2_s))
+}
+
+/// The Table 2 section of `cells` (the optimiser's, or doctored ones in a test), its files
+/// and plot.
+pub(super) fn table2_section(doc: &mut Doc, cells: &[Table2Cell], table2_s: f64) -> Result<(), Error> {
     let out = doc.out;
     let md = &mut doc.md;
     let files = &mut doc.files;
-    // Table 2.
-    let mut table2_s = None;
-    if table2 {
-        let t = std::time::Instant::now();
-        let cells = crate::analysis::optimize::table2::table2(
-            "prototype",
-            GroundKind::Patch,
-            1.0,
-            &crate::analysis::optimize::Search::default(),
-        )?;
-        crate::interrupt::check("Table 2 and REPORT.md")?;
-        table2_s = Some(t.elapsed().as_secs_f64());
-        let t2md = crate::analysis::optimize::table2::table2_md(&cells);
+    {
+        let t2md = crate::analysis::optimize::table2::table2_md(cells);
         write_atomic(&out.join("table2.md"), |w| w.write_all(t2md.as_bytes()))?;
         write_atomic(&out.join("table2.csv"), |w| {
-            w.write_all(crate::analysis::optimize::table2::table2_csv(&cells).as_bytes())
+            w.write_all(crate::analysis::optimize::table2::table2_csv(cells).as_bytes())
         })?;
         files.push("table2.md".into());
         files.push("table2.csv".into());
         let mut s2 = Vec::new();
         let names = ["pi/6", "pi/3", "pi/2", "2pi/3"];
         for (k, n) in names.iter().enumerate() {
-            let col: Vec<&crate::analysis::optimize::table2::Table2Cell> = cells.iter().skip(k).step_by(4).collect();
+            let col: Vec<&Table2Cell> = cells.iter().skip(k).step_by(4).collect();
             s2.push(Series {
                 name: format!("ours, alpha = {n}"),
                 points: col
@@ -207,10 +220,10 @@ pub(super) fn table2(doc: &mut Doc, table2: bool) -> Result<Option<f64>, Error> 
              The optimiser over the 48 cells ({:.0} s; `table2.md`, `table2.csv` here, the discussion in \
              `docs/table2/README.md`).\n\n![Table 2](table2-beta-vs-width.png)\n\n\
              | objective | feasibility match | feasible in both | within 0.05pi | mean abs. difference |\n|---|---|---|---|---|",
-            table2_s.unwrap_or(0.0)
+            table2_s
         );
-        for o in crate::analysis::optimize::table2::Objective::ALL {
-            let a = crate::analysis::optimize::table2::agreement(&cells, o);
+        for o in Objective::ALL {
+            let a = crate::analysis::optimize::table2::agreement(cells, o);
             let _ = writeln!(
                 md,
                 "| {} | {} of 48 | {} | {} | {:.3}pi |",
@@ -221,15 +234,50 @@ pub(super) fn table2(doc: &mut Doc, table2: bool) -> Result<Option<f64>, Error> 
                 a.mean_abs_diff_pi
             );
         }
+        let eq30 = crate::analysis::optimize::table2::agreement(cells, Objective::Eq30);
+        let ours: Vec<f64> = cells
+            .iter()
+            .filter_map(|c| Some(c.optimum.best.as_ref()?.beta_rad / PI))
+            .collect();
+        let (lo, hi) = ours
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+        // What a smaller beta would change, cell by cell: the optimum against the smallest
+        // safe beta of the same cell (where they differ).
+        let pairs: Vec<(&Evaluation, &Evaluation)> = cells
+            .iter()
+            .filter_map(|c| {
+                let best = c.optimum.best.as_ref()?;
+                let small = Objective::SmallestSafeBeta.pick(&c.optimum)?;
+                (small.beta_rad < best.beta_rad).then_some((best, small))
+            })
+            .collect();
+        let mean = |f: &dyn Fn(&(&Evaluation, &Evaluation)) -> f64| {
+            pairs.iter().map(f).sum::<f64>() / pairs.len().max(1) as f64
+        };
+        let d_turn = mean(&|(b, s)| s.turn_j - b.turn_j);
+        let d_transform = mean(&|(b, s)| s.transform_j - b.transform_j);
         let _ = writeln!(
             md,
-            "\n**Feasibility agrees, the optimal angles do not.** The paper explains its falling optimum as a \
-             shorter turning path at a smaller beta saving more turn energy than the deeper fold costs. In \
-             the simulation the turn energy per metre of arc rises as the V tightens (more slip), so once the \
-             width stops binding our optimum stays at 0.55-0.77pi. The paper's numbers are closest to the \
-             smallest safe beta, i.e. to a cost that keeps falling with beta.\n"
+            "\nEq. 30 against the paper: feasibility {}; optimal beta {}.\n\n\
+             Our optimal beta ranges over {lo:.2}-{hi:.2}pi. In the {} cells where a smaller beta is also safe, \
+             going from our optimum to the smallest safe beta changes the turn energy by {d_turn:+.1} J and the \
+             transformation energy by {d_transform:+.1} J on average: the smaller beta {}.\n",
+            verdict::table2_feasibility(eq30.feasibility_match, cells.len()).md(),
+            verdict::table2_optimal_beta(eq30.within_005pi, eq30.both_feasible).md(),
+            pairs.len(),
+            if pairs.is_empty() {
+                "does not occur"
+            } else if d_turn + d_transform > 0.0 {
+                if d_turn < 0.0 {
+                    "saves turn energy but its deeper fold costs more than it saves"
+                } else {
+                    "costs more in both"
+                }
+            } else {
+                "would cost less, yet was not chosen"
+            }
         );
     }
-
-    Ok(table2_s)
+    Ok(())
 }

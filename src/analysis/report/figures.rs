@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use super::{Doc, Done, MODELS, f3, in_pi, lookup, model_name, monotonic, pct, r0_curve, rel, save};
+use super::{Doc, Done, MODELS, center_drift_m, f3, in_pi, lookup, model_name, pct, r0_curve, rel, save, verdict};
 use crate::data::robot::Robot;
 use crate::error::InputError;
 use crate::output::plot::{Figure, Legend, Mark, Series};
@@ -100,27 +100,18 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
             pct(bb.map_or(f64::NAN, |v| rel(v, r0)))
         );
     }
-    let slope = |p: &[(f64, f64)], lo: f64, hi: f64| {
-        let (a, b) = (lookup(p, lo), lookup(p, hi));
-        match (a, b) {
-            (Some(a), Some(b)) => (b - a) / (hi - lo),
-            _ => f64::NAN,
-        }
-    };
     for (k, m) in models.iter().enumerate() {
         let p = &pts7[k];
-        let low = slope(p, 0.0, 0.5 * PI);
-        let high = slope(p, 0.5 * PI, 0.9 * PI);
+        let r_spin = lookup(p, 0.0).unwrap_or(f64::NAN);
         let _ = writeln!(
             md,
-            "\n- {}: r rises with beta at every step: **{}**; mean slope {low:.3} m/rad on (0, pi/2) \
-             against {high:.3} m/rad on (pi/2, 0.9pi), {:.1} times steeper: **agrees**. At beta = 0 the link \
-             centre circles at {:.3} m, the distance a = l/2 + p = {:.3} m from the modules' common track \
-             midpoint: the robot spins about that midpoint (a skid turn in place), as the paper says.",
+            "\n- {}: \"r rises with beta\": {}. \"On (pi/2, pi) beta regulates r strongly\": {}. At beta = 0 \
+             the link centre circles at {r_spin:.3} m, {} from a = l/2 + p = {:.3} m, the distance from the \
+             link centre to the midpoint of the two track centres about which a side-by-side robot spins.",
             model_name(m),
-            if monotonic(p, true) { "yes" } else { "no" },
-            high / low,
-            lookup(p, 0.0).unwrap_or(f64::NAN),
+            verdict::rises_with_beta(p).md(),
+            verdict::regulates_above_half_pi(p).md(),
+            pct(rel(r_spin, robot_sim.arm_m())),
             robot_sim.arm_m()
         );
     }
@@ -134,37 +125,34 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
         fig7.xy(&rows, "control.beta", "turn.energy_per_turn_j")
     };
     let (ea, eb) = (energy("patch"), energy("lumped"));
-    let below = |p: &[(f64, f64)]| -> (f64, f64) {
-        let v: Vec<f64> = p.iter().filter(|q| q.0 <= 0.5 * PI + 1e-9).map(|q| q.1).collect();
-        (
-            v.iter().copied().fold(f64::MAX, f64::min),
-            v.iter().copied().fold(f64::MIN, f64::max),
+    let trend = |p: &[(f64, f64)], from: f64, to: f64| {
+        let (a, b) = (lookup(p, from).unwrap_or(f64::NAN), lookup(p, to).unwrap_or(f64::NAN));
+        let word = if b < a {
+            "falls"
+        } else if b > a {
+            "rises"
+        } else {
+            "stays"
+        };
+        format!(
+            "{word} from {a:.1} J at {:.1}pi to {b:.1} J at {:.1}pi",
+            from / PI,
+            to / PI
         )
     };
-    let argmin = |p: &[(f64, f64)]| {
-        p.iter()
-            .copied()
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .unwrap_or((f64::NAN, f64::NAN))
-    };
-    let (a_lo, a_hi) = below(&ea);
-    let (bmin_beta, bmin) = argmin(&eb);
-    let (amin_beta, amin) = argmin(&ea);
     let _ = writeln!(
         md,
-        "\nModel B (the paper's own lumped traction) stays within {:.1}% of r0 at every beta: its tanh \
-         lateral resistance all but forbids sideways slip. Model A (a patch of Coulomb elements) slips, and \
-         its radius runs up to {:.1}% from r0.\n\n\
+        "\nModel B (the paper's own lumped traction) stays within {:.1}% of r0 at every beta, model A (a \
+         patch of Coulomb elements) within {:.1}%.\n\n\
          ![Energy per turn](fig7-energy-per-turn.png)\n\n\
-         Energy per full turn (the motor energy over the fit window, per 2pi of heading) rises steeply above \
-         pi/2 in both models: a wide turn is a long path. Below pi/2 the models part: model A's cost stays \
-         between {a_lo:.0} and {a_hi:.0} J (least {amin:.1} J at {:.1}pi), because its V slips more as it \
-         tightens; model B's falls to {bmin:.1} J at {:.1}pi. That difference is the root of the Table 2 \
-         disagreement below: the paper's optimum needs a turn that keeps getting cheaper as beta falls.\n",
+         Motor energy per turn of heading (over the fit window, per 2pi): above pi/2 it {} in model A and {} \
+         in model B; below pi/2, as the V tightens, it {} in model A and {} in model B.\n",
         100.0 * max_dev(&pts7[1]),
         100.0 * max_dev(&pts7[0]),
-        amin_beta / PI,
-        bmin_beta / PI
+        trend(&ea, 0.5 * PI, 0.9 * PI),
+        trend(&eb, 0.5 * PI, 0.9 * PI),
+        trend(&ea, 0.5 * PI, 0.1 * PI),
+        trend(&eb, 0.5 * PI, 0.1 * PI),
     );
 
     Ok(pts7)
@@ -248,17 +236,7 @@ pub(super) fn fig8(doc: &mut Doc, fig8: &Done, robot_sim: &Robot) -> Result<Poin
         files,
     )?;
     files.push(PathBuf::from("fig8-trajectories"));
-    let drift = |m: &str, v: &str| {
-        let rows = fig8.rows_where("ground.model", m);
-        let row = rows.iter().find(|r| {
-            fig8.field("control.v_t_m_s")
-                .is_some_and(|k| display_value(&r.values[k]) == v)
-        });
-        let k = fig8.metric("turn.center_drift_m");
-        row.zip(k)
-            .and_then(|(r, k)| r.metrics[k].parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-    };
+    let drift = |m: &str, v: &str| center_drift_m(fig8, m, v);
     let _ = writeln!(
         md,
         "## Fig. 8: radius vs track speed\n\n\
@@ -282,40 +260,27 @@ pub(super) fn fig8(doc: &mut Doc, fig8: &Done, robot_sim: &Robot) -> Result<Poin
         let p = &pts8[k];
         let _ = writeln!(
             md,
-            "\n- {}: r falls as v_t rises: **{}** (from {:.3} m at 0.1 m/s to {:.3} m at 4 m/s, {}); the fit \
-             centre drifts {:.1} mm between the halves of the window at 4 m/s against {:.2} mm at 1 m/s: \
-             the spiral the paper describes {} at high speed.",
+            "\n- {}: \"r falls as v_t rises\": {}. \"At high speed the path spirals\": {}.",
             model_name(m),
-            if monotonic(p, false) { "yes" } else { "no" },
-            p.first().map_or(f64::NAN, |x| x.1),
-            p.last().map_or(f64::NAN, |x| x.1),
-            pct(rel(
-                p.last().map_or(f64::NAN, |x| x.1),
-                p.first().map_or(f64::NAN, |x| x.1)
-            )),
-            1e3 * drift(m, "4.0"),
-            1e3 * drift(m, "1.0"),
-            if drift(m, "4.0") > 10.0 * drift(m, "1.0").max(1e-5) {
-                "**appears**"
-            } else {
-                "**does not appear**"
-            }
+            verdict::falls_with_speed(p).md(),
+            verdict::spirals_at_speed(drift(m, "4.0"), drift(m, "1.0")).md(),
         );
     }
-    let slow = |p: &[(f64, f64)]| {
+    let change = |p: &[(f64, f64)], lo: f64, hi: f64| {
         let r1 = lookup(p, 1.0).unwrap_or(f64::NAN);
         p.iter()
-            .filter(|q| q.0 <= 2.0 + 1e-9)
+            .filter(|q| q.0 >= lo - 1e-9 && q.0 <= hi + 1e-9)
             .map(|q| rel(q.1, r1).abs())
             .fold(0.0, f64::max)
     };
     let _ = writeln!(
         md,
-        "\nUp to 2 m/s the radius hardly moves (within {:.1}% of its 1 m/s value in model A, {:.1}% in model \
-         B): the fall is a high-speed effect (the centripetal demand outgrowing the lateral grip), which is \
-         the paper's point that track speed is a weak and unstable way to set the radius.\n",
-        100.0 * slow(&pts8[0]),
-        100.0 * slow(&pts8[1])
+        "\nUp to 2 m/s the radius stays within {:.1}% of its 1 m/s value in model A and {:.1}% in model B; \
+         between 2 and 4 m/s it moves up to {:.1}% and {:.1}% from it.\n",
+        100.0 * change(&pts8[0], 0.0, 2.0),
+        100.0 * change(&pts8[1], 0.0, 2.0),
+        100.0 * change(&pts8[0], 2.0, 4.0),
+        100.0 * change(&pts8[1], 2.0, 4.0),
     );
 
     Ok(pts8)
@@ -379,30 +344,45 @@ pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), 
             lookup(&pts9[1], v).map_or("straight".into(), |x| format!("{x:.3}"))
         );
     }
-    let span = |p: &[(f64, f64)]| {
-        let v: Vec<f64> = p.iter().filter(|q| q.0 > 0.05).map(|q| q.1).collect();
-        (
-            v.iter().copied().fold(f64::MAX, f64::min),
-            v.iter().copied().fold(f64::MIN, f64::max),
-        )
-    };
-    let ((a_lo, a_hi), (b_lo, b_hi)) = (span(&pts9[0]), span(&pts9[1]));
     let at = |k: usize, v: f64| lookup(&pts9[k], v).unwrap_or(f64::NAN);
+    for (k, m) in models.iter().enumerate() {
+        let _ = writeln!(
+            md,
+            "\n- {}: \"r stays near 0.7 m when both tracks run the same way\": {}. \"r falls as the speed \
+             difference grows\": {}.",
+            model_name(m),
+            verdict::near_07_when_same_way(&pts9[k]).md(),
+            verdict::falls_as_difference_grows(&pts9[k]).md(),
+        );
+    }
+    // "Ever more slowly": the fall over the first tenth of the speed difference against the last.
+    let fall = |k: usize, from: f64, to: f64| at(k, from) - at(k, to);
+    let (first_a, last_a) = (fall(0, 0.9, 0.8), fall(0, 0.1, 0.0));
     let _ = writeln!(
         md,
-        "\n**Disagrees in part.** With both tracks running the same way (v2t > 0) our radius stays near \
-         r0 = {r0_8:.3} m (model A: {a_lo:.2}-{a_hi:.2} m; model B: {b_lo:.2}-{b_hi:.2} m), flat as the paper \
-         says but not at 0.7 m. It falls as v2t drops to 0 ({:.2} m in model A, {:.2} m in model B), and then, \
-         with track 2 reversed, it grows: in this geometry a reversed rear track cancels the V's turning \
-         moment (MODEL.md section 2: equal and opposite thrusts give zero torque about the link centre), so \
-         towards v2t = -v1t the robot translates sideways instead of turning tighter (model A: {:.1} m at \
-         -0.9 m/s; model B goes straight at {straight_b} of the 9 negative speeds). The paper does not give \
-         its sign of v2t; read as |v1t - v2t| over v2t in (0, 0.9) only, \"r falls as the difference grows\" \
-         agrees, \"ever more slowly\" does not (here the fall is steepest near v2t = 0).\n",
-        at(0, 0.0),
-        at(1, 0.0),
-        at(0, -0.9)
+        "\nThe kinematic radius at this beta is r0 = {r0_8:.3} m. As v2t goes from 0.9 to 0.8 m/s model A's \
+         radius falls by {:.3} m, from 0.1 to 0 m/s by {:.3} m: the fall is {} as the difference grows \
+         (the paper: \"ever more slowly\").",
+        first_a,
+        last_a,
+        if last_a < first_a { "slower" } else { "faster" }
     );
+    let (r_zero, r_rev) = (at(0, 0.0), at(0, -0.9));
+    if r_rev > r_zero {
+        let _ = writeln!(
+            md,
+            "With track 2 reversed the radius grows again: model A's is {r_zero:.2} m at v2t = 0 and {r_rev:.1} m \
+             at -0.9 m/s, and model B drives straight at {straight_b} of the 9 negative speeds. Equal and opposite \
+             track thrusts give no torque about the link centre (MODEL.md section 2), so towards v2t = -v1t \
+             the V translates sideways instead of turning tighter. The paper does not give its sign of v2t.\n"
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "With track 2 reversed model A's radius goes from {r_zero:.2} m at v2t = 0 to {r_rev:.2} m at \
+             -0.9 m/s; model B drives straight at {straight_b} of the 9 negative speeds.\n"
+        );
+    }
 
     Ok(())
 }
@@ -461,19 +441,23 @@ pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
          Paper: measured radii 2.46 m at beta = 9pi/10, 0.56 m at pi/2, 0.29 m side by side (beta = 0), \
          \"basically in line with the simulated trend, given slip\".\n\n\
          ![Fig. 10](fig10-prototype.png)\n\n\
-         | beta | measured (m) | r0 (m) | model A (m) | A error | model B (m) | B error |\n|---|---|---|---|---|---|---|"
+         Criterion of each verdict: the simulated radius within 15% of the measured one.\n\n\
+         | beta | measured (m) | r0 (m) | model A (m) | A error | A | model B (m) | B error | B |\n|---|---|---|---|---|---|---|---|---|"
     );
+    let judge = |x: Option<f64>, r: f64| x.map_or("-", |x| verdict::near_measured(x, r).word());
     for (b, r) in measured {
         let (a, bb) = (lookup(&pts10[0], b), lookup(&pts10[1], b));
         let _ = writeln!(
             md,
-            "| {:.1}pi | {r} | {:.3} | {} | {} | {} | {} |",
+            "| {:.1}pi | {r} | {:.3} | {} | {} | {} | {} | {} | {} |",
             b / PI,
             robot_p.kinematic_radius_m(b),
             f3(a),
             pct(a.map_or(f64::NAN, |a| rel(a, r))),
+            judge(a, r),
             f3(bb),
-            pct(bb.map_or(f64::NAN, |v| rel(v, r)))
+            pct(bb.map_or(f64::NAN, |v| rel(v, r))),
+            judge(bb, r)
         );
     }
     let worst = |k: usize| {
@@ -482,15 +466,48 @@ pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
             .filter_map(|(b, r)| lookup(&pts10[k], *b).map(|x| rel(x, *r).abs()))
             .fold(0.0, f64::max)
     };
+    let side = |x: f64, of: f64| if x < of { "below" } else { "above" };
+    let sides: Vec<String> = measured
+        .iter()
+        .map(|(b, r)| format!("{} r0 at {:.1}pi", side(*r, robot_p.kinematic_radius_m(*b)), b / PI))
+        .collect();
+    let errs = |k: usize| -> Vec<String> {
+        measured
+            .iter()
+            .map(|(b, r)| {
+                lookup(&pts10[k], *b).map_or("-".into(), |x| {
+                    format!("{} at {:.1}pi", if x < *r { "low" } else { "high" }, b / PI)
+                })
+            })
+            .collect()
+    };
+    // The measured ordering of the three radii, and whether each model's simulated radii
+    // come in the same order.
+    let order = |v: &[f64]| {
+        let mut i: Vec<usize> = (0..v.len()).collect();
+        i.sort_by(|a, b| v[*a].total_cmp(&v[*b]));
+        i
+    };
+    let meas: Vec<f64> = measured.iter().map(|m| m.1).collect();
+    let same_order = |k: usize| {
+        let sim: Vec<f64> = measured
+            .iter()
+            .map(|(b, _)| lookup(&pts10[k], *b).unwrap_or(f64::NAN))
+            .collect();
+        order(&sim) == order(&meas)
+    };
     let _ = writeln!(
         md,
-        "\nModel A lands within {:.1}% of every measurement, model B within {:.1}%. The measured radii sit \
-         below r0 at 9pi/10 and at 0 and above it at pi/2, so no single slip direction explains all three: \
-         model B, which hugs r0, errs low at pi/2 and high at the ends; model A's slip widens every turn but \
-         the spin, which puts it closest at pi/2 and furthest at 9pi/10. The paper reads its measurements \
-         as in line with the simulated trend; so do we: the ordering and the steep rise above pi/2 agree.\n",
+        "\nModel A lands within {:.1}% of every measurement, model B within {:.1}%. The measurements sit {}. \
+         Model A errs {}; model B errs {}. The simulated radii come in the measured order in model A: {}; in \
+         model B: {}.\n",
         100.0 * worst(0),
-        100.0 * worst(1)
+        100.0 * worst(1),
+        sides.join(", "),
+        errs(0).join(", "),
+        errs(1).join(", "),
+        if same_order(0) { "yes" } else { "no" },
+        if same_order(1) { "yes" } else { "no" },
     );
 
     Ok(())

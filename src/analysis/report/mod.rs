@@ -14,6 +14,7 @@ use crate::output::plot::{Figure, render};
 
 mod conclusions;
 mod figures;
+pub mod verdict;
 use crate::spec::sweep::{Sweep, display_value};
 
 /// What `reproduce` produced.
@@ -122,14 +123,18 @@ fn r0_curve(robot: &str, betas: impl Iterator<Item = f64>) -> Result<Vec<(f64, f
     Ok(betas.map(|b| (b / PI, r.kinematic_radius_m(b))).collect())
 }
 
-fn monotonic(pts: &[(f64, f64)], rising: bool) -> bool {
-    pts.windows(2).all(|w| {
-        if rising {
-            w[1].1 > w[0].1
-        } else {
-            w[1].1 <= w[0].1 + 1e-9
-        }
-    })
+/// The fit centre's drift (m) of the `model` row of a speed sweep at `v_t` as written.
+fn center_drift_m(sweep: &Done, model: &str, v_t: &str) -> f64 {
+    let rows = sweep.rows_where("ground.model", model);
+    let row = rows.iter().find(|r| {
+        sweep
+            .field("control.v_t_m_s")
+            .is_some_and(|k| display_value(&r.values[k]) == v_t)
+    });
+    let k = sweep.metric("turn.center_drift_m");
+    row.zip(k)
+        .and_then(|(r, k)| r.metrics[k].parse::<f64>().ok())
+        .unwrap_or(f64::NAN)
 }
 
 /// The report being written: its output directory, its Markdown, the files written.
@@ -185,7 +190,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
     let pts8 = figures::fig8(&mut doc, &fig8, &robot_sim)?;
     figures::fig9(&mut doc, &fig9, &robot_sim)?;
     figures::fig10(&mut doc, &fig10)?;
-    let compare_s = conclusions::conclusions(&mut doc, &fig7, &fig10, &pts7, &pts8)?;
+    let compare_s = conclusions::conclusions(&mut doc, &fig7, &fig8, &fig10, &pts7, &pts8)?;
     let table2_s = conclusions::table2(&mut doc, table2)?;
     let Doc { md, mut files, .. } = doc;
     let mut md = md;
@@ -221,4 +226,227 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
         markdown: md,
         files,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    //! The report's verdicts on doctored sweep rows and Table 2 cells: each flips when the
+    //! data says the opposite of the paper.
+
+    use super::*;
+    use crate::analysis::optimize::table2::{TABLE2_ALPHAS_RAD, Table2Cell, paper_table};
+    use crate::analysis::optimize::{Corner, Evaluation, Optimum};
+    use crate::data::plan::FoldMode;
+    use crate::spec::angle::parse_angle;
+    use crate::spec::scene::GroundKind;
+
+    fn bundled(name: &str) -> Sweep {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/sweeps/{name}.toml"));
+        Sweep::parse(&p, &std::fs::read_to_string(&p).unwrap()).unwrap()
+    }
+
+    /// The sweep's grid with every metric from `f(axis values, metric)`.
+    fn done(sweep: Sweep, f: impl Fn(&[f64], &str) -> f64) -> Done {
+        let rows = (0..sweep.len())
+            .map(|i| {
+                let v = sweep.point(i);
+                let x: Vec<f64> = v
+                    .iter()
+                    .map(|s| match display_value(s).as_str() {
+                        "patch" => 0.0,
+                        "lumped" => 1.0,
+                        t => parse_angle(t).unwrap(),
+                    })
+                    .collect();
+                Row {
+                    index: i,
+                    values: v,
+                    status: Status::Ok,
+                    error: String::new(),
+                    metrics: sweep.metrics.iter().map(|m| f(&x, m).to_string()).collect(),
+                    trajectory: None,
+                    interrupted: false,
+                }
+            })
+            .collect();
+        Done {
+            sweep,
+            rows,
+            wall_s: 0.0,
+        }
+    }
+
+    fn temp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("ameoba-report-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn doc(out: &Path) -> Doc<'_> {
+        Doc {
+            out,
+            md: String::new(),
+            files: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn fig7_verdicts_flip_when_the_radius_falls_with_beta() {
+        let out = temp("fig7");
+        let robot = crate::analysis::scenes::robot_of("paper-sim", &[]).unwrap();
+        let section = |radius: &dyn Fn(f64) -> f64| {
+            let d = done(
+                bundled("fig7"),
+                |x, m| if m == "turn.radius_m" { radius(x[1]) } else { 1.0 },
+            );
+            let mut doc = doc(&out);
+            figures::fig7(&mut doc, &d, &robot).unwrap();
+            doc.md
+        };
+        let real = section(&|b| 0.3 + 0.05 * b + 2.0 * (b - 0.5 * PI).max(0.0));
+        assert_eq!(real.matches("\"r rises with beta\": **agrees**").count(), 2, "{real}");
+        assert_eq!(real.matches("regulates r strongly\": **agrees**").count(), 2, "{real}");
+        let falling = section(&|b| 3.0 - 0.5 * b);
+        assert_eq!(
+            falling.matches("\"r rises with beta\": **disagrees**").count(),
+            2,
+            "{falling}"
+        );
+        assert_eq!(
+            falling.matches("regulates r strongly\": **disagrees**").count(),
+            2,
+            "{falling}"
+        );
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    #[test]
+    fn fig8_spiral_verdict_flips_without_a_centre_drift_at_4_m_s() {
+        let out = temp("fig8");
+        let robot = crate::analysis::scenes::robot_of("paper-sim", &[]).unwrap();
+        let section = |drift_at: &dyn Fn(f64) -> f64| {
+            let d = done(bundled("fig8"), |x, m| match m {
+                "turn.radius_m" => 1.0 - 0.1 * x[1],
+                "turn.center_drift_m" => drift_at(x[1]),
+                _ => 1.0,
+            });
+            // The paths the section plots, one short file per model A run.
+            let dir = crate::batch::journal::trajectory_dir(&out.join("fig8.csv"));
+            std::fs::create_dir_all(&dir).unwrap();
+            for r in &d.rows {
+                std::fs::write(
+                    dir.join(format!("run-{:05}.csv", r.index)),
+                    "link_x_m,link_y_m\n0,0\n1,1\n",
+                )
+                .unwrap();
+            }
+            let mut doc = doc(&out);
+            figures::fig8(&mut doc, &d, &robot).unwrap();
+            doc.md
+        };
+        let spiral = section(&|v| 1e-5 * v.powi(4));
+        assert_eq!(spiral.matches("the path spirals\": **agrees**").count(), 2, "{spiral}");
+        assert_eq!(
+            spiral.matches("\"r falls as v_t rises\": **agrees**").count(),
+            2,
+            "{spiral}"
+        );
+        let closed = section(&|_| 0.0);
+        assert_eq!(
+            closed.matches("the path spirals\": **disagrees**").count(),
+            2,
+            "{closed}"
+        );
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    /// Table 2 cells whose optimum is `beta_pi(paper's beta)`, feasible where the paper's is.
+    fn cells(beta_pi: impl Fn(f64) -> f64) -> Vec<Table2Cell> {
+        let mut out = Vec::new();
+        for (b, row) in paper_table() {
+            for (k, paper) in row.iter().enumerate() {
+                let corner = Corner {
+                    robot: "prototype".into(),
+                    ground: GroundKind::Patch,
+                    b1_m: b,
+                    b2_m: b,
+                    alpha_rad: TABLE2_ALPHAS_RAD[k],
+                    v_t_m_s: 1.0,
+                };
+                let best = paper.map(|p| Evaluation {
+                    fold: FoldMode::Stopped,
+                    beta_rad: beta_pi(p) * PI,
+                    beta_reached_rad: beta_pi(p) * PI,
+                    v_t_m_s: 1.0,
+                    d1_m: 0.5 * b,
+                    d2_m: 0.5 * b,
+                    safe: true,
+                    transform_j: 10.0,
+                    turn_j: 20.0,
+                    total_j: 30.0,
+                    time_s: 5.0,
+                    turn_time_s: 2.0,
+                    min_clearance_m: 0.01,
+                    reason: None,
+                    exact_safe: true,
+                    paper_safe: true,
+                });
+                out.push(Table2Cell {
+                    b_m: b,
+                    alpha_rad: TABLE2_ALPHAS_RAD[k],
+                    paper_beta_pi: *paper,
+                    optimum: Optimum {
+                        corner,
+                        evaluated: best.iter().cloned().collect(),
+                        best,
+                        why_none: paper.is_none().then(|| "doctored".into()),
+                    },
+                    wall_s: 0.0,
+                });
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn table2_optimal_beta_verdict_flips_with_the_optimum_at_0_3pi_everywhere() {
+        let out = temp("table2");
+        let section = |c: &[Table2Cell]| {
+            let mut doc = doc(&out);
+            conclusions::table2_section(&mut doc, c, 0.0).unwrap();
+            doc.md
+        };
+        let same = section(&cells(|p| p));
+        assert!(
+            same.contains("feasibility **agrees**") && same.contains("optimal beta **agrees**"),
+            "{same}"
+        );
+        // Our optimiser's picks sit at 0.55-0.77pi: far from most of the paper's angles.
+        let ours = section(&cells(|_| 0.65));
+        assert!(ours.contains("optimal beta **disagrees**"), "{ours}");
+        // The optimum at 0.3pi everywhere: the paper's wide corridors (0.25-0.35pi) are half
+        // of its feasible cells, so the verdict flips to agree, at its bound (15 of 30).
+        let fixed = section(&cells(|_| 0.3));
+        assert!(fixed.contains("feasibility **agrees**"), "{fixed}");
+        assert!(
+            fixed.contains("optimal beta **agrees**") && fixed.contains("15 of 30 cells"),
+            "{fixed}"
+        );
+        // And feasibility flips when every cell is said to be feasible at 0.3pi.
+        let all: Vec<Table2Cell> = cells(|_| 0.3)
+            .into_iter()
+            .map(|mut c| {
+                if c.optimum.best.is_none() {
+                    let mut e = cells(|_| 0.3)[47].optimum.best.clone().unwrap();
+                    e.beta_rad = 0.3 * PI;
+                    c.optimum.best = Some(e);
+                    c.optimum.why_none = None;
+                }
+                c
+            })
+            .collect();
+        let v = section(&all);
+        assert!(v.contains("feasibility **disagrees**"), "{v}");
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }
