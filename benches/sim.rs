@@ -120,6 +120,7 @@ fn optimizer(c: &mut Criterion) {
         b2_m: 0.6,
         alpha_rad: std::f64::consts::FRAC_PI_2,
         v_t_m_s: 1.0,
+        tuning: None,
     };
     let mut g = c.benchmark_group("optimizer");
     g.sample_size(10);
@@ -144,6 +145,7 @@ fn optimizer(c: &mut Criterion) {
                     "prototype",
                     ameoba::spec::scene::GroundKind::Patch,
                     1.0,
+                    None,
                     &Search::default(),
                 )
                 .expect("table")

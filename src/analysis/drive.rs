@@ -106,6 +106,7 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
                 b2_m: f64::from_bits(k.1),
                 alpha_rad: f64::from_bits(k.2),
                 v_t_m_s: v,
+                tuning: None,
             };
             optimize(&corner, &search).map(|o| (*k, o))
         })

@@ -14,7 +14,7 @@ use crate::model::compile_generated;
 use crate::spec::angle::Angle;
 use crate::spec::corridor::{CorridorSpec, SegmentSpec};
 use crate::spec::scene::{
-    ControlKind, ControlSpec, GroundKind, GroundSpec, MeasureSpec, RobotSpec, SceneSpec, SimSpec,
+    ControlKind, ControlSpec, GroundKind, GroundSpec, MeasureSpec, RobotSpec, SceneSpec, SimSpec, TuningSpec,
 };
 
 /// `x` rounded to `decimals` decimals as a decimal number: the value that writing
@@ -130,4 +130,24 @@ pub fn calibration_scene(preset: &str, ground: GroundKind, v_t_m_s: f64, beta_ra
         },
         ..SceneSpec::new(RobotSpec::preset(preset), constant(beta_rad, v_t_m_s))
     }
+}
+
+/// The turn controller's tuning from `name=value` pairs (`crawl_fraction=1`), read as
+/// `--set control.tuning.name=value` on a turn scene would read them: unknown names and
+/// wrong types are errors naming the pair; the ranges are checked when a scene compiles.
+/// `None` when there are no pairs.
+pub fn tuning_of(pairs: &[String]) -> Result<Option<TuningSpec>, InputError> {
+    if pairs.is_empty() {
+        return Ok(None);
+    }
+    let sets: Vec<String> = pairs.iter().map(|p| format!("control.tuning.{p}")).collect();
+    let spec = SceneSpec::new(
+        RobotSpec::preset("prototype"),
+        ControlSpec {
+            tuning: Some(TuningSpec::default()),
+            ..ControlSpec::empty(ControlKind::Turn)
+        },
+    );
+    let source = crate::spec::source::Source::generated("--tuning", &sets)?;
+    Ok(crate::spec::source::apply_overrides(&spec, &source)?.control.tuning)
 }

@@ -62,6 +62,7 @@ pub(crate) fn cmd_compare(args: &CompareArgs) -> Result<ExitCode, Error> {
         b2_m: b2,
         alpha_rad: alpha,
         v_t_m_s: 1.0,
+        tuning: None,
     };
     let rows = crate::analysis::optimize::compare::compare(
         &corner,

@@ -41,6 +41,10 @@ pub struct OptimizeArgs {
     /// Fold modes to consider: `stopped`, `driving` or both.
     #[arg(long, default_value = "stopped,driving")]
     pub fold: String,
+    /// Set a constant of the turn controller in every candidate, as `[control.tuning]`
+    /// would (e.g. `--tuning crawl_fraction=1`: no slow-down near stops).
+    #[arg(long, value_name = "NAME=VALUE")]
+    pub tuning: Vec<String>,
     /// Reproduce Table 2: B = 0.20..0.75 m by 0.05, alpha in {pi/6, pi/3, pi/2, 2pi/3}.
     #[arg(long)]
     pub table: bool,
@@ -86,6 +90,7 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     };
     let robot = crate::analysis::scenes::robot_of(&args.robot, &[])?;
     let ground = crate::cli::ground_kind(&args.ground)?;
+    let tuning = crate::analysis::scenes::tuning_of(&args.tuning)?;
     let speeds = crate::cli::parse_in("--v-t", &args.v_t, (0.0, 10.0), false)?;
     if args.table && speeds.len() != 1 {
         return Err(bad("--v-t", "Table 2 takes one belt speed".into()).into());
@@ -116,6 +121,7 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
         b2_m: b2,
         alpha_rad: alpha,
         v_t_m_s: v_t,
+        tuning: tuning.clone(),
     };
     if !args.table {
         let b1 = args.b1.unwrap_or(0.0);
@@ -173,7 +179,7 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     }
     // Table 2.
     let t0 = std::time::Instant::now();
-    let cells = crate::analysis::optimize::table2::table2(&args.robot, ground, v_t, &search)?;
+    let cells = crate::analysis::optimize::table2::table2(&args.robot, ground, v_t, tuning.as_ref(), &search)?;
     crate::interrupt::check("Table 2")?;
     let total_s = t0.elapsed().as_secs_f64();
     let a = crate::analysis::optimize::table2::agreement(&cells, crate::analysis::optimize::table2::Objective::Eq30);

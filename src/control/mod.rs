@@ -103,6 +103,7 @@ pub fn instantiate(program: &ControlProgram) -> Box<dyn Controller> {
             d_m,
             stop,
             v_t_m_s,
+            tuning,
         } => {
             use crate::control::turn::{DriveController, TurnController};
             let mut turns: Vec<TurnController> = plans
@@ -120,7 +121,7 @@ pub fn instantiate(program: &ControlProgram) -> Box<dyn Controller> {
                         turns[k] = TurnController::new(p, *arm_m, *d_m);
                     }
                     None => turns.push(DriveController::hold_and_stop(
-                        *seg, *d, *v_t_m_s, *before, *arm_m, *d_m,
+                        *seg, *d, *v_t_m_s, *before, *arm_m, *d_m, *tuning,
                     )),
                 }
             }

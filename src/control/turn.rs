@@ -17,7 +17,7 @@ use std::f64::consts::PI;
 
 use crate::control::{Controller, Observation};
 use crate::data::corridor::{Corner, Segment};
-use crate::data::plan::{Command, FoldMode, TurnPlan};
+use crate::data::plan::{Command, FoldMode, TurnPlan, TurnTuning};
 
 /// Phases of the manoeuvre.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,18 +66,6 @@ pub struct TurnController {
     settled_since_s: Option<f64>,
 }
 
-/// Gains of the path-holding law (1/m^2 and 1/m) and its beta limit (rad).
-const K_Y: f64 = 6.0;
-const K_PSI: f64 = 4.0;
-const MAX_STEER: f64 = 0.15;
-/// Distance and heading over which the speed ramps down to a stop (m, rad).
-const SLOW_M: f64 = 0.3;
-const SLOW_RAD: f64 = 0.3;
-/// Crawl speed fraction near a target, and the stop tolerances.
-const CRAWL: f64 = 0.08;
-const STOP_M: f64 = 0.002;
-const STOP_RAD: f64 = 0.002;
-
 fn wrap(a: f64) -> f64 {
     (a + PI).rem_euclid(2.0 * PI) - PI
 }
@@ -108,8 +96,9 @@ impl TurnController {
     fn hold_path(&self, seg: &Segment, d: f64, obs: &Observation, heading: f64) -> f64 {
         let e_y = seg.lateral_m(obs.link.pos) - self.plan.target_lateral(seg, d);
         let e_psi = wrap(heading - seg.heading_rad);
-        let kappa = -K_Y * e_y - K_PSI * e_psi;
-        PI + (2.0 * self.steer_arm_m * kappa).clamp(-MAX_STEER, MAX_STEER)
+        let k = &self.plan.tuning;
+        let kappa = -k.path_gain_y_per_m2 * e_y - k.path_gain_psi_per_m * e_psi;
+        PI + (2.0 * self.steer_arm_m * kappa).clamp(-k.max_steer_rad, k.max_steer_rad)
     }
 
     /// Heading still to turn (rad, positive while turning towards the goal). The turn
@@ -155,6 +144,7 @@ impl Controller for TurnController {
         self.last_beta = obs.beta_rad;
         self.last_time_s = t;
         let v = self.plan.v_t_m_s;
+        let k = self.plan.tuning;
         let stop = |beta: f64| Command {
             beta_rad: beta,
             v1t_m_s: 0.0,
@@ -177,7 +167,7 @@ impl Controller for TurnController {
                         0.0
                     };
                     let remaining = seg.along_m(self.plan.turn_start) - lead - seg.along_m(obs.link.pos);
-                    if remaining <= STOP_M {
+                    if remaining <= k.stop_tolerance_m {
                         self.heading_start = Some(heading);
                         self.enter(TurnPhase::Fold, t);
                         continue;
@@ -185,7 +175,7 @@ impl Controller for TurnController {
                     let f = if driving {
                         1.0
                     } else {
-                        (remaining / SLOW_M).clamp(CRAWL, 1.0)
+                        (remaining / k.slow_down_m).clamp(k.crawl_fraction, 1.0)
                     };
                     return drive(self.hold_path(&seg, self.plan.d1_m, obs, heading), f);
                 }
@@ -198,16 +188,17 @@ impl Controller for TurnController {
                         self.enter(TurnPhase::Unfold, t);
                         continue;
                     }
-                    // Settled: within 0.01 rad and slower than 0.05 rad/s for 0.1 s (or
-                    // 10 s passed: a fold that cannot finish does not stall the run).
-                    if (obs.beta_rad - target).abs() < 0.01 && beta_rate < 0.05 {
+                    // Settled: within the tolerance and slow enough for the settle time
+                    // (or the timeout passed: a fold that cannot finish does not stall
+                    // the run).
+                    if (obs.beta_rad - target).abs() < k.settle_tolerance_rad && beta_rate < k.settle_rate_rad_s {
                         self.settled_since_s.get_or_insert(t);
                     } else {
                         self.settled_since_s = None;
                     }
-                    let settle = if driving { 0.0 } else { 0.1 };
-                    let settled =
-                        self.settled_since_s.is_some_and(|s| t - s >= settle) || t - self.phase_start_s > 10.0;
+                    let settle = if driving { 0.0 } else { k.settle_time_s };
+                    let settled = self.settled_since_s.is_some_and(|s| t - s >= settle)
+                        || t - self.phase_start_s > k.fold_timeout_s;
                     if settled {
                         if folding {
                             self.enter(TurnPhase::Turn, t);
@@ -222,14 +213,14 @@ impl Controller for TurnController {
                     let remaining = self.remaining_heading(heading);
                     let driving = self.plan.fold == FoldMode::Driving;
                     let lead = if driving { self.unfold_lead(obs) } else { 0.0 };
-                    if remaining <= STOP_RAD + lead {
+                    if remaining <= k.stop_tolerance_rad + lead {
                         self.enter(TurnPhase::Unfold, t);
                         continue;
                     }
                     let f = if driving {
                         1.0
                     } else {
-                        (remaining / SLOW_RAD).clamp(CRAWL, 1.0)
+                        (remaining / k.slow_down_rad).clamp(k.crawl_fraction, 1.0)
                     };
                     let mut c = drive(self.plan.beta_rad, f);
                     c.v2t_m_s *= self.plan.turn_v2t_ratio;
@@ -238,11 +229,11 @@ impl Controller for TurnController {
                 TurnPhase::Depart => {
                     let seg = self.plan.seg2;
                     let remaining = seg.along_m(seg.end) - self.plan.stop_before_end_m - seg.along_m(obs.link.pos);
-                    if remaining <= STOP_M {
+                    if remaining <= k.stop_tolerance_m {
                         self.enter(TurnPhase::Done, t);
                         continue;
                     }
-                    let f = (remaining / SLOW_M).clamp(CRAWL, 1.0);
+                    let f = (remaining / k.slow_down_m).clamp(k.crawl_fraction, 1.0);
                     return drive(self.hold_path(&seg, self.plan.d2_m, obs, heading), f);
                 }
                 TurnPhase::Done => return stop(PI),
@@ -291,6 +282,7 @@ impl DriveController {
         stop_before_end_m: f64,
         arm_m: f64,
         d_link_m: f64,
+        tuning: TurnTuning,
     ) -> TurnController {
         // A plan whose segment 2 is `seg`, entered directly in the depart phase.
         let corner = Corner {
@@ -298,7 +290,7 @@ impl DriveController {
             inner: seg.start,
             outer: seg.start,
         };
-        let mut plan = TurnPlan::new(seg, seg, corner, 0.5 * PI, v_t_m_s, d_m, d_m, 1.0);
+        let mut plan = TurnPlan::new(seg, seg, corner, 0.5 * PI, v_t_m_s, d_m, d_m, 1.0).with_tuning(tuning);
         plan.stop_before_end_m = stop_before_end_m;
         let mut t = TurnController::new(plan, arm_m, d_link_m);
         t.phase = TurnPhase::Depart;

@@ -61,6 +61,8 @@ pub enum ControlProgram {
         stop: Option<(Segment, f64, f64)>,
         /// Belt speed (m/s).
         v_t_m_s: f64,
+        /// The controllers' tuning.
+        tuning: TurnTuning,
     },
     /// The closed-loop corner manoeuvre; `arm_m`, `d_m` of the robot for its steering law.
     Turn {
@@ -118,6 +120,64 @@ impl RadiusModel {
     }
 }
 
+/// The turn controller's tuning (`[control.tuning]`): the path-holding law, the belt
+/// slow-down near targets, the stop and settle tolerances. The defaults are the values
+/// every published result was made with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurnTuning {
+    /// Path-holding gain on the lateral error, `kappa = -k_y e_y - k_psi e_psi` (1/m^2).
+    pub path_gain_y_per_m2: f64,
+    /// Path-holding gain on the heading error (1/m).
+    pub path_gain_psi_per_m: f64,
+    /// Limit of the path-holding correction of beta around pi (rad).
+    pub max_steer_rad: f64,
+    /// Distance before a stop over which the belts slow down (m): the approach of a
+    /// stopped fold and the end of the depart.
+    pub slow_down_m: f64,
+    /// Heading still to turn over which a stopped-fold turn slows down (rad).
+    pub slow_down_rad: f64,
+    /// The slowest belt speed of a slow-down, as a fraction of the belt speed.
+    pub crawl_fraction: f64,
+    /// Distance within which a target point counts as reached (m).
+    pub stop_tolerance_m: f64,
+    /// Heading within which the turn counts as done (rad).
+    pub stop_tolerance_rad: f64,
+    /// A fold or unfold is settled within this of its target beta (rad) ...
+    pub settle_tolerance_rad: f64,
+    /// ... moving slower than this (rad/s) ...
+    pub settle_rate_rad_s: f64,
+    /// ... for this long, with the tracks stopped (s; a driving fold moves on at once).
+    pub settle_time_s: f64,
+    /// A fold or unfold that has not settled after this long moves on anyway (s).
+    pub fold_timeout_s: f64,
+    /// Where the run stops before the end of the last segment (m).
+    pub stop_margin_m: f64,
+    /// The fold rate used for timing a driving fold when the robot's joints have no fold
+    /// rate limit (rad/s).
+    pub fallback_fold_rate_rad_s: f64,
+}
+
+impl Default for TurnTuning {
+    fn default() -> Self {
+        Self {
+            path_gain_y_per_m2: 6.0,
+            path_gain_psi_per_m: 4.0,
+            max_steer_rad: 0.15,
+            slow_down_m: 0.3,
+            slow_down_rad: 0.3,
+            crawl_fraction: 0.08,
+            stop_tolerance_m: 0.002,
+            stop_tolerance_rad: 0.002,
+            settle_tolerance_rad: 0.01,
+            settle_rate_rad_s: 0.05,
+            settle_time_s: 0.1,
+            fold_timeout_s: 10.0,
+            stop_margin_m: 0.6,
+            fallback_fold_rate_rad_s: 2.0,
+        }
+    }
+}
+
 /// A planned turn, compiled from the scene and the corridor.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TurnPlan {
@@ -153,6 +213,8 @@ pub struct TurnPlan {
     pub fold_rate_rad_s: f64,
     /// Track 2's belt speed over track 1's during the turn phase (1 = equal).
     pub turn_v2t_ratio: f64,
+    /// The controller's tuning.
+    pub tuning: TurnTuning,
 }
 
 /// How the robot transforms around the turn.
@@ -232,7 +294,15 @@ impl TurnPlan {
             fold: FoldMode::Stopped,
             fold_rate_rad_s: 2.0,
             turn_v2t_ratio: 1.0,
+            tuning: TurnTuning::default(),
         }
+    }
+
+    /// The same plan with another tuning (and its stop margin).
+    pub fn with_tuning(mut self, tuning: TurnTuning) -> Self {
+        self.tuning = tuning;
+        self.stop_before_end_m = tuning.stop_margin_m;
+        self
     }
 
     /// The same plan with another fold mode and fold rate.

@@ -5,11 +5,11 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use crate::data::plan::{Command, ControlProgram, Phase};
+use crate::data::plan::{Command, ControlProgram, Phase, TurnTuning};
 use crate::data::robot::Robot;
 use crate::error::InputError;
 use crate::model::Ctx;
-use crate::spec::scene::{ControlKind, Ramp, SceneSpec};
+use crate::spec::scene::{ControlKind, Ramp, SceneSpec, TuningSpec};
 
 pub(super) fn beta_range(robot: &Robot) -> (f64, f64) {
     let lim = robot.joint.limit_rad;
@@ -135,12 +135,15 @@ pub(super) fn compile_turn(
         "driving" => crate::data::plan::FoldMode::Driving,
         other => return Err(cx.err("control.fold", format!("unknown `{other}`; allowed: stopped, driving"))),
     };
+    let tuning = compile_tuning(cx, c.tuning.as_ref())?;
     let rate = if robot.joint.max_fold_rate_rad_s > 0.0 {
         robot.joint.max_fold_rate_rad_s
     } else {
-        2.0
+        tuning.fallback_fold_rate_rad_s
     };
-    let mut plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, radius).with_fold(fold, rate);
+    let mut plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, radius)
+        .with_tuning(tuning)
+        .with_fold(fold, rate);
     plan.turn_v2t_ratio = v2_ratio;
     // Start on segment 1's path, 1 m before the turn, but with the whole robot inside.
     let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
@@ -205,10 +208,11 @@ pub(super) fn compile_drive(
             ),
         ));
     }
+    let tuning = compile_tuning(cx, c.tuning.as_ref())?;
     let rate = if robot.joint.max_fold_rate_rad_s > 0.0 {
         robot.joint.max_fold_rate_rad_s
     } else {
-        2.0
+        tuning.fallback_fold_rate_rad_s
     };
     let mut plans = Vec::with_capacity(needed);
     for (k, p) in c.plan.iter().enumerate() {
@@ -225,8 +229,9 @@ pub(super) fn compile_drive(
             "driving" => FoldMode::Driving,
             other => return Err(cx.err(&f("fold"), format!("unknown `{other}`; allowed: stopped, driving"))),
         };
-        let mut plan =
-            TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, robot.kinematic_radius_m(beta)).with_fold(fold, rate);
+        let mut plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, robot.kinematic_radius_m(beta))
+            .with_tuning(tuning)
+            .with_fold(fold, rate);
         if k + 1 < n {
             // Hand over to the next corner's approach rather than stopping.
             plan.stop_before_end_m = 0.0;
@@ -251,6 +256,7 @@ pub(super) fn compile_drive(
         d_m: robot.joint_spacing_m,
         stop,
         v_t_m_s: v,
+        tuning,
     };
     Ok((program, PI, Some([p0.x, p0.y, seg0.heading_rad])))
 }
@@ -279,6 +285,12 @@ pub(super) fn compile_control(
     }
     if c.kind != ControlKind::Drive && (!c.plan.is_empty() || c.stop_before_corner.is_some()) {
         return Err(cx.err("control.plan", "only used with control.type = \"drive\""));
+    }
+    if matches!(c.kind, ControlKind::Constant | ControlKind::Schedule) && c.tuning.is_some() {
+        return Err(cx.err(
+            "control.tuning",
+            "only used with control.type = \"turn\" or \"drive\" (the manoeuvre controller's constants)",
+        ));
     }
     match c.kind {
         ControlKind::Turn => compile_turn(cx, spec, robot, corridor, scene_dir),
@@ -378,4 +390,89 @@ pub(super) fn compile_control(
             Ok((ControlProgram::Schedule(phases), initial, None))
         }
     }
+}
+
+/// `[control.tuning]`, each field checked against its range, unset fields at their defaults.
+pub(super) fn compile_tuning(cx: &Ctx, spec: Option<&TuningSpec>) -> Result<TurnTuning, InputError> {
+    let d = TurnTuning::default();
+    let Some(t) = spec else { return Ok(d) };
+    let f = |name: &str| format!("control.tuning.{name}");
+    let pos = |name: &str, v: Option<f64>, default: f64, hi: f64, unit: &str| {
+        cx.positive(&f(name), v.unwrap_or(default), hi, unit)
+    };
+    Ok(TurnTuning {
+        path_gain_y_per_m2: cx.range(
+            &f("path_gain_y_per_m2"),
+            t.path_gain_y_per_m2.unwrap_or(d.path_gain_y_per_m2),
+            0.0,
+            1e3,
+            false,
+            " 1/m^2",
+        )?,
+        path_gain_psi_per_m: cx.range(
+            &f("path_gain_psi_per_m"),
+            t.path_gain_psi_per_m.unwrap_or(d.path_gain_psi_per_m),
+            0.0,
+            1e3,
+            false,
+            " 1/m",
+        )?,
+        max_steer_rad: cx.range(
+            &f("max_steer_rad"),
+            t.max_steer_rad.unwrap_or(d.max_steer_rad),
+            0.0,
+            0.5 * PI,
+            false,
+            " rad",
+        )?,
+        slow_down_m: pos("slow_down_m", t.slow_down_m, d.slow_down_m, 100.0, " m")?,
+        slow_down_rad: pos("slow_down_rad", t.slow_down_rad, d.slow_down_rad, PI, " rad")?,
+        crawl_fraction: pos("crawl_fraction", t.crawl_fraction, d.crawl_fraction, 1.0, "")?,
+        stop_tolerance_m: pos("stop_tolerance_m", t.stop_tolerance_m, d.stop_tolerance_m, 1.0, " m")?,
+        stop_tolerance_rad: pos(
+            "stop_tolerance_rad",
+            t.stop_tolerance_rad,
+            d.stop_tolerance_rad,
+            0.5,
+            " rad",
+        )?,
+        settle_tolerance_rad: pos(
+            "settle_tolerance_rad",
+            t.settle_tolerance_rad,
+            d.settle_tolerance_rad,
+            0.5,
+            " rad",
+        )?,
+        settle_rate_rad_s: pos(
+            "settle_rate_rad_s",
+            t.settle_rate_rad_s,
+            d.settle_rate_rad_s,
+            10.0,
+            " rad/s",
+        )?,
+        settle_time_s: cx.range(
+            &f("settle_time_s"),
+            t.settle_time_s.unwrap_or(d.settle_time_s),
+            0.0,
+            100.0,
+            false,
+            " s",
+        )?,
+        fold_timeout_s: pos("fold_timeout_s", t.fold_timeout_s, d.fold_timeout_s, 1e4, " s")?,
+        stop_margin_m: cx.range(
+            &f("stop_margin_m"),
+            t.stop_margin_m.unwrap_or(d.stop_margin_m),
+            0.0,
+            100.0,
+            false,
+            " m",
+        )?,
+        fallback_fold_rate_rad_s: pos(
+            "fallback_fold_rate_rad_s",
+            t.fallback_fold_rate_rad_s,
+            d.fallback_fold_rate_rad_s,
+            100.0,
+            " rad/s",
+        )?,
+    })
 }

@@ -209,6 +209,46 @@ pub struct ControlSpec {
     pub plan: Vec<CornerPlanSpec>,
     /// Drive: stop on the segment before this corner (an impossible one).
     pub stop_before_corner: Option<i64>,
+    /// Turn and drive: the manoeuvre controller's tuning (`[control.tuning]`).
+    pub tuning: Option<TuningSpec>,
+}
+
+/// `[control.tuning]`: the turn controller's constants, each defaulting to the value
+/// every published result was made with (see the README, "The turn controller").
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TuningSpec {
+    /// Path-holding gain on the lateral error (1/m^2, default 6).
+    pub path_gain_y_per_m2: Option<f64>,
+    /// Path-holding gain on the heading error (1/m, default 4).
+    pub path_gain_psi_per_m: Option<f64>,
+    /// Limit of the path-holding correction of beta (rad, default 0.15).
+    pub max_steer_rad: Option<f64>,
+    /// Distance before a stop over which the belts slow down (m, default 0.3).
+    pub slow_down_m: Option<f64>,
+    /// Heading before the end of a stopped-fold turn over which it slows down (rad,
+    /// default 0.3).
+    pub slow_down_rad: Option<f64>,
+    /// Slowest belt speed of a slow-down, a fraction of the belt speed (default 0.08; 1 =
+    /// no slow-down).
+    pub crawl_fraction: Option<f64>,
+    /// Distance within which a target point counts as reached (m, default 0.002).
+    pub stop_tolerance_m: Option<f64>,
+    /// Heading within which the turn counts as done (rad, default 0.002).
+    pub stop_tolerance_rad: Option<f64>,
+    /// A fold is settled within this of its target (rad, default 0.01) ...
+    pub settle_tolerance_rad: Option<f64>,
+    /// ... moving slower than this (rad/s, default 0.05) ...
+    pub settle_rate_rad_s: Option<f64>,
+    /// ... for this long with the tracks stopped (s, default 0.1).
+    pub settle_time_s: Option<f64>,
+    /// A fold not settled after this long moves on anyway (s, default 10).
+    pub fold_timeout_s: Option<f64>,
+    /// Where the run stops before the end of the last segment (m, default 0.6).
+    pub stop_margin_m: Option<f64>,
+    /// Fold rate for timing a driving fold when the robot's joints have no fold rate
+    /// limit (rad/s, default 2).
+    pub fallback_fold_rate_rad_s: Option<f64>,
 }
 
 impl SceneSpec {
@@ -278,6 +318,7 @@ impl ControlSpec {
             turn_v2t_ratio: None,
             plan: Vec::new(),
             stop_before_corner: None,
+            tuning: None,
         }
     }
 }

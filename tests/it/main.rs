@@ -20,3 +20,4 @@ mod record;
 mod schedule;
 mod signs;
 mod sweep;
+mod tuning;

@@ -17,6 +17,7 @@ fn prototype_corner(b_m: f64, alpha_rad: f64) -> Corner {
         b2_m: b_m,
         alpha_rad,
         v_t_m_s: 1.0,
+        tuning: None,
     }
 }
 

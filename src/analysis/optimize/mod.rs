@@ -26,7 +26,7 @@ use crate::error::InputError;
 use crate::model::compile_generated;
 use crate::run::run_model;
 use crate::sim::contact::ContactKind;
-use crate::spec::scene::{GroundKind, SceneSpec};
+use crate::spec::scene::{GroundKind, SceneSpec, TuningSpec};
 
 pub mod compare;
 pub mod table2;
@@ -46,6 +46,10 @@ pub struct Corner {
     pub alpha_rad: f64,
     /// Belt speed (m/s).
     pub v_t_m_s: f64,
+    /// The turn controller's tuning, if not its defaults (`[control.tuning]` of every
+    /// candidate's scene).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tuning: Option<TuningSpec>,
 }
 
 /// One simulated candidate.
@@ -129,7 +133,9 @@ fn evaluate(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, frac: f64) -> 
 /// The scene of one manoeuvre through the corner (what the optimiser simulates, and what
 /// `ameoba optimize --write-scene` saves for a replay).
 pub fn manoeuvre_scene(c: &Corner, case: &TurnCase, fold: FoldMode, turn_v2t_ratio: Option<f64>) -> SceneSpec {
-    crate::analysis::scenes::manoeuvre_scene(&c.robot, c.ground, c.v_t_m_s, case, fold, turn_v2t_ratio)
+    let mut s = crate::analysis::scenes::manoeuvre_scene(&c.robot, c.ground, c.v_t_m_s, case, fold, turn_v2t_ratio);
+    s.control.tuning = c.tuning.clone();
+    s
 }
 
 /// The case (corner geometry, beta, offsets, kinematic radius) of one candidate.

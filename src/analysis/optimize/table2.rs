@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::analysis::optimize::{Corner, Evaluation, Optimum, Search, optimize};
 use crate::data::plan::FoldMode;
 use crate::error::InputError;
-use crate::spec::scene::GroundKind;
+use crate::spec::scene::{GroundKind, TuningSpec};
 
 /// The paper's Table 2 (`assets/paper/table2.csv`): optimal beta in units of pi per
 /// width and turn angle; `None` = no safe turn.
@@ -105,7 +105,13 @@ impl Objective {
 }
 
 /// Runs the optimiser over every Table 2 cell (in parallel; results in table order).
-pub fn table2(robot: &str, ground: GroundKind, v_t_m_s: f64, search: &Search) -> Result<Vec<Table2Cell>, InputError> {
+pub fn table2(
+    robot: &str,
+    ground: GroundKind,
+    v_t_m_s: f64,
+    tuning: Option<&TuningSpec>,
+    search: &Search,
+) -> Result<Vec<Table2Cell>, InputError> {
     let paper = paper_table();
     let cells: Vec<(f64, usize)> = table2_widths_m()
         .into_iter()
@@ -122,6 +128,7 @@ pub fn table2(robot: &str, ground: GroundKind, v_t_m_s: f64, search: &Search) ->
                 b2_m: b,
                 alpha_rad: TABLE2_ALPHAS_RAD[k],
                 v_t_m_s,
+                tuning: tuning.cloned(),
             };
             let optimum = optimize(&corner, search)?;
             let paper_beta_pi = paper

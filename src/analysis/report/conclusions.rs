@@ -43,6 +43,7 @@ pub(super) fn conclusions(
         b2_m: 1.0,
         alpha_rad: 0.5 * PI,
         v_t_m_s: 1.0,
+        tuning: None,
     };
     let tc = std::time::Instant::now();
     let strategies = crate::analysis::optimize::compare::compare(
@@ -158,6 +159,7 @@ pub(super) fn table2(doc: &mut Doc, table2: bool) -> Result<Option<f64>, Error> 
         "prototype",
         GroundKind::Patch,
         1.0,
+        None,
         &crate::analysis::optimize::Search::default(),
     )?;
     crate::interrupt::check("Table 2 and REPORT.md")?;

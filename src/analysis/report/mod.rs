@@ -372,6 +372,7 @@ mod tests {
                     b2_m: b,
                     alpha_rad: TABLE2_ALPHAS_RAD[k],
                     v_t_m_s: 1.0,
+                    tuning: None,
                 };
                 let best = paper.map(|p| Evaluation {
                     fold: FoldMode::Stopped,
