@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod corridor;
 mod determinism;
+mod docs;
 mod energy;
 mod failure_modes;
 mod fuzz_regressions;

@@ -1,0 +1,184 @@
+//! The committed results agree with a fresh run: `docs/reproduction/` (`ameoba reproduce
+//! --out docs/reproduction`) and `docs/table2/table2.csv` (`ameoba optimize --table --out
+//! docs/table2`, the same optimiser run). Numbers agree within 1e-6 relative (results are
+//! not bit-identical across machines), or within one unit of the last digit printed;
+//! every word is equal, verdicts included; wall times are left out. A change to the
+//! physics that forgets to regenerate the docs fails here.
+
+use std::path::Path;
+
+use crate::common::{ameoba, temp_dir};
+
+/// A token of a document: a number, with the size of one unit in its last printed digit,
+/// or anything else.
+#[derive(Debug, PartialEq)]
+enum Token {
+    Num(f64, f64),
+    Text(String),
+}
+
+fn tokens(text: &str) -> Vec<Token> {
+    let mut out = Vec::new();
+    let c: Vec<char> = text.chars().collect();
+    let mut i = 0;
+    while i < c.len() {
+        let starts_number = c[i].is_ascii_digit()
+            || ((c[i] == '-' || c[i] == '+')
+                && c.get(i + 1).is_some_and(|d| d.is_ascii_digit())
+                && (i == 0 || !c[i - 1].is_alphanumeric()));
+        if starts_number && (i == 0 || !(c[i - 1].is_alphabetic() || c[i - 1] == '_')) {
+            let mut j = i + 1;
+            while j < c.len()
+                && (c[j].is_ascii_digit() || (c[j] == '.' && c.get(j + 1).is_some_and(|d| d.is_ascii_digit())))
+            {
+                j += 1;
+            }
+            if j < c.len()
+                && (c[j] == 'e' || c[j] == 'E')
+                && c.get(j + 1).is_some_and(|d| d.is_ascii_digit() || *d == '-')
+            {
+                j += 2;
+                while j < c.len() && c[j].is_ascii_digit() {
+                    j += 1;
+                }
+            }
+            let s: String = c[i..j].iter().collect();
+            let decimals = s
+                .split(['e', 'E'])
+                .next()
+                .and_then(|m| m.split_once('.'))
+                .map_or(0, |(_, d)| d.len());
+            match s.parse::<f64>() {
+                Ok(v) => out.push(Token::Num(v, 10f64.powi(-(decimals as i32)))),
+                Err(_) => out.push(Token::Text(s)),
+            }
+            i = j;
+        } else {
+            let mut j = i + 1;
+            while j < c.len() && !(c[j].is_ascii_digit() || c[j] == '-' || c[j] == '+') {
+                j += 1;
+            }
+            out.push(Token::Text(c[i..j].iter().collect()));
+            i = j;
+        }
+    }
+    out
+}
+
+/// Where `committed` and `fresh` differ, as messages (empty: they agree).
+fn differences(name: &str, committed: &str, fresh: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let (a, b) = (committed.lines().collect::<Vec<_>>(), fresh.lines().collect::<Vec<_>>());
+    if a.len() != b.len() {
+        out.push(format!(
+            "{name}: {} lines committed, {} in a fresh run",
+            a.len(),
+            b.len()
+        ));
+        return out;
+    }
+    for (k, (la, lb)) in a.iter().zip(&b).enumerate() {
+        let (ta, tb) = (tokens(la), tokens(lb));
+        let same = ta.len() == tb.len()
+            && ta.iter().zip(&tb).all(|(x, y)| match (x, y) {
+                (Token::Num(u, du), Token::Num(v, dv)) => {
+                    let tol = (1e-6 * u.abs().max(v.abs())).max(du.max(*dv) * 1.000001);
+                    (u - v).abs() <= tol
+                }
+                _ => x == y,
+            });
+        if !same {
+            out.push(format!("{name}:{}:\n  committed: {la}\n  fresh:     {lb}", k + 1));
+        }
+        if out.len() >= 10 {
+            break;
+        }
+    }
+    out
+}
+
+/// The text without wall-clock content: the report's cost section, the Table 2 run time
+/// and the strategy comparison's, the per-cell wall-time column.
+fn without_timings(name: &str, text: &str) -> String {
+    let text = match text.find("## Cost") {
+        Some(k) if name.ends_with(".md") => &text[..k],
+        _ => text,
+    };
+    text.lines()
+        .map(|l| {
+            let l = if name.ends_with("table2.csv") {
+                l.rsplit_once(',').map_or(l, |(a, _)| a)
+            } else {
+                l
+            };
+            let mut l = l.to_owned();
+            for marker in [
+                "The optimiser over the 48 cells (",
+                "(prototype, model A; ",
+                "Whole table ",
+            ] {
+                if let Some(k) = l.find(marker) {
+                    let start = k + marker.len();
+                    let end = l[start..].find([';', ')', '(']).map_or(l.len(), |e| start + e);
+                    l.replace_range(start..end, "<time>");
+                }
+            }
+            l
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn compare_dirs(committed: &Path, fresh: &Path, files: &[&str]) -> Vec<String> {
+    let mut out = Vec::new();
+    for f in files {
+        let read =
+            |d: &Path| std::fs::read_to_string(d.join(f)).unwrap_or_else(|e| panic!("{}: {e}", d.join(f).display()));
+        // The report names the directory it was written to.
+        let fresh_text = read(fresh).replace(&fresh.display().to_string(), &committed.display().to_string());
+        let (a, b) = (without_timings(f, &read(committed)), without_timings(f, &fresh_text));
+        out.extend(differences(&committed.join(f).display().to_string(), &a, &b));
+    }
+    out
+}
+
+#[test]
+fn the_comparison_sees_a_changed_number_and_a_changed_word() {
+    let doc = "| 0.5pi | 0.560 | model A | 0.575 | +2.7% | agrees |\n";
+    assert!(differences("d", doc, doc).is_empty());
+    // The last printed digit may differ by one across machines; more may not.
+    assert!(differences("d", doc, &doc.replace("0.575", "0.576")).is_empty());
+    assert!(!differences("d", doc, &doc.replace("0.575", "0.578")).is_empty());
+    assert!(!differences("d", doc, &doc.replace("agrees", "disagrees")).is_empty());
+    let csv = "0.2,1.0471975511965976,stopped\n";
+    assert!(!differences("c", csv, &csv.replace("1.0471975511965976", "1.0472075511965976")).is_empty());
+    assert!(differences("c", csv, &csv.replace("1.0471975511965976", "1.0471975511965978")).is_empty());
+}
+
+#[test]
+fn committed_reproduction_and_table2_agree_with_a_fresh_run() {
+    let d = temp_dir("docs");
+    let out = ameoba(&["reproduce", "--out", d.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut diffs = compare_dirs(
+        Path::new("docs/reproduction"),
+        &d,
+        &[
+            "REPORT.md",
+            "fig7.csv",
+            "fig8.csv",
+            "fig9.csv",
+            "fig10.csv",
+            "table2.csv",
+            "table2.md",
+        ],
+    );
+    // docs/table2/ holds the same optimiser run (with its candidates beside it).
+    diffs.extend(compare_dirs(Path::new("docs/table2"), &d, &["table2.csv"]));
+    assert!(
+        diffs.is_empty(),
+        "committed results differ from a fresh run; regenerate them (`ameoba reproduce --out docs/reproduction`, \
+         `ameoba optimize --table --out docs/table2`):\n{}",
+        diffs.join("\n")
+    );
+}
