@@ -105,10 +105,15 @@ impl Drop for TinyDisk {
 
 #[test]
 fn a_full_disk_is_an_error_naming_the_path() {
-    let Some(disk) = TinyDisk::mount() else {
-        eprintln!("SKIPPED: cannot mount a tmpfs here (needs root); the unit test output::tests covers the error path");
-        return;
-    };
+    // Never a silent pass: where no tmpfs can be mounted the test fails, saying how to
+    // leave it out on purpose (the unit test in src/output/files.rs covers the error path
+    // with a writer that fails with ENOSPC).
+    let disk = TinyDisk::mount().unwrap_or_else(|| {
+        panic!(
+            "cannot mount a 64 KiB tmpfs here (it needs root); to leave this test out, run \
+             `cargo test --release -- --skip a_full_disk_is_an_error_naming_the_path`"
+        )
+    });
     let d = &disk.0;
     let scene = "scenes/prototype-turn-half-pi.toml";
     // 10 s of trajectory is about 100 KiB: more than the disk holds.

@@ -3,6 +3,8 @@
 
 use std::f64::consts::PI;
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
@@ -220,6 +222,7 @@ fn a_wider_corridor_is_never_less_safe() {
         0.0f64..0.6,
     );
     let mut runner = runner(2000);
+    let analysed = AtomicUsize::new(0);
     runner
         .run(&strat, |(b1, b2, alpha_pi, beta_pi, f1, f2, w1, w2)| {
             let beta = beta_pi * PI;
@@ -243,6 +246,7 @@ fn a_wider_corridor_is_never_less_safe() {
             ) else {
                 return Ok(());
             };
+            analysed.fetch_add(1, Ordering::Relaxed);
             prop_assert!(!n.paper.safe || w.paper.safe, "paper: {case:?} -> {wide:?}");
             prop_assert!(!n.exact.safe || w.exact.safe, "exact: {case:?} -> {wide:?}");
             prop_assert!(!n.swept.safe || w.swept.safe, "swept: {case:?} -> {wide:?}");
@@ -253,6 +257,11 @@ fn a_wider_corridor_is_never_less_safe() {
             Ok(())
         })
         .unwrap();
+    // Cases whose corner the analysis rejects (a robot that cannot fit) prove nothing:
+    // count those that were compared, and require most of them.
+    let n = analysed.load(Ordering::Relaxed);
+    println!("{n} of 2000 cases analysed in both corridors");
+    assert!(n >= 1500, "only {n} of 2000 cases were analysed");
 }
 
 /// A random scene as TOML text: a robot (preset and some overridden fields), a
@@ -332,14 +341,17 @@ fn parse_serialise_parse_gives_the_same_model() {
 
 #[test]
 fn random_scenes_with_corridors_run_finite() {
-    // 12 random scenes that compile, run for up to 5 s: finite states and summaries, or
-    // a guard error naming its step (no panic, no NaN).
-    let mut runner = runner(12);
+    // 24 random scenes, of which at least 12 compile (the rest fail to compile, which
+    // the mutation test covers), run for up to 5 s: finite states and summaries, or a
+    // guard error naming its step (no panic, no NaN).
+    let mut runner = runner(24);
+    let ran = AtomicUsize::new(0);
     runner
         .run(&scene_text(), |text| {
             let Ok(m) = ameoba::model::from_str("random.toml", &text, &[]) else {
                 return Ok(());
             };
+            ran.fetch_add(1, Ordering::Relaxed);
             let o = run_model(m);
             for s in &o.run.samples {
                 for b in &s.bodies {
@@ -355,6 +367,10 @@ fn random_scenes_with_corridors_run_finite() {
             Ok(())
         })
         .unwrap();
+    // A scene that does not compile is not a run: count the runs, and require some.
+    let n = ran.load(Ordering::Relaxed);
+    println!("{n} of 24 random scenes compiled and ran");
+    assert!(n >= 12, "only {n} of 24 random scenes compiled");
 }
 
 /// Bundled scenes with random edits: deleted spans and inserted tokens.
