@@ -288,11 +288,20 @@ fn reproduce_writes_the_report_beside_the_paper() {
         };
         let r: f64 = f[5].parse().unwrap();
         assert!((r / measured - 1.0).abs() < 0.15, "{line}");
-        if f[1] == "patch" {
-            assert!(
-                md.contains(&format!("| {measured} |")) && md.contains(&format!("{r:.3}")),
-                "{r}"
-            );
-        }
+        // The report's row of this beta: `| beta | measured | r0 | A | A error | A verdict |
+        // B | B error | B verdict |`, its model's cells equal to the CSV and its verdict the
+        // 15% criterion applied to them.
+        let beta_pi = ameoba::spec::angle::parse_angle(f[2]).unwrap() / std::f64::consts::PI;
+        let row: Vec<&str> = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {beta_pi:.1}pi | {measured} |")))
+            .unwrap_or_else(|| panic!("no Fig. 10 row for {}", f[2]))
+            .split('|')
+            .map(str::trim)
+            .collect();
+        let k = if f[1] == "patch" { 4 } else { 7 };
+        assert_eq!(row[k], format!("{r:.3}"), "{row:?}");
+        assert_eq!(row[k + 1], format!("{:+.1}%", 100.0 * (r / measured - 1.0)), "{row:?}");
+        assert_eq!(row[k + 2], "agrees", "{row:?}");
     }
 }
