@@ -43,8 +43,27 @@ fn fold_turn_unfold_follows_its_phases() {
     assert!(h(3.0) > h(3.5) && h(3.5) > h(4.0));
     let rate_end = (h(7.0) - h(6.5)) / 0.5;
     assert!(rate_end.abs() < 0.02, "still turning at the end: {rate_end} rad/s");
-    // The turn reaches the radius of a steady turn at 0.6 pi.
+    // The turn reaches the radius of a steady turn at 0.6 pi: the expectation is a
+    // separate run, constant inputs from the start and fitted over 4-10 s, not this
+    // scene's own output. The kinematic r0 (0.651 m) is 7% off and would fail.
     let r = o.summary.turn.as_ref().unwrap().metrics.radius_m.unwrap();
-    assert!((r - 0.69).abs() < 0.05, "turn radius {r}");
+    let steady = run_scene(
+        std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenes/prototype-turn-half-pi.toml"
+        )),
+        &["control.beta=0.6pi".into()],
+    )
+    .unwrap();
+    let r_steady = steady.summary.turn.as_ref().unwrap().metrics.radius_m.unwrap();
+    assert!(
+        (r / r_steady - 1.0).abs() < 0.01,
+        "turn radius {r} vs steady {r_steady}"
+    );
+    let r0 = o.summary.turn.as_ref().unwrap().kinematic_r0_m.unwrap();
+    assert!(
+        (r0 / r_steady - 1.0).abs() > 0.01,
+        "r0 {r0} would pass too: the bound does not discriminate"
+    );
     assert!(o.summary.energy.joint_work_j > 0.0);
 }
