@@ -370,13 +370,7 @@ mod tests {
     use super::*;
 
     fn prototype() -> Robot {
-        crate::model::from_str(
-            "t.toml",
-            "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\nbeta = \"pi\"\nv_t_m_s = 0\n",
-            &[],
-        )
-        .unwrap()
-        .robot
+        crate::analysis::scenes::robot_of("prototype", &[]).unwrap()
     }
 
     #[test]
