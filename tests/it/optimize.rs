@@ -102,9 +102,37 @@ fn optimizer_winner_replays_without_contact_and_impossible_corner_says_why() {
     };
     let o = optimize(&corner, &search).unwrap();
     let best = o.best.clone().expect("a 0.65 m corner has a safe turn");
-    assert!(o.evaluated.iter().filter(|e| e.safe).all(|e| e.total_j >= best.total_j));
-    // Replay the winner as its own scene.
+    // The grid simulated here, apart from the optimiser's bookkeeping: each candidate's
+    // scene run directly and judged by this test (no wall contact, the manoeuvre done).
+    // The optimiser's winner costs no more than the cheapest of them (its refinement can
+    // only find less).
     let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let mut cheapest = f64::INFINITY;
+    for &fold in &search.fold_modes {
+        for &beta in &search.betas_rad {
+            let case =
+                ameoba::analysis::optimize::turn_case(&robot, &corner, beta, 0.5 * corner.b1_m, 0.5 * corner.b2_m);
+            let scene = ameoba::analysis::optimize::manoeuvre_scene(&corner, &case, fold, None);
+            let run = ameoba::run::run_model(ameoba::model::compile_generated("grid.toml", &scene, &[]).unwrap());
+            let done = run.summary.phases.last().is_some_and(|p| p.1 == "done");
+            let deepest = run
+                .run
+                .samples
+                .iter()
+                .map(|s| (PI - s.beta_rad).abs())
+                .fold(0.0, f64::max);
+            if run.summary.collisions.is_empty() && done && deepest >= (PI - beta) - 0.05 {
+                cheapest = cheapest.min(run.summary.energy.manoeuvre.unwrap().total_j);
+            }
+        }
+    }
+    assert!(cheapest.is_finite(), "no safe grid point found by the test");
+    assert!(
+        best.total_j <= cheapest + 1e-9,
+        "optimiser {} J, cheapest grid point {cheapest} J",
+        best.total_j
+    );
+    // Replay the winner as its own scene.
     let case = ameoba::analysis::optimize::turn_case(&robot, &corner, best.beta_rad, best.d1_m, best.d2_m);
     let text = ameoba::spec::source::to_toml(&ameoba::analysis::optimize::manoeuvre_scene(
         &corner, &case, best.fold, None,
@@ -286,6 +314,7 @@ fn a_free_belt_speed_is_searched_and_the_winner_replays_at_its_speed() {
     let o = ameoba::analysis::optimize::optimize_speeds(&corner, &search, &speeds).unwrap();
     let best = o.best.clone().unwrap();
     // Every speed was searched, and the winner is the least energy over all of them.
+    let mut per_speed = Vec::new();
     for v in speeds {
         let own = optimize(
             &Corner {
@@ -296,8 +325,11 @@ fn a_free_belt_speed_is_searched_and_the_winner_replays_at_its_speed() {
         )
         .unwrap();
         assert!(o.evaluated.iter().filter(|e| e.v_t_m_s == v).count() == own.evaluated.len());
-        assert!(best.total_j <= own.best.unwrap().total_j);
+        per_speed.push(own.best.unwrap().total_j);
     }
+    // The winner is the cheapest of the per-speed optima, no lower: equal to their minimum.
+    let least = per_speed.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(best.total_j, least, "{per_speed:?}");
     assert_eq!(o.corner.v_t_m_s, best.v_t_m_s);
     // The winner replays at its own speed: same energy.
     let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();

@@ -66,23 +66,30 @@ fn sweep_csv_is_the_same_with_one_and_two_threads() {
     assert_eq!(lines.len(), 7);
     // Grid order: the first axis varies slowest; every run turned.
     assert!(lines[1].starts_with("0,patch,pi/2,ok,,") && lines[4].starts_with("3,lumped,pi/2,ok,,"));
-    // Independent check of one row: the same point run as a scene gives the same radius.
-    let o = ameoba::run::run_model(
-        ameoba::model::load(
-            Path::new("scenes/sweeps/base-steady-turn.toml"),
-            &[
-                "sim.duration_s=3.0".into(),
-                "measure.fit_from_s=1.5".into(),
-                "robot.preset=\"prototype\"".into(),
-                "ground.model=\"lumped\"".into(),
-                "control.beta=\"2pi/3\"".into(),
-            ],
-        )
-        .unwrap(),
-    );
-    let r = o.summary.turn.unwrap().metrics.radius_m.unwrap();
+    // Independent check of one row: the point written out as a scene file of its own (no
+    // sweep, no --set) and run by `ameoba run --json` gives the radius and yaw rate the
+    // CSV holds.
+    let scene = d.join("point.toml");
+    std::fs::write(
+        &scene,
+        "name = \"point\"\n[robot]\npreset = \"prototype\"\n[ground]\nmodel = \"lumped\"\n\
+         [control]\ntype = \"constant\"\nbeta = \"2pi/3\"\nv_t_m_s = 1.0\n\
+         [sim]\ndt_s = 0.001\nduration_s = 3.0\nrecord_every = 50\n[measure]\nfit_from_s = 1.5\n",
+    )
+    .unwrap();
+    let json = run_ok(&["run", scene.to_str().unwrap(), "--json"]);
+    // The number as printed after `"key":` in the turn object, read with Rust's exact
+    // parser (serde_json's default float parsing may be one ulp off).
+    let turn = &json[json.find("\"turn\":").unwrap()..];
+    let number = |key: &str| -> f64 {
+        let at = &turn[turn.find(&format!("\"{key}\":")).unwrap() + key.len() + 3..];
+        let end = at.find([',', '}']).unwrap();
+        at[..end].parse().unwrap()
+    };
     let row: Vec<&str> = lines[5].split(',').collect();
-    assert_eq!(row[5].parse::<f64>().unwrap(), r);
+    assert_eq!(row[1..3], ["lumped", "2pi/3"]);
+    assert_eq!(row[5].parse::<f64>().unwrap(), number("radius_m"));
+    assert_eq!(row[6].parse::<f64>().unwrap(), number("omega_rad_s"));
 }
 
 #[test]
