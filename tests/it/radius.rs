@@ -100,7 +100,8 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
             .collect();
         h.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    for (b, (r, r_ref)) in betas.iter().zip(pairs) {
+    let mut worst = (0.0f64, 0usize);
+    for (k, (b, (r, r_ref))) in betas.iter().zip(pairs).enumerate() {
         let e = (r - r_ref) / r_ref;
         eprintln!(
             "beta {:.1}pi: default {r:.5} m, reference {r_ref:.5} m ({:+.4}%)",
@@ -108,5 +109,28 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
             100.0 * e
         );
         assert!(e.abs() < 0.005, "beta {b}: {r} vs {r_ref}");
+        if e.abs() > worst.0 {
+            worst = (e.abs(), k);
+        }
     }
+    // docs/PERFORMANCE.md's accuracy table (printed by `ameoba accuracy`) holds this row:
+    // its error and worst beta are these, not typed by hand. So is its 4 ms rejection.
+    let doc = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
+    let row = format!(
+        "| 1 | 1 | 1 | {:.3}% | {:.1}pi |",
+        100.0 * worst.0,
+        worst.1 as f64 * 0.1
+    );
+    assert!(
+        doc.contains(&row),
+        "docs/PERFORMANCE.md has no row `{row}`: rerun `ameoba accuracy`"
+    );
+    let s = ameoba::analysis::accuracy::Settings {
+        dt_s: 0.004,
+        substeps: 1,
+        pgs: 1,
+    };
+    let why = radius_m(&s, 0.0, "patch").unwrap_err().to_string();
+    let why = why.split(": field").last().unwrap();
+    assert!(doc.contains(&format!("| 4 | 1 | 1 | rejected | | | {why} |")), "{why}");
 }
