@@ -2,6 +2,8 @@
 //! ([`safety`]), its validation against simulated manoeuvres ([`validate`]), the
 //! energy-optimal turn and Table 2 ([`optimize`]), time-step accuracy ([`accuracy`]) and
 //! the reproduction report ([`report`]). Scenes are built here as typed values.
+//!
+//! Layer 11 of docs/ARCHITECTURE.md: imports every layer but `cli`.
 
 pub mod accuracy;
 pub mod drive;

@@ -1,5 +1,7 @@
 //! Many runs: parameter sweeps over any scene field, run in parallel with the most
 //! expensive first, one CSV row per run in grid order; shards and their merge.
+//!
+//! Layer 10 of docs/ARCHITECTURE.md: imports `run`, `output`, `model`, `spec` and the base.
 
 pub mod csv;
 pub mod journal;

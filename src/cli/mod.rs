@@ -1,4 +1,7 @@
 //! The command line: flag parsing and the thin layer from flags to library calls.
+//!
+//! The top layer of docs/ARCHITECTURE.md, which nothing else imports: one file per command,
+//! its `clap::Args` and `cmd_*`; the work itself belongs in a library layer.
 
 use std::process::ExitCode;
 

@@ -6,6 +6,9 @@
 //! speeds. The joint actuators (PD with a torque limit, in [`crate::sim`]) track the
 //! commanded angle; the belts run at the commanded speeds. Closed-loop manoeuvres
 //! implement the same trait.
+//!
+//! Layer 5 of docs/ARCHITECTURE.md, below [`crate::sim`]: imports `data` and `spec`. A new
+//! controller implements [`Controller`] here and gets one line in [`instantiate`].
 
 use crate::data::plan::{Command, ControlProgram, Phase};
 use crate::data::state::BodyState;

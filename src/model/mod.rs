@@ -5,6 +5,9 @@
 //! ground model and the joint actuators. The simulation never re-checks its inputs.
 //! Every error names the file, line and column of the field (or the `--set` that set
 //! it), the field, and the allowed range.
+//!
+//! Layer 4 of docs/ARCHITECTURE.md: imports `data`, `spec`, `error`. A new field's range
+//! check goes here; a new ground model's stiffness limit in [`dt_limits`].
 
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};

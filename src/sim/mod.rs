@@ -7,6 +7,9 @@
 //! Bodies: module 1, module 2 (drive modules, mass at the track centre, collider =
 //! track + pitch arm), module 3 (the link). Revolute joints at `(-d/2, 0)`, `(+d/2, 0)`
 //! of the link, with limits; the joint only constrains, the actuator torque is ours.
+//!
+//! Layer 6 of docs/ARCHITECTURE.md: imports `control`, `model`, `data`, `spec` and the base.
+//! A new ground model implements [`ground::GroundModel`] and is picked in `world.rs`.
 
 use nalgebra::Vector2;
 use rapier2d::prelude::*;

@@ -2,6 +2,8 @@
 //! multiples, `--set` overrides, and the source locations that let the compile step
 //! point at the line of a field it rejects. Nothing here checks ranges or physics; that
 //! is [`crate::model`]. A new scene field starts in [`scene`].
+//!
+//! Layer 2 of docs/ARCHITECTURE.md: imports only `error`.
 
 pub mod angle;
 pub mod corridor;

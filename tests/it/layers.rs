@@ -359,7 +359,8 @@ fn every_import_goes_down_the_layers_and_none_forms_a_cycle() {
         for m in *modules {
             let deps: Vec<&str> = r.graph.get(*m).into_iter().flatten().map(String::as_str).collect();
             println!(
-                "  {k:>2} {name:<9} {m:<10} -> {}",
+                "  {:>2} {name:<9} {m:<10} -> {}",
+                k + 1,
                 if deps.is_empty() { "-".into() } else { deps.join(", ") }
             );
         }
