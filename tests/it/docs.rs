@@ -182,3 +182,99 @@ fn committed_reproduction_and_table2_agree_with_a_fresh_run() {
         diffs.join("\n")
     );
 }
+
+/// The numbers in a Markdown table row, in order (`44 of 48` gives 44 and 48).
+fn row_numbers(line: &str) -> Vec<f64> {
+    tokens(line)
+        .into_iter()
+        .filter_map(|t| match t {
+            Token::Num(v, _) => Some(v),
+            Token::Text(_) => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_table2_discussion_quotes_the_generated_table_and_a_fresh_run() {
+    let readme = std::fs::read_to_string("docs/table2/README.md").unwrap();
+    // The objective table: each row's feasibility match, feasible-in-both count, cells
+    // within 0.05pi and mean difference, as table2.md (generated) has them.
+    let generated = std::fs::read_to_string("docs/table2/table2.md").unwrap();
+    let gen_rows: Vec<Vec<f64>> = generated
+        .lines()
+        .filter(|l| l.starts_with("| eq. 30") || l.starts_with("| turn energy") || l.starts_with("| smallest"))
+        .map(row_numbers)
+        .collect();
+    let doc_rows: Vec<Vec<f64>> = readme
+        .lines()
+        .filter(|l| l.starts_with("| eq. 30") || l.starts_with("| turn energy") || l.starts_with("| smallest"))
+        .map(row_numbers)
+        .collect();
+    assert_eq!(gen_rows.len(), 4, "{generated}");
+    assert_eq!(doc_rows.len(), 4);
+    for (d, g) in doc_rows.iter().zip(&gen_rows) {
+        // README: [30?] match, 48, within, both, mean; table2.md: [30?] match, 48, both, within, mean.
+        let (d, g) = (&d[d.len() - 5..], &g[g.len() - 5..]);
+        assert_eq!(
+            [d[0], d[1], d[2], d[3], d[4]],
+            [g[0], g[1], g[3], g[2], g[4]],
+            "README {d:?} vs table2.md {g:?}"
+        );
+    }
+    // "Ours settles at ...": the B = 0.75 m row of table2.csv, to two decimals.
+    let csv = std::fs::read_to_string("docs/table2/table2.csv").unwrap();
+    let settles: Vec<String> = csv
+        .lines()
+        .filter(|l| l.starts_with("0.75,"))
+        .map(|l| format!("{:.2}pi", l.split(',').nth(3).unwrap().parse::<f64>().unwrap()))
+        .collect();
+    let sentence = format!(
+        "Ours settles at {} (pi/6), {} (pi/3), {} (pi/2) and {}",
+        settles[0], settles[1], settles[2], settles[3]
+    );
+    assert!(
+        readme.replace('\n', " ").contains(&sentence),
+        "README lacks `{sentence}`"
+    );
+    // The B = 1.2 m energy split: the command the README gives, run now.
+    let out = ameoba(&[
+        "optimize",
+        "--b1",
+        "1.2",
+        "--alpha",
+        "pi/2",
+        "--betas",
+        "0.1pi:0.9pi:0.1pi",
+        "--offsets",
+        "0.5",
+        "--fold",
+        "stopped",
+        "--refine",
+        "0",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let o: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let mut checked = 0;
+    for e in o["evaluated"].as_array().unwrap() {
+        let beta = e["beta_rad"].as_f64().unwrap();
+        let prefix = format!("| {:.1}pi |", beta / std::f64::consts::PI);
+        let Some(line) = readme.lines().find(|l| l.starts_with(&prefix)) else {
+            continue;
+        };
+        let (tr, tu, to) = (
+            e["transform_j"].as_f64().unwrap(),
+            e["turn_j"].as_f64().unwrap(),
+            e["total_j"].as_f64().unwrap(),
+        );
+        let r0 = robot.kinematic_radius_m(beta);
+        let want = format!(
+            "{prefix} {tr:.1} | {tu:.1} | {to:.1} | {r0:.2} | {:.1} |",
+            tu / (r0 * 0.5 * std::f64::consts::PI)
+        );
+        assert_eq!(line, want);
+        checked += 1;
+    }
+    assert_eq!(checked, 6, "the README's B = 1.2 m table has six rows");
+}
