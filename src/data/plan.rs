@@ -265,6 +265,7 @@ impl TurnPlan {
         d2_m: f64,
         radius_m: f64,
     ) -> Self {
+        let tuning = TurnTuning::default();
         let s = if corner.alpha_rad > 0.0 { 1.0 } else { -1.0 };
         let l1 = seg1.start + s * (0.5 * seg1.width_m - d1_m + radius_m) * seg1.left();
         let l2 = seg2.start + s * (0.5 * seg2.width_m - d2_m + radius_m) * seg2.left();
@@ -290,11 +291,11 @@ impl TurnPlan {
             center,
             turn_start,
             turn_end,
-            stop_before_end_m: 0.6,
+            stop_before_end_m: tuning.stop_margin_m,
             fold: FoldMode::Stopped,
-            fold_rate_rad_s: 2.0,
+            fold_rate_rad_s: tuning.fallback_fold_rate_rad_s,
             turn_v2t_ratio: 1.0,
-            tuning: TurnTuning::default(),
+            tuning,
         }
     }
 

@@ -136,11 +136,7 @@ pub(super) fn compile_turn(
         other => return Err(cx.err("control.fold", format!("unknown `{other}`; allowed: stopped, driving"))),
     };
     let tuning = compile_tuning(cx, c.tuning.as_ref())?;
-    let rate = if robot.joint.max_fold_rate_rad_s > 0.0 {
-        robot.joint.max_fold_rate_rad_s
-    } else {
-        tuning.fallback_fold_rate_rad_s
-    };
+    let rate = fold_rate_rad_s(robot, &tuning);
     let mut plan = TurnPlan::new(seg1, seg2, corner, beta, v, d1, d2, radius)
         .with_tuning(tuning)
         .with_fold(fold, rate);
@@ -209,11 +205,7 @@ pub(super) fn compile_drive(
         ));
     }
     let tuning = compile_tuning(cx, c.tuning.as_ref())?;
-    let rate = if robot.joint.max_fold_rate_rad_s > 0.0 {
-        robot.joint.max_fold_rate_rad_s
-    } else {
-        tuning.fallback_fold_rate_rad_s
-    };
+    let rate = fold_rate_rad_s(robot, &tuning);
     let mut plans = Vec::with_capacity(needed);
     for (k, p) in c.plan.iter().enumerate() {
         let f = |name: &str| format!("control.plan[{k}].{name}");
@@ -475,4 +467,14 @@ pub(super) fn compile_tuning(cx: &Ctx, spec: Option<&TuningSpec>) -> Result<Turn
             " rad/s",
         )?,
     })
+}
+
+/// The fold rate a driving fold is timed with: the robot's joint limit, or the tuning's
+/// stand-in for a robot without one (rad/s).
+fn fold_rate_rad_s(robot: &Robot, tuning: &TurnTuning) -> f64 {
+    if robot.joint.max_fold_rate_rad_s > 0.0 {
+        robot.joint.max_fold_rate_rad_s
+    } else {
+        tuning.fallback_fold_rate_rad_s
+    }
 }

@@ -21,10 +21,7 @@ pub(super) fn conclusions(
     pts7: &[Vec<(f64, f64)>],
     pts8: &[Vec<(f64, f64)>],
 ) -> Result<f64, Error> {
-    let models = MODELS;
-    let _out = doc.out;
     let md = &mut doc.md;
-    let _files = &mut doc.files;
     // Conclusions (a)-(c).
     let r_beta = &pts7[0];
     let (rb_lo, rb_hi) = (
@@ -102,7 +99,7 @@ pub(super) fn conclusions(
     let mut sbs_faster = true;
     let mut line_less_slip = true;
     let (mut line_cheaper, mut sbs_cheaper): (Vec<&str>, Vec<&str>) = (Vec::new(), Vec::new());
-    for m in models {
+    for m in MODELS {
         let rows = fig10.rows_where("ground.model", m);
         let w = fig10.xy(&rows, "control.beta", "turn.omega_rad_s");
         let e = fig10.xy(&rows, "control.beta", "turn.energy_per_turn_j");

@@ -14,14 +14,13 @@ type Points = Vec<Vec<(f64, f64)>>;
 
 /// Fig. 7: radius against beta, and energy per turn; returns each model's (beta, r).
 pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Points, InputError> {
-    let models = MODELS;
     let out = doc.out;
     let md = &mut doc.md;
     let files = &mut doc.files;
     // Fig. 7.
     let mut s7 = Vec::new();
     let mut pts7 = Vec::new();
-    for m in models {
+    for m in MODELS {
         let rows = fig7.rows_where("ground.model", m);
         let p = fig7.xy(&rows, "control.beta", "turn.radius_m");
         s7.push(Series {
@@ -53,7 +52,7 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
         files,
     )?;
     let mut e7 = Vec::new();
-    for m in models {
+    for m in MODELS {
         let rows = fig7.rows_where("ground.model", m);
         e7.push(Series {
             name: format!("simulation, {}", model_name(m)),
@@ -100,7 +99,7 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
             pct(bb.map_or(f64::NAN, |v| rel(v, r0)))
         );
     }
-    for (k, m) in models.iter().enumerate() {
+    for (k, m) in MODELS.iter().enumerate() {
         let p = &pts7[k];
         let r_spin = lookup(p, 0.0).unwrap_or(f64::NAN);
         let _ = writeln!(
@@ -160,14 +159,13 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
 
 /// Fig. 8: radius against track speed, and the paths; returns each model's (v_t, r).
 pub(super) fn fig8(doc: &mut Doc, fig8: &Done, robot_sim: &Robot) -> Result<Points, InputError> {
-    let models = MODELS;
     let out = doc.out;
     let md = &mut doc.md;
     let files = &mut doc.files;
     // Fig. 8.
     let mut s8 = Vec::new();
     let mut pts8 = Vec::new();
-    for m in models {
+    for m in MODELS {
         let rows = fig8.rows_where("ground.model", m);
         let p = fig8.xy(&rows, "control.v_t_m_s", "turn.radius_m");
         s8.push(Series {
@@ -256,7 +254,7 @@ pub(super) fn fig8(doc: &mut Doc, fig8: &Done, robot_sim: &Robot) -> Result<Poin
             1e3 * drift("lumped", v)
         );
     }
-    for (k, m) in models.iter().enumerate() {
+    for (k, m) in MODELS.iter().enumerate() {
         let p = &pts8[k];
         let _ = writeln!(
             md,
@@ -289,14 +287,13 @@ pub(super) fn fig8(doc: &mut Doc, fig8: &Done, robot_sim: &Robot) -> Result<Poin
 /// Fig. 9: unequal track speeds.
 pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), InputError> {
     let r0_8 = robot_sim.kinematic_radius_m(2.0 * PI / 3.0);
-    let models = MODELS;
     let out = doc.out;
     let md = &mut doc.md;
     let files = &mut doc.files;
     // Fig. 9.
     let mut s9 = Vec::new();
     let mut pts9 = Vec::new();
-    for m in models {
+    for m in MODELS {
         let rows = fig9.rows_where("ground.model", m);
         let p = fig9.xy(&rows, "control.v2t_m_s", "turn.radius_m");
         s9.push(Series {
@@ -345,7 +342,7 @@ pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), 
         );
     }
     let at = |k: usize, v: f64| lookup(&pts9[k], v).unwrap_or(f64::NAN);
-    for (k, m) in models.iter().enumerate() {
+    for (k, m) in MODELS.iter().enumerate() {
         let _ = writeln!(
             md,
             "\n- {}: \"r stays near 0.7 m when both tracks run the same way\": {}. \"r falls as the speed \
@@ -389,7 +386,6 @@ pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), 
 
 /// Fig. 10: the prototype against its measured radii.
 pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
-    let models = MODELS;
     let out = doc.out;
     let md = &mut doc.md;
     let files = &mut doc.files;
@@ -398,7 +394,7 @@ pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
     let robot_p = crate::analysis::scenes::robot_of("prototype", &[])?;
     let mut s10 = Vec::new();
     let mut pts10 = Vec::new();
-    for m in models {
+    for m in MODELS {
         let rows = fig10.rows_where("ground.model", m);
         let p = fig10.xy(&rows, "control.beta", "turn.radius_m");
         s10.push(Series {
