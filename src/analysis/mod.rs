@@ -11,4 +11,5 @@ pub mod optimize;
 pub mod report;
 pub mod safety;
 pub mod scenes;
+pub mod steady;
 pub mod validate;

@@ -19,6 +19,7 @@ mod plot;
 mod reproduce;
 pub mod run;
 mod safety;
+mod steady;
 mod sweep;
 mod validate;
 
@@ -60,6 +61,8 @@ pub enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Steady-radius error against a 0.25 ms reference for time steps and solver settings.
     Accuracy(accuracy::AccuracyArgs),
+    /// The independent steady-state solution of the rigid V beside the simulated steady turn.
+    Steady(steady::SteadyArgs),
 }
 
 /// The ground model named by `--ground`.
@@ -149,6 +152,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Plot(a) => plot::cmd_plot(a),
         Command::Reproduce(a) => reproduce::cmd_reproduce(a),
         Command::Accuracy(a) => accuracy::cmd_accuracy(a),
+        Command::Steady(a) => steady::cmd_steady(a),
     };
     // A command that computed through an interruption printed what it had; say so.
     let result = result.and_then(|code| crate::interrupt::check("complete results").map(|_| code));

@@ -87,6 +87,48 @@ impl ControlProgram {
             ControlProgram::Turn { .. } | ControlProgram::Drive { .. } => std::f64::consts::PI,
         }
     }
+
+    /// The command held over the whole window `[from_s, to_s]`, when the inputs do not
+    /// change in it: constant inputs, or the phases of a schedule active in the window
+    /// all giving one command (a linear ramp only where it has reached its end). `None`
+    /// for closed-loop controllers, whose commands follow the robot.
+    pub fn constant_over(&self, from_s: f64, to_s: f64) -> Option<Command> {
+        let phases = match self {
+            ControlProgram::Constant(c) => return Some(*c),
+            ControlProgram::Schedule(p) => p,
+            ControlProgram::Turn { .. } | ControlProgram::Drive { .. } => return None,
+        };
+        let mut held: Option<Command> = None;
+        let n = phases.len();
+        for (k, ph) in phases.iter().enumerate() {
+            // The schedule moves on from phase k at its end; the last phase lasts forever.
+            let start = if k == 0 { f64::NEG_INFINITY } else { ph.start_s };
+            let end = if k + 1 == n { f64::INFINITY } else { ph.end_s };
+            let (lo, hi) = (start.max(from_s), end.min(to_s));
+            if lo > hi || (lo == hi && hi == end) {
+                continue;
+            }
+            let cmd = match ph.ramp {
+                Ramp::Step => ph.to,
+                Ramp::Linear if ph.from == ph.to => ph.to,
+                Ramp::Linear => {
+                    if lo >= ph.end_s {
+                        ph.to
+                    } else if hi <= ph.start_s {
+                        ph.from
+                    } else {
+                        return None;
+                    }
+                }
+            };
+            match held {
+                None => held = Some(cmd),
+                Some(h) if h == cmd => {}
+                Some(_) => return None,
+            }
+        }
+        held
+    }
 }
 
 /// How the turn's radius is predicted for planning.
@@ -367,5 +409,38 @@ impl Calibration {
                 .zip(self.radius_m.iter().copied())
                 .collect(),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_schedule_is_constant_over_a_window_only_where_its_inputs_hold() {
+        let c = |beta_rad: f64, v: f64| Command { beta_rad, v1t_m_s: v, v2t_m_s: v };
+        let phase = |start_s: f64, end_s: f64, from: Command, to: Command, ramp: Ramp| Phase {
+            name: "p".into(),
+            start_s,
+            end_s,
+            from,
+            to,
+            ramp,
+        };
+        // straight 0-1.5, fold (linear) 1.5-2.5, hold 2.5-4.5, unfold (linear) 4.5-5.5.
+        let (line, v) = (c(PI, 1.0), c(0.6 * PI, 1.0));
+        let p = ControlProgram::Schedule(vec![
+            phase(0.0, 1.5, line, line, Ramp::Step),
+            phase(1.5, 2.5, line, v, Ramp::Linear),
+            phase(2.5, 4.5, v, v, Ramp::Step),
+            phase(4.5, 5.5, v, line, Ramp::Linear),
+        ]);
+        assert_eq!(p.constant_over(2.5, 4.5), Some(v), "the hold, ending where the unfold starts");
+        assert_eq!(p.constant_over(0.0, 1.5), Some(line), "the straight, up to the fold's start");
+        assert_eq!(p.constant_over(2.0, 3.0), None, "inside the fold's ramp");
+        assert_eq!(p.constant_over(4.0, 5.0), None, "into the unfold");
+        assert_eq!(p.constant_over(6.0, 9.0), Some(line), "after the last ramp has ended");
+        assert_eq!(p.constant_over(1.0, 2.0), None);
+        assert_eq!(ControlProgram::Constant(v).constant_over(0.0, 1e9), Some(v));
     }
 }

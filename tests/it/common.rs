@@ -56,8 +56,3 @@ pub fn ameoba(args: &[&str]) -> Output {
         .output()
         .expect("cannot start the ameoba binary")
 }
-
-/// Relative difference.
-pub fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs()
-}

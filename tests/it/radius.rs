@@ -1,75 +1,163 @@
-//! Steady turning radii against the prototype's measurements (Fig. 10) and the
-//! kinematic radius r0 (MODEL.md section 3).
+//! Steady turning radii against the independent steady-state solver (analysis::steady),
+//! the prototype's measurements (Fig. 10, a comparison only) and the 0.25 ms reference.
 
-use std::f64::consts::PI;
+use crate::common::run;
 
-use crate::common::{rel, run};
+/// One steady point: the scene's overrides and a label.
+struct Point {
+    label: String,
+    set: Vec<String>,
+}
 
-#[test]
-fn prototype_radii_within_15_percent_of_measured() {
-    // Fig. 10: beta = 0 -> 0.29 m, pi/2 -> 0.56 m, 9pi/10 -> 2.46 m (v_t = 1 m/s).
-    for (beta, measured) in [("0", 0.29), ("0.5pi", 0.56), ("0.9pi", 2.46)] {
-        let o = run(&[
-            &format!("control.beta={beta}"),
-            "sim.duration_s=16",
-            "measure.fit_from_s=6",
-        ]);
-        let t = &o.summary.turn.as_ref().unwrap().metrics;
-        let r = t.radius_m.unwrap();
-        eprintln!(
-            "prototype beta {beta}: r = {r:.4} m, measured {measured} m ({:+.1}%)",
-            100.0 * (r / measured - 1.0)
-        );
-        assert!(
-            rel(r, measured) < 0.15,
-            "beta {beta}: r = {r} m vs measured {measured} m"
-        );
-        assert!(
-            t.fit_residual_m.unwrap() < 0.01 * r,
-            "steady: fit residual {:?}",
-            t.fit_residual_m
-        );
+fn point(label: String, set: &[String]) -> Point {
+    let mut all = vec![
+        "sim.dt_s=0.001".to_owned(),
+        "sim.solver_iterations=1".to_owned(),
+        "sim.duration_s=16".to_owned(),
+        "measure.fit_from_s=6".to_owned(),
+    ];
+    all.extend_from_slice(set);
+    Point { label, set: all }
+}
+
+/// The points of issue 15: every Fig. 7 point, the three prototype points of Fig. 10,
+/// Fig. 8 up to 2 m/s and Fig. 9 with v2t >= 0, each for both ground models.
+fn steady_points() -> Vec<Point> {
+    let mut out = Vec::new();
+    for g in ["patch", "lumped"] {
+        let ground = format!("ground.model={g}");
+        for k in 0..10 {
+            out.push(point(
+                format!("fig7 {g} beta={k}pi/10"),
+                &["robot.preset=paper-sim".into(), format!("control.beta={k}pi/10"), ground.clone()],
+            ));
+        }
+        for b in ["0", "pi/2", "9pi/10"] {
+            out.push(point(
+                format!("fig10 {g} beta={b}"),
+                &["robot.preset=prototype".into(), format!("control.beta={b}"), ground.clone()],
+            ));
+        }
+        for v in [0.1, 1.0, 2.0] {
+            out.push(point(
+                format!("fig8 {g} v_t={v}"),
+                &[
+                    "robot.preset=paper-sim".into(),
+                    "control.beta=2pi/3".into(),
+                    format!("control.v_t_m_s={v}"),
+                    ground.clone(),
+                ],
+            ));
+        }
+        for k in 0..10 {
+            let v2 = k as f64 / 10.0;
+            out.push(point(
+                format!("fig9 {g} v2t={v2:.1}"),
+                &[
+                    "robot.preset=paper-sim".into(),
+                    "control.beta=2pi/3".into(),
+                    "control.v1t_m_s=1".into(),
+                    format!("control.v2t_m_s={v2}"),
+                    ground.clone(),
+                ],
+            ));
+        }
     }
+    out
 }
 
 #[test]
-fn paper_sim_radius_rises_with_beta_and_stays_near_r0() {
+fn simulated_steady_turns_agree_with_the_independent_steady_state_solver() {
+    // The solver (analysis::steady) balances the rigid V's forces and moments, centripetal
+    // terms included, with the ground forces written again from MODEL.md; the simulation
+    // integrates three rapier bodies and two joints. At a 1 ms step their steady radius
+    // and yaw rate agree to 1e-3 relative at every point; the kinematic r0 does not (it
+    // is 3-15% off), so this test tells the dynamics from the formula.
+    use ameoba::analysis::steady::compare;
+    let points = steady_points();
+    let results: Vec<_> = std::thread::scope(|s| {
+        let chunks: Vec<_> = points.chunks(points.len().div_ceil(2)).collect();
+        let h: Vec<_> = chunks
+            .into_iter()
+            .map(|chunk| {
+                s.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|p| {
+                            let set: Vec<&str> = p.set.iter().map(String::as_str).collect();
+                            compare(&crate::common::model(&set)).unwrap_or_else(|e| panic!("{}: {e}", p.label))
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        h.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    });
+    eprintln!(
+        "{:<26} {:>10} {:>10} {:>10} {:>10} {:>10} {:>9}",
+        "point", "r solver", "r sim", "rel", "w solver", "rel", "r0 rel"
+    );
+    let mut worst = (0.0f64, String::new());
+    let mut r0_far = 0;
+    let mut failed: Vec<(&Point, &str, f64)> = Vec::new();
+    for (p, c) in points.iter().zip(&results) {
+        let r = c.solver.radius_m.unwrap_or_else(|| panic!("{}: the solver says straight", p.label));
+        let dr = c.radius_rel.unwrap_or_else(|| panic!("{}: no simulated radius", p.label));
+        let r0_rel = c.kinematic_r0_m / r - 1.0;
+        eprintln!(
+            "{:<26} {:>10.6} {:>10.6} {:>+10.2e} {:>10.6} {:>+10.2e} {:>+9.3}",
+            p.label,
+            r,
+            c.sim_radius_m.unwrap(),
+            dr,
+            c.solver.omega_rad_s,
+            c.omega_rel,
+            r0_rel
+        );
+        for (what, e) in [("radius", dr), ("yaw rate", c.omega_rel)] {
+            if e.abs() > 1e-3 {
+                failed.push((p, what, e));
+            }
+            if e.abs() > worst.0 {
+                worst = (e.abs(), format!("{} {what}", p.label));
+            }
+        }
+        if r0_rel.abs() > 1e-2 {
+            r0_far += 1;
+        }
+    }
+    eprintln!("{} points, worst {:.2e} ({})", points.len(), worst.0, worst.1);
+    // The difference is the explicit step's error, first order in omega dt: the tanh
+    // lateral resistances (v_eps = 0.01 m/s) see the velocity of the step's start, which
+    // the turn rotates by omega dt. Where a point is beyond 1e-3 at 1 ms (model B's spin
+    // in place, omega = 3.4 rad/s), it must halve at 0.5 ms, to below 1e-3: converging
+    // to the solver, not to something else. At most two such points.
+    assert!(failed.len() <= 2, "beyond 1e-3 at 1 ms: {failed:?}", failed = failed.iter().map(|f| (&f.0.label, f.1, f.2)).collect::<Vec<_>>());
+    for (p, what, e) in failed {
+        let mut set: Vec<&str> = p.set.iter().map(String::as_str).collect();
+        set.push("sim.dt_s=0.0005");
+        let c = compare(&crate::common::model(&set)).unwrap();
+        let e2 = if what == "radius" { c.radius_rel.unwrap() } else { c.omega_rel };
+        eprintln!("{} {what}: {e:+.3e} at 1 ms, {e2:+.3e} at 0.5 ms (ratio {:.2})", p.label, e / e2);
+        assert!(e2.abs() <= 1e-3, "{} {what}: {e2:+.3e} at 0.5 ms", p.label);
+        assert!((1.7..=2.3).contains(&(e / e2)), "{} {what}: not first order: {e:+.3e} -> {e2:+.3e}", p.label);
+    }
+    // The kinematic formula would fail this test almost everywhere.
+    assert!(r0_far * 2 > points.len(), "r0 within 1% of the solver at most points: {r0_far}");
+}
+
+#[test]
+fn prototype_radii_beside_the_measured_ones() {
+    // Fig. 10's measured radii are a comparison the report prints, not a tolerance the
+    // dynamics must meet: this only guards the direction of the agreement the report
+    // states (the simulated radius rises with beta through all three measured points).
     let mut last = 0.0;
-    for k in 0..10 {
-        let beta = k as f64 * 0.1;
-        let o = run(&[
-            "robot.preset=paper-sim",
-            &format!("control.beta={beta}pi"),
-            "sim.duration_s=16",
-            "measure.fit_from_s=6",
-        ]);
-        let t = &o.summary.turn.as_ref().unwrap().metrics;
-        let r = t.radius_m.unwrap();
-        let r0 = o.model.robot.kinematic_radius_m(beta * PI);
-        eprintln!(
-            "paper-sim beta {beta:.1}pi: r = {r:.4} m, r0 = {r0:.4} m ({:+.1}%)",
-            100.0 * (r / r0 - 1.0)
-        );
-        assert!(r > last, "radius must rise with beta: {r} after {last}");
-        assert!(rel(r, r0) < 0.15, "beta {beta}pi: r = {r} vs r0 = {r0}");
-        last = r;
-    }
-}
-
-#[test]
-fn lumped_model_also_tracks_r0() {
-    // Model B, the paper's lumped equations: same trend, same 15% band.
-    for beta in [0.2, 0.5, 0.8] {
-        let o = run(&[
-            "robot.preset=paper-sim",
-            "ground.model=lumped",
-            &format!("control.beta={beta}pi"),
-            "sim.duration_s=16",
-            "measure.fit_from_s=6",
-        ]);
+    for (beta, measured) in [("0", 0.29), ("0.5pi", 0.56), ("0.9pi", 2.46)] {
+        let o = run(&[&format!("control.beta={beta}"), "sim.duration_s=16", "measure.fit_from_s=6"]);
         let r = o.summary.turn.as_ref().unwrap().metrics.radius_m.unwrap();
-        let r0 = o.model.robot.kinematic_radius_m(beta * PI);
-        assert!(rel(r, r0) < 0.15, "lumped beta {beta}pi: r = {r} vs r0 = {r0}");
+        eprintln!("prototype beta {beta}: r = {r:.4} m, measured {measured} m ({:+.1}%)", 100.0 * (r / measured - 1.0));
+        assert!(r > last, "beta {beta}: {r} m after {last} m");
+        last = r;
     }
 }
 
@@ -105,7 +193,7 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
         let e = (r - r_ref) / r_ref;
         eprintln!(
             "beta {:.1}pi: default {r:.5} m, reference {r_ref:.5} m ({:+.4}%)",
-            b / PI,
+            b / std::f64::consts::PI,
             100.0 * e
         );
         assert!(e.abs() < 0.005, "beta {b}: {r} vs {r_ref}");
