@@ -56,6 +56,22 @@ pub struct EnergyFacts {
     pub identity_residual: f64,
     /// `work - dKE - dissipated` (J).
     pub identity_residual_j: f64,
+    /// Work of rapier's joint constraint impulses per joint (J): its position correction;
+    /// zero for ideal joints.
+    pub joint_constraint_work_per_joint_j: [f64; 2],
+    /// Work of rapier's joint constraint impulses, both joints (J).
+    pub joint_constraint_work_j: f64,
+    /// Work of the wall contacts' normal impulses (J).
+    pub contact_normal_work_j: f64,
+    /// Work of the wall contacts' friction impulses (J).
+    pub contact_friction_work_j: f64,
+    /// The identity's relative residual without the constraint and contact terms.
+    pub identity_residual_unbooked: f64,
+    /// Largest difference between the impulse a body's momentum change implies and the
+    /// constraint and contact impulses booked, over bodies and steps (N s).
+    pub max_impulse_mismatch_n_s: f64,
+    /// Largest implied constraint and contact impulse on a body in one step (N s).
+    pub max_constraint_impulse_n_s: f64,
     /// Internal drive losses, eq. 28 (J).
     pub internal_loss_j: f64,
     /// Energy drawn by the motors: positive mechanical work plus internal losses, over
@@ -225,6 +241,13 @@ impl Summary {
             kinetic_delta_j: l.kinetic_j - l.kinetic_start_j,
             identity_residual: l.relative_residual(),
             identity_residual_j: l.residual_j(),
+            joint_constraint_work_per_joint_j: l.joint_constraint_work_j,
+            joint_constraint_work_j: l.joint_constraint_work_j.iter().sum(),
+            contact_normal_work_j: l.contact_normal_work_j,
+            contact_friction_work_j: l.contact_friction_work_j,
+            identity_residual_unbooked: l.relative_residual_unbooked(),
+            max_impulse_mismatch_n_s: l.max_impulse_mismatch_n_s,
+            max_constraint_impulse_n_s: l.max_constraint_impulse_n_s,
             internal_loss_j: l.internal_loss_j,
             electrical_j: l.electrical_j(model.robot.drive.efficiency),
             phases: Vec::new(),

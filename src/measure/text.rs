@@ -72,8 +72,21 @@ impl Summary {
         );
         let _ = writeln!(
             o,
-            "        identity residual {:.3e} (relative), {:.3e} J",
-            e.identity_residual, e.identity_residual_j
+            "        + joint constraints {:.3e} J + wall contacts {:.3e} J (normal {:.3e}, friction {:.3e}): rapier's impulses",
+            e.joint_constraint_work_j,
+            e.contact_normal_work_j + e.contact_friction_work_j,
+            e.contact_normal_work_j,
+            e.contact_friction_work_j
+        );
+        let _ = writeln!(
+            o,
+            "        identity residual {:.3e} (relative), {:.3e} J; {:.3e} without the constraint terms; \
+             impulses booked vs momentum change: {:.2e} of {:.2e} N s",
+            e.identity_residual,
+            e.identity_residual_j,
+            e.identity_residual_unbooked,
+            e.max_impulse_mismatch_n_s,
+            e.max_constraint_impulse_n_s
         );
         if let Some(m) = &e.manoeuvre {
             let _ = writeln!(

@@ -290,6 +290,11 @@ impl ContactMonitor {
         });
     }
 
+    /// The robot's colliders and the bodies they belong to.
+    pub fn parts(&self) -> Vec<(ColliderHandle, usize)> {
+        self.parts.iter().map(|(h, b, _)| (*h, *b)).collect()
+    }
+
     /// After a physics step: turns collision events into contact records, tracks
     /// penetration of ongoing contacts, and updates the clearance minima.
     pub fn after_step(

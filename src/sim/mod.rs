@@ -24,6 +24,7 @@ use crate::sim::contact::{Clearance, ContactEvent, ContactMonitor};
 use crate::sim::ground::{GroundModel, LumpedModel, PatchModel, Wrench};
 use crate::spec::scene::GroundKind;
 
+pub mod constraint;
 pub mod contact;
 pub mod ground;
 mod guard;
@@ -127,6 +128,12 @@ pub struct Simulation {
     /// to the link at `(anchor_link[i], 0)`.
     anchor_module_m: [f64; 2],
     anchor_link_m: [f64; 2],
+    /// The two revolute joints (link = body 1, module i = body 2).
+    joint_handles: [ImpulseJointHandle; 2],
+    /// The robot's colliders and their body indices, for the contact impulses.
+    contact_parts: Vec<(ColliderHandle, usize)>,
+    /// Scratch list of the step's contact impulses.
+    contact_scratch: Vec<constraint::ContactImpulse>,
 }
 
 /// A joint whose two halves are farther apart than this has come apart (m).
@@ -403,6 +410,56 @@ impl Simulation {
             }
         }
         l.kinetic_j = kinetic(&post, &self.masses);
+
+        // What rapier's solver applied: joint constraint and wall contact impulses, booked
+        // at the trapezoid velocities (exact for impulses), and checked against the
+        // impulse each body's momentum change implies.
+        let mut booked = [constraint::Impulse::default(); 3];
+        for i in 0..2 {
+            let Some(joint) = self.impulse_joints.get(self.joint_handles[i]) else {
+                continue;
+            };
+            let (locked, limit) = constraint::written_back(joint);
+            let (m_link, i_link) = self.masses[2];
+            let (m_mod, i_mod) = self.masses[i];
+            let (on_link, on_module) = constraint::joint_impulses(
+                locked,
+                limit,
+                &pre[2],
+                &pre[i],
+                (self.anchor_link_m[i], self.anchor_module_m[i]),
+                (1.0 / m_link, 1.0 / i_link, 1.0 / m_mod, 1.0 / i_mod),
+            );
+            l.joint_constraint_work_j[i] += on_link.work_j(&pre[2], &post[2]) + on_module.work_j(&pre[i], &post[i]);
+            booked[2].add(on_link);
+            booked[i].add(on_module);
+        }
+        if self.monitor.is_some() {
+            let mut contacts = std::mem::take(&mut self.contact_scratch);
+            constraint::contact_impulses(&self.narrow_phase, &self.colliders, &self.contact_parts, &mut contacts);
+            for c in &contacts {
+                let b = c.body;
+                l.contact_normal_work_j += c.normal.work_j(&pre[b], &post[b]);
+                l.contact_friction_work_j += c.friction.work_j(&pre[b], &post[b]);
+                booked[b].add(c.normal);
+                booked[b].add(c.friction);
+            }
+            self.contact_scratch = contacts;
+        }
+        let length = self.model.robot.arm_m();
+        for i in 0..3 {
+            let (m, inertia) = self.masses[i];
+            let implied = constraint::Impulse {
+                linear: m * (post[i].vel - pre[i].vel) - w[i].force_n() * dt,
+                angular: inertia * (post[i].omega_rad_s - pre[i].omega_rad_s) - torques[i] * dt,
+            };
+            let miss = constraint::Impulse {
+                linear: implied.linear - booked[i].linear,
+                angular: implied.angular - booked[i].angular,
+            };
+            l.max_impulse_mismatch_n_s = l.max_impulse_mismatch_n_s.max(miss.size(length));
+            l.max_constraint_impulse_n_s = l.max_constraint_impulse_n_s.max(implied.size(length));
+        }
 
         let (pq1, pq2) = (
             wrap(post[0].angle_rad - post[2].angle_rad),

@@ -84,20 +84,22 @@ impl Simulation {
             let link_r = (0.25 * r.joint_spacing_m.powi(2) + 0.25 * r.link_width_m.powi(2)).sqrt();
             ContactMonitor::new(corridor, &mut colliders, parts, [drive_r, drive_r, link_r])
         });
+        let contact_parts = monitor.as_ref().map_or_else(Vec::new, |m| m.parts());
 
         let mut impulse_joints = ImpulseJointSet::new();
         let lim = r.joint.limit_rad as f32;
         // Joint i joins module i at (anchor_module_m[i], 0) to the link at (anchor_link_m[i], 0).
         let anchor_module_m = [a, -a];
         let anchor_link_m = [-0.5 * r.joint_spacing_m, 0.5 * r.joint_spacing_m];
-        for (i, module) in [m1, m2].into_iter().enumerate() {
+        let joint_handles = [m1, m2].map(|module| {
+            let i = if module == m1 { 0 } else { 1 };
             let joint = RevoluteJointBuilder::new()
                 .local_anchor1(Vector::new(anchor_link_m[i] as f32, 0.0))
                 .local_anchor2(Vector::new(anchor_module_m[i] as f32, 0.0))
                 .limits([-lim, lim])
                 .contacts_enabled(false);
-            impulse_joints.insert(link, module, joint, true);
-        }
+            impulse_joints.insert(link, module, joint, true)
+        });
 
         let params = IntegrationParameters {
             dt: model.sim.dt_s as f32,
@@ -157,6 +159,9 @@ impl Simulation {
             max_joint_separation_m: 0.0,
             anchor_module_m,
             anchor_link_m,
+            joint_handles,
+            contact_parts,
+            contact_scratch: Vec::new(),
         };
         sim.state = sim.read_states();
         let ke = sim.kinetic_energy_j();

@@ -1,5 +1,6 @@
 //! The energy identity of MODEL.md section 8:
-//! `track work + joint work = delta KE + ground dissipation`.
+//! `track work + joint work + constraint and contact work = delta KE + ground dissipation`,
+//! the constraint and contact terms read back from rapier's solver (sim::constraint).
 
 use ameoba::data::ground::GroundParams;
 use ameoba::data::state::BodyState;
@@ -18,9 +19,9 @@ fn identity_closes_on_a_10_s_rapier_turn() {
             e.track_work_j, e.joint_work_j, e.kinetic_delta_j, e.dissipated_j, e.identity_residual
         );
         assert!(e.track_work_j > 50.0, "the tracks did work");
-        // The issue asks for 1%; the rapier run reaches about 1e-5.
+        // With rapier's constraint impulses booked, the run closes to f32 round-off.
         assert!(
-            e.identity_residual < 1e-3,
+            e.identity_residual < 1e-5,
             "{ground}: relative residual {}",
             e.identity_residual
         );
@@ -47,7 +48,7 @@ fn identity_closes_through_a_fold_with_joint_work() {
         e.joint_work_j
     );
     assert!(e.track_work_j.abs() < 1e-9);
-    assert!(e.identity_residual < 1e-2, "relative residual {}", e.identity_residual);
+    assert!(e.identity_residual < 1e-5, "relative residual {}", e.identity_residual);
 }
 
 /// An independent integration of one free drive module under the patch model (no rapier,
@@ -110,4 +111,135 @@ fn divergence_is_caught_by_the_guard() {
     assert!(o.summary.sim.partial);
     assert_eq!(o.summary.sim.steps, f.step);
     assert!(o.summary.sim.error.as_deref() == Some(msg.as_str()));
+}
+
+/// Every bundled scene (`scenes/` and `scenes/regression/`), in name order.
+fn bundled_scenes() -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for dir in ["scenes", "scenes/regression"] {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn identity_closes_to_1e5_in_every_bundled_scene_with_the_constraint_terms_booked() {
+    // The ledger books rapier's joint constraint impulses and the wall contacts' normal
+    // and friction impulses; with them the identity closes to f32 round-off (about 1e-7).
+    // Without them it did not: the last column is the residual the ledger had before.
+    // The booked impulses are also held to what each body's momentum change implies.
+    let scenes = bundled_scenes();
+    assert!(scenes.len() >= 12, "{scenes:?}");
+    eprintln!(
+        "{:<34} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}",
+        "scene", "joint c (J)", "normal (J)", "friction(J)", "residual", "mismatch", "unbooked"
+    );
+    let mut with_contacts = 0;
+    for path in &scenes {
+        let o = ameoba::run::run_model(ameoba::model::load(path, &[]).unwrap());
+        assert!(o.fault.is_none(), "{}: {:?}", path.display(), o.fault);
+        let e = &o.summary.energy;
+        eprintln!(
+            "{:<34} {:>11.3e} {:>11.3e} {:>11.3e} {:>10.2e} {:>10.2e} {:>10.2e}",
+            path.file_stem().unwrap().to_string_lossy(),
+            e.joint_constraint_work_j,
+            e.contact_normal_work_j,
+            e.contact_friction_work_j,
+            e.identity_residual,
+            e.max_impulse_mismatch_n_s,
+            e.identity_residual_unbooked
+        );
+        assert!(e.identity_residual <= 1e-5, "{}: residual {:.3e}", path.display(), e.identity_residual);
+        assert!(
+            e.max_impulse_mismatch_n_s <= 1e-5,
+            "{}: booked impulses differ from the momentum change by {:.3e} N s",
+            path.display(),
+            e.max_impulse_mismatch_n_s
+        );
+        if e.contact_normal_work_j != 0.0 {
+            with_contacts += 1;
+            // Where walls were hit, the contact and constraint terms are what closes it.
+            assert!(e.identity_residual_unbooked > 1e-3, "{}", path.display());
+        }
+    }
+    assert!(with_contacts >= 3, "the bundled collisions book contact work: {with_contacts}");
+}
+
+#[test]
+fn identity_closes_for_a_robot_driven_into_a_corridor_narrower_than_itself() {
+    // A funnel from 0.5 m to 0.1 m (the prototype is 0.146 m wide): the robot wedges in,
+    // the walls push back on both sides, and the ledger still closes.
+    let text = r#"
+name = "funnel"
+[robot]
+preset = "prototype"
+[control]
+type = "constant"
+beta = "pi"
+v_t_m_s = 1.0
+[sim]
+duration_s = 5.0
+[[corridor.wall]]
+name = "north"
+points = [[-1.0, 0.25], [1.5, 0.25], [3.5, 0.05], [6.0, 0.05]]
+[[corridor.wall]]
+name = "south"
+points = [[-1.0, -0.25], [1.5, -0.25], [3.5, -0.05], [6.0, -0.05]]
+"#;
+    let o = ameoba::run::run_model(ameoba::model::from_str("funnel.toml", text, &[]).unwrap());
+    assert!(o.fault.is_none(), "{:?}", o.fault);
+    let e = &o.summary.energy;
+    eprintln!(
+        "funnel: contacts {} , normal {:.3e} J, friction {:.3e} J, joint c {:.3e} J, residual {:.2e} (unbooked {:.2e})",
+        o.summary.collisions.len(),
+        e.contact_normal_work_j,
+        e.contact_friction_work_j,
+        e.joint_constraint_work_j,
+        e.identity_residual,
+        e.identity_residual_unbooked
+    );
+    assert!(!o.summary.collisions.is_empty() && e.contact_friction_work_j < 0.0, "it wedged: {e:?}");
+    assert!(e.identity_residual <= 1e-5, "residual {:.3e}", e.identity_residual);
+    assert!(e.identity_residual_unbooked > 1e-3, "unbooked {:.3e}", e.identity_residual_unbooked);
+}
+
+#[test]
+fn joint_constraint_work_is_the_position_correction_and_falls_with_the_step() {
+    // Ideal joints do no work: what rapier's joint impulses do is its position correction,
+    // first order in the step (prototype spin: -0.046 J at 1 ms, -0.023 J at 0.5 ms).
+    let work = |dt: &str| {
+        let o = run(&["control.beta=0", &format!("sim.dt_s={dt}"), "sim.duration_s=6"]);
+        o.summary.energy.joint_constraint_work_j
+    };
+    let (w1, w2, w4) = (work("0.001"), work("0.0005"), work("0.00025"));
+    eprintln!("joint constraint work: {w1:.4e} J at 1 ms, {w2:.4e} at 0.5 ms, {w4:.4e} at 0.25 ms");
+    assert!(w1 < 0.0, "it dissipates: {w1}");
+    for (a, b) in [(w1, w2), (w2, w4)] {
+        assert!((1.8..=2.2).contains(&(a / b)), "not first order: {a} -> {b}");
+    }
+}
+
+#[test]
+fn with_substeps_the_booked_joint_impulse_is_the_last_substeps_and_the_check_says_so() {
+    // rapier writes back each joint row's impulse of the last substep only: with 4
+    // substeps about three quarters of the step's constraint impulse is not booked. The
+    // momentum check measures it, so the ledger cannot silently claim to be complete.
+    let o = run(&["control.beta=0", "sim.solver_iterations=4", "sim.duration_s=6"]);
+    let e = &o.summary.energy;
+    let missing = e.max_impulse_mismatch_n_s / e.max_constraint_impulse_n_s;
+    eprintln!(
+        "4 substeps: mismatch {:.3e} of {:.3e} N s ({:.0}%), residual {:.2e}, unbooked {:.2e}",
+        e.max_impulse_mismatch_n_s,
+        e.max_constraint_impulse_n_s,
+        100.0 * missing,
+        e.identity_residual,
+        e.identity_residual_unbooked
+    );
+    assert!((0.6..=0.9).contains(&missing), "{missing}");
 }
