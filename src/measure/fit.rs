@@ -106,11 +106,12 @@ pub struct TurnMetrics {
     pub samples: usize,
     /// True when the heading changed by less than 0.01 rad over the window: no circle.
     pub straight: bool,
-    /// Fitted radius (m), `None` when straight.
+    /// Fitted radius (m), `None` when straight (the summary also withholds it from runs
+    /// without a steady turn: see `measure::summary::TurnOut::not_steady`).
     pub radius_m: Option<f64>,
     /// Fitted centre (m).
     pub center_m: Option<[f64; 2]>,
-    /// RMS residual of the circle fit (m).
+    /// RMS residual of the circle fit (m), reported for every path a circle can be fitted to.
     pub fit_residual_m: Option<f64>,
     /// Distance between the centres fitted to the window's first and second halves (m):
     /// zero for a closed circle, large for a spiral.
@@ -146,9 +147,11 @@ pub fn turn_metrics(samples: &[Sample], from_s: f64, to_s: f64) -> Option<TurnMe
     let beta = win.iter().map(|s| s.beta_rad).sum::<f64>() / win.len() as f64;
     let straight = change.abs() < 0.01;
     let pts: Vec<Vector2<f64>> = win.iter().map(|s| s.bodies[2].pos).collect();
-    let fit = if straight { None } else { fit_circle(&pts) };
+    // The fit and the drift are measured whatever the path (a spiral shows in both); the
+    // radius is reported only for a path that turns.
+    let fit = fit_circle(&pts);
     let half = pts.len() / 2;
-    let drift = if straight || half < 3 {
+    let drift = if half < 3 {
         None
     } else {
         match (fit_circle(&pts[..half]), fit_circle(&pts[half..])) {
@@ -162,8 +165,8 @@ pub fn turn_metrics(samples: &[Sample], from_s: f64, to_s: f64) -> Option<TurnMe
         window_s: [t[0], t[t.len() - 1]],
         samples: win.len(),
         straight,
-        radius_m: fit.map(|f| f.radius_m),
-        center_m: fit.map(|f| f.center_m),
+        radius_m: fit.filter(|_| !straight).map(|f| f.radius_m),
+        center_m: fit.filter(|_| !straight).map(|f| f.center_m),
         fit_residual_m: fit.map(|f| f.rms_residual_m),
         center_drift_m: drift,
         omega_rad_s: omega,

@@ -183,8 +183,13 @@ pub struct TurnOut {
     /// Measured metrics.
     #[serde(flatten)]
     pub metrics: TurnMetrics,
-    /// Kinematic radius r0 at the measured mean beta (m), MODEL.md section 3.
+    /// Kinematic radius r0 at the measured mean beta (m), MODEL.md section 3; `None`
+    /// without a steady turn.
     pub kinematic_r0_m: Option<f64>,
+    /// Why the run has no steady turn in its fit window, when it has none: the commands
+    /// change in it, or the heading turns less than pi/4. Then the radius, the centre,
+    /// `v/omega` and r0 are withheld (null); the fit rms and the centre drift are not.
+    pub not_steady: Option<String>,
     /// Mean motor power drawn over the fit window (W).
     pub power_w: Option<f64>,
     /// Motor energy per full turn (2 pi of heading) at that power and yaw rate (J).
@@ -193,13 +198,41 @@ pub struct TurnOut {
     pub slip_per_turn_j: Option<f64>,
 }
 
+/// The smallest heading change over the fit window for a steady turn (rad).
+pub const MIN_STEADY_TURN_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
+/// Why the fit window of `model` holds no steady turn, or `None` when it holds one: the
+/// commanded beta and belt speeds constant over the window, and the heading turning by
+/// at least [`MIN_STEADY_TURN_RAD`] in it.
+pub fn not_steady(model: &Model, m: &TurnMetrics) -> Option<String> {
+    if model.control.constant_over(m.window_s[0], m.window_s[1]).is_none() {
+        return Some(format!(
+            "the commands change in the fit window {:.2}-{:.2} s",
+            m.window_s[0], m.window_s[1]
+        ));
+    }
+    if m.heading_change_rad.abs() < MIN_STEADY_TURN_RAD {
+        return Some(format!(
+            "the heading turns {:.3} rad in the fit window, less than pi/4",
+            m.heading_change_rad.abs()
+        ));
+    }
+    None
+}
+
 impl Summary {
     /// Builds the summary of a (possibly partial) run.
     pub fn new(model: &Model, run: &Run, error: Option<&crate::error::SimError>) -> Self {
         let partial = error.is_some();
         let l = &run.ledger;
-        let turn = turn_metrics(&run.samples, model.fit_from_s, model.fit_to_s).map(|m| {
+        let turn = turn_metrics(&run.samples, model.fit_from_s, model.fit_to_s).map(|mut m| {
             let r0 = model.robot.kinematic_radius_m(m.beta_rad);
+            let not_steady = not_steady(model, &m);
+            if not_steady.is_some() {
+                m.radius_m = None;
+                m.center_m = None;
+                m.radius_v_over_omega_m = None;
+            }
             let eta = model.robot.drive.efficiency;
             let span = model.fit_to_s.min(run.duration_s) - model.fit_from_s;
             let window = match run.window_ledgers {
@@ -213,7 +246,8 @@ impl Summary {
             let per_turn = power_w.filter(|_| turning).map(per_turn);
             TurnOut {
                 metrics: m,
-                kinematic_r0_m: r0.is_finite().then_some(r0),
+                kinematic_r0_m: (r0.is_finite() && not_steady.is_none()).then_some(r0),
+                not_steady,
                 power_w,
                 energy_per_turn_j: per_turn,
                 slip_per_turn_j: slip,

@@ -50,7 +50,14 @@ impl Summary {
                         );
                     }
                     _ => {
-                        let _ = writeln!(o, "turn    straight (heading change {:.2e} rad)", m.heading_change_rad);
+                        let why = t.not_steady.clone().unwrap_or_else(|| "straight".into());
+                        let _ = writeln!(
+                            o,
+                            "turn    no steady turn: {why}; no radius or r0 (heading change {:.3e} rad, fit rms {}, centre drift {})",
+                            m.heading_change_rad,
+                            m.fit_residual_m.map_or("-".into(), |r| format!("{:.2} mm", r * 1e3)),
+                            m.center_drift_m.map_or("-".into(), |d| format!("{:.2} mm", d * 1e3))
+                        );
                     }
                 }
             }

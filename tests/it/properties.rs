@@ -131,7 +131,15 @@ fn random_runs_stay_finite_and_close_the_energy_identity() {
             for (p, x) in &nums {
                 prop_assert!(x.is_finite(), "{c:?}: summary {p} = {x}");
             }
+            // A run without a steady turn (it turns less than pi/4 in its 1 s window) withholds
+            // its radius and r0, and says why; every other number stays a number.
+            let withheld = ["/turn/radius_m", "/turn/center_m", "/turn/radius_v_over_omega_m", "/turn/kinematic_r0_m"];
+            let not_steady = v.pointer("/turn/not_steady").is_some_and(|w| w.is_string());
             for (p, _) in &ref_numbers {
+                if let Some(w) = withheld.iter().find(|w| p.starts_with(*w)).filter(|_| not_steady) {
+                    prop_assert!(v.pointer(w).is_some_and(|x| x.is_null()), "{c:?}: {w} reported without a steady turn");
+                    continue;
+                }
                 if p.starts_with("/turn") || p.starts_with("/energy") || p.starts_with("/final_pose") {
                     let here = v.pointer(p);
                     prop_assert!(
@@ -141,8 +149,9 @@ fn random_runs_stay_finite_and_close_the_energy_identity() {
                 }
             }
             // The energy identity: work in = dissipation + kinetic energy change.
+            // With rapier's constraint impulses booked it closes to f32 round-off.
             let r = o.summary.energy.identity_residual;
-            prop_assert!(r.abs() < 1e-3, "{c:?}: relative identity residual {r}");
+            prop_assert!(r.abs() < 1e-5, "{c:?}: relative identity residual {r}");
             Ok(())
         })
         .unwrap();

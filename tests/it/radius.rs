@@ -222,3 +222,37 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
     let why = why.split(": field").last().unwrap();
     assert!(doc.contains(&format!("| 4 | 1 | 1 | rejected | | | {why} |")), "{why}");
 }
+
+#[test]
+fn a_radius_and_r0_only_for_a_steady_turn_and_the_summary_says_why() {
+    let load = |p: &str, set: &[&str]| {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        ameoba::run::run_model(ameoba::model::load(std::path::Path::new(p), &set).unwrap())
+    };
+    // Straight: r0 is infinite and the heading does not turn.
+    let o = load("scenes/prototype-straight.toml", &[]);
+    let t = o.summary.turn.as_ref().unwrap();
+    assert_eq!((t.metrics.radius_m, t.kinematic_r0_m), (None, None));
+    assert!(t.not_steady.as_deref().unwrap().contains("less than pi/4"), "{:?}", t.not_steady);
+    assert!(o.summary.human().contains("no steady turn"), "{}", o.summary.human());
+    // A closed-loop drive through three corners: the commands change in the window, so the
+    // 1.46 m "radius" with a 149 mm fit rms is not reported; the rms still is.
+    let o = load("scenes/regression/drive-three-corners.toml", &[]);
+    let t = o.summary.turn.as_ref().unwrap();
+    assert_eq!((t.metrics.radius_m, t.kinematic_r0_m, t.metrics.center_m), (None, None, None));
+    assert!(t.not_steady.as_deref().unwrap().contains("commands change"), "{:?}", t.not_steady);
+    assert!(t.metrics.fit_residual_m.unwrap() > 0.05, "{:?}", t.metrics.fit_residual_m);
+    // A steady turn that turns less than pi/4 in a short window: withheld.
+    let o = load("scenes/prototype-turn-half-pi.toml", &["measure.fit_from_s=9.6"]);
+    let t = o.summary.turn.as_ref().unwrap();
+    assert!(t.metrics.heading_change_rad.abs() < std::f64::consts::FRAC_PI_4);
+    assert_eq!(t.metrics.radius_m, None);
+    // The same scene over its whole window: reported, beside r0.
+    let o = load("scenes/prototype-turn-half-pi.toml", &[]);
+    let t = o.summary.turn.as_ref().unwrap();
+    assert!(t.not_steady.is_none() && t.metrics.radius_m.is_some() && t.kinematic_r0_m.is_some());
+    // Fig. 8's spiral at 4 m/s: still a steady command, and its drift is reported.
+    let o = load("scenes/sweeps/base-steady-turn.toml", &["control.v_t_m_s=4"]);
+    let t = o.summary.turn.as_ref().unwrap();
+    assert!(t.metrics.center_drift_m.unwrap() > 1e-3 && t.metrics.fit_residual_m.is_some(), "{t:?}");
+}

@@ -318,11 +318,16 @@ pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), 
         "fig9-radius-vs-v2t",
         files,
     )?;
-    let straight_b = fig9
-        .rows_where("ground.model", "lumped")
-        .iter()
-        .filter(|r| fig9.metric("turn.straight").is_some_and(|k| r.metrics[k] == "true"))
-        .count();
+    // Runs without a steady turn (the heading turned less than pi/4 in the fit window)
+    // have no radius: count them among model B's negative speeds.
+    let (unsteady_b, negative_b) = {
+        let rows = fig9.rows_where("ground.model", "lumped");
+        let with_radius = fig9.xy(&rows, "control.v2t_m_s", "turn.radius_m");
+        let all = fig9.xy(&rows, "control.v2t_m_s", "turn.omega_rad_s");
+        let negative = |p: &&(f64, f64)| p.0 < 0.0;
+        let n = all.iter().filter(negative).count();
+        (n - with_radius.iter().filter(negative).count(), n)
+    };
     let _ = writeln!(
         md,
         "## Fig. 9: unequal track speeds\n\n\
@@ -337,11 +342,16 @@ pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), 
         let _ = writeln!(
             md,
             "| {v:.1} | {} | {} |",
-            f3(lookup(&pts9[0], v)),
-            lookup(&pts9[1], v).map_or("straight".into(), |x| format!("{x:.3}"))
+            lookup(&pts9[0], v).map_or("-".into(), |x| format!("{x:.3}")),
+            lookup(&pts9[1], v).map_or("-".into(), |x| format!("{x:.3}"))
         );
     }
     let at = |k: usize, v: f64| lookup(&pts9[k], v).unwrap_or(f64::NAN);
+    let _ = writeln!(
+        md,
+        "\n\\- : no steady turn: the heading turned less than pi/4 in the fit window (`turn.heading_change_rad` \
+         in fig9.csv), so no radius is reported."
+    );
     for (k, m) in MODELS.iter().enumerate() {
         let _ = writeln!(
             md,
@@ -369,7 +379,7 @@ pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), 
         let _ = writeln!(
             md,
             "With track 2 reversed the radius grows again: model A's is {r_zero:.2} m at v2t = 0 and {r_rev:.1} m \
-             at -0.9 m/s, and model B drives straight at {straight_b} of the 9 negative speeds. Equal and opposite \
+             at -0.9 m/s, and model B turns less than pi/4 in the fit window at {unsteady_b} of the {negative_b} negative speeds. Equal and opposite \
              track thrusts give no torque about the link centre (MODEL.md section 2), so towards v2t = -v1t \
              the V translates sideways instead of turning tighter. The paper does not give its sign of v2t.\n"
         );
@@ -377,7 +387,7 @@ pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), 
         let _ = writeln!(
             md,
             "With track 2 reversed model A's radius goes from {r_zero:.2} m at v2t = 0 to {r_rev:.2} m at \
-             -0.9 m/s; model B drives straight at {straight_b} of the 9 negative speeds.\n"
+             -0.9 m/s; model B turns less than pi/4 in the fit window at {unsteady_b} of the {negative_b} negative speeds.\n"
         );
     }
 
