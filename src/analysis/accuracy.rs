@@ -109,9 +109,14 @@ pub fn reference(ground: &str) -> Result<Vec<f64>, InputError> {
 /// Measures one row: every Fig. 7 point on this thread, timed; the cost is the fastest of
 /// three passes (this machine is shared and noisy; the minimum repeats best).
 pub fn measure(s: Settings, reference: &[f64], ground: &str) -> Row {
+    measure_passes(s, reference, ground, 3)
+}
+
+/// [`measure`] with `passes` timed passes (at least one; the errors are the same in each).
+pub fn measure_passes(s: Settings, reference: &[f64], ground: &str, passes: usize) -> Row {
     let mut best = f64::INFINITY;
     let mut errors = Vec::new();
-    for pass in 0..3 {
+    for pass in 0..passes.max(1) {
         let t = std::time::Instant::now();
         errors.clear();
         for (b, r_ref) in fig7_betas().iter().zip(reference) {

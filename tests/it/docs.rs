@@ -221,6 +221,41 @@ fn the_table2_discussion_quotes_the_generated_table_and_a_fresh_run() {
             "README {d:?} vs table2.md {g:?}"
         );
     }
+    // "What matches": the eq. 30 row's counts and mean difference, as table2.md has them,
+    // and the cells the paragraph names, as table2.csv has them.
+    let g = &gen_rows[0];
+    let g = &g[g.len() - 5..];
+    let flat = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    for sentence in [
+        format!("**Feasibility: {} of {} cells**", g[0], g[1]),
+        format!("**Optimal beta within 0.05pi: {} of the {} cells**", g[3], g[2]),
+        format!("Mean |difference| {:.2}pi", g[4]),
+    ] {
+        assert!(flat.contains(&sentence), "README lacks `{sentence}` (table2.md: {g:?})");
+    }
+    let csv_text = std::fs::read_to_string("docs/table2/table2.csv").unwrap();
+    let cell = |b: &str, alpha_pi: f64| -> (String, String) {
+        let line = csv_text
+            .lines()
+            .find(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                f[0] == b && f[1].parse::<f64>().is_ok_and(|a| (a / std::f64::consts::PI - alpha_pi).abs() < 1e-9)
+            })
+            .unwrap_or_else(|| panic!("no table2.csv row for B = {b}, alpha = {alpha_pi}pi"));
+        let f: Vec<&str> = line.split(',').collect();
+        let ours = f[3].parse::<f64>().map_or("-".into(), |v| format!("{v:.2}pi"));
+        let paper = f[12].parse::<f64>().map_or("-".into(), |v| format!("{v:.2}pi"));
+        (ours, paper)
+    };
+    let (a, _) = cell("0.30", 1.0 / 6.0);
+    let (b, _) = cell("0.35", 1.0 / 3.0);
+    let (c, paper_c) = cell("0.45", 0.5);
+    for sentence in [
+        format!("B = 0.30 m, alpha = pi/6 ({a}) and 0.35 m, pi/3 ({b})"),
+        format!("(B = 0.45 m, pi/2: {c} vs {paper_c})"),
+    ] {
+        assert!(flat.contains(&sentence), "README lacks `{sentence}` (from table2.csv)");
+    }
     // "Ours settles at ...": the B = 0.75 m row of table2.csv, to two decimals.
     let csv = std::fs::read_to_string("docs/table2/table2.csv").unwrap();
     let settles: Vec<String> = csv

@@ -189,7 +189,7 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
         h.into_iter().map(|h| h.join().unwrap()).collect()
     });
     let mut worst = (0.0f64, 0usize);
-    for (k, (b, (r, r_ref))) in betas.iter().zip(pairs).enumerate() {
+    for (k, (b, (r, r_ref))) in betas.iter().zip(pairs.iter().copied()).enumerate() {
         let e = (r - r_ref) / r_ref;
         eprintln!(
             "beta {:.1}pi: default {r:.5} m, reference {r_ref:.5} m ({:+.4}%)",
@@ -201,26 +201,44 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
             worst = (e.abs(), k);
         }
     }
-    // docs/PERFORMANCE.md's accuracy table (printed by `ameoba accuracy`) holds this row:
-    // its error and worst beta are these, not typed by hand. So is its 4 ms rejection.
-    let doc = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
-    let row = format!(
-        "| 1 | 1 | 1 | {:.3}% | {:.1}pi |",
-        100.0 * worst.0,
-        worst.1 as f64 * 0.1
-    );
-    assert!(
-        doc.contains(&row),
-        "docs/PERFORMANCE.md has no row `{row}`: rerun `ameoba accuracy`"
-    );
-    let s = ameoba::analysis::accuracy::Settings {
-        dt_s: 0.004,
-        substeps: 1,
-        pgs: 1,
+    // docs/PERFORMANCE.md's accuracy table is `ameoba accuracy`'s output: every row's
+    // error, worst beta and rejection equal to a fresh run of the default grid (timings,
+    // the cost column, excluded).
+    use ameoba::analysis::accuracy::{Settings, markdown, measure_passes};
+    let refs: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+    let grid: Vec<Settings> = [0.0005, 0.001, 0.002, 0.004]
+        .into_iter()
+        .flat_map(|dt_s| [1, 2, 4].map(|substeps| Settings { dt_s, substeps, pgs: 1 }))
+        .collect();
+    let rows: Vec<_> = std::thread::scope(|s| {
+        let h: Vec<_> = grid
+            .chunks(grid.len() / 2)
+            .map(|chunk| {
+                let refs = &refs;
+                s.spawn(move || chunk.iter().map(|st| measure_passes(*st, refs, "patch", 1)).collect::<Vec<_>>())
+            })
+            .collect();
+        h.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    });
+    let without_cost = |line: &str| {
+        let mut cells: Vec<&str> = line.split('|').collect();
+        if cells.len() > 6 {
+            cells.remove(6);
+        }
+        cells.join("|")
     };
-    let why = radius_m(&s, 0.0, "patch").unwrap_err().to_string();
-    let why = why.split(": field").last().unwrap();
-    assert!(doc.contains(&format!("| 4 | 1 | 1 | rejected | | | {why} |")), "{why}");
+    let doc = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
+    let fresh = markdown(&rows, d);
+    for line in fresh.lines().skip(2) {
+        let want = without_cost(line);
+        assert!(
+            doc.lines().any(|l| without_cost(l) == want),
+            "docs/PERFORMANCE.md has no row `{want}` (cost excluded): rerun `ameoba accuracy`"
+        );
+    }
+    // The worst default error is the row the defaults test above measured.
+    let row = format!("| 1 | 1 | 1 | {:.3}% | {:.1}pi |", 100.0 * worst.0, worst.1 as f64 * 0.1);
+    assert!(doc.contains(&row), "docs/PERFORMANCE.md has no row `{row}`: rerun `ameoba accuracy`");
 }
 
 #[test]
