@@ -122,6 +122,10 @@ fn steady_prints_the_solver_beside_the_simulation_and_refuses_unsteady_scenes() 
     let text = ameoba(&["steady", "scenes/prototype-turn-half-pi.toml"]);
     let text = String::from_utf8_lossy(&text.stdout);
     assert!(text.contains("solver") && text.contains("simulation") && text.contains("sim/solver-1"), "{text}");
+    // README quotes the first five lines of this output.
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let quoted: String = text.lines().take(5).map(|l| format!("{l}\n")).collect();
+    assert!(readme.contains(&quoted), "README.md does not quote `ameoba steady`'s output:\n{quoted}");
     // A schedule that folds inside the fit window has no steady state: exit 2, named.
     let out = ameoba(&["steady", "scenes/prototype-fold-turn-unfold.toml", "--set", "measure.fit_from_s=0"]);
     let err = String::from_utf8_lossy(&out.stderr);

@@ -142,6 +142,25 @@ fn simulated_steady_turns_agree_with_the_independent_steady_state_solver() {
         assert!(e2.abs() <= 1e-3, "{} {what}: {e2:+.3e} at 0.5 ms", p.label);
         assert!((1.7..=2.3).contains(&(e / e2)), "{} {what}: not first order: {e:+.3e} -> {e2:+.3e}", p.label);
     }
+    // README's table of the prototype's radii: the simulation and the solver, both models,
+    // beside r0 and the measured radius (a comparison, not a tolerance), from these runs.
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let find = |label: &str| {
+        let k = points.iter().position(|p| p.label == label).unwrap();
+        &results[k]
+    };
+    for (b, measured) in [("0", "0.29"), ("pi/2", "0.56"), ("9pi/10", "2.46")] {
+        let (a, l) = (find(&format!("fig10 patch beta={b}")), find(&format!("fig10 lumped beta={b}")));
+        let row = format!(
+            "| prototype | {b} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {measured} |",
+            a.sim_radius_m.unwrap(),
+            a.solver.radius_m.unwrap(),
+            l.sim_radius_m.unwrap(),
+            l.solver.radius_m.unwrap(),
+            a.kinematic_r0_m
+        );
+        assert!(readme.contains(&row), "README.md lacks the row `{row}`");
+    }
     // The kinematic formula would fail this test almost everywhere.
     assert!(r0_far * 2 > points.len(), "r0 within 1% of the solver at most points: {r0_far}");
 }
