@@ -19,7 +19,7 @@ pub struct Table {
 impl Table {
     /// Reads a CSV file.
     pub fn read(path: &Path) -> Result<Table, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::Io {
+        let text = crate::spec::source::read_input(path).map_err(|e| InputError::Io {
             path: path.to_owned(),
             message: format!("cannot read CSV: {e}"),
         })?;

@@ -38,14 +38,7 @@ pub fn progress_bar(len: usize, quiet: bool, what: &str) -> indicatif::ProgressB
 fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T, InputError> {
     match threads {
         None => Ok(f()),
-        Some(0) => Err(bad("--threads", "0: allowed 1 or more".into())),
-        Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| bad("--threads", format!("cannot start {n} threads: {e}")))?;
-            Ok(pool.install(f))
-        }
+        n => Ok(crate::batch::par::thread_pool(n)?.install(f)),
     }
 }
 
@@ -63,7 +56,7 @@ pub fn journal_path(out: &Path) -> PathBuf {
 /// Reads a journal: the rows it holds, keyed by run index. A last line cut short by a
 /// hard kill is ignored; a journal of another sweep is an error.
 fn read_journal(sweep: &Sweep, path: &Path) -> Result<BTreeMap<usize, Row>, InputError> {
-    let text = match std::fs::read_to_string(path) {
+    let text = match crate::spec::source::read_input(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(BTreeMap::new()),
         Err(e) => {

@@ -10,8 +10,29 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use crate::error::InputError;
 use crate::model::Model;
 use crate::spec::scene::GroundKind;
+
+/// The most worker threads any command starts (`--threads`).
+pub const MAX_THREADS: usize = 256;
+
+/// A pool of `threads` workers (all cores when `None`), bounded by [`MAX_THREADS`].
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, InputError> {
+    let bad = |message: String| InputError::Cli {
+        flag: "--threads".into(),
+        message,
+    };
+    let n = match threads {
+        None => 0,
+        Some(n) if (1..=MAX_THREADS).contains(&n) => n,
+        Some(n) => return Err(bad(format!("{n} threads asked for; allowed 1 to {MAX_THREADS}"))),
+    };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| bad(format!("cannot start {n} threads: {e}")))
+}
 
 /// Runs `f` on every item on the current rayon pool, largest `cost` first, each worker
 /// taking the next item as it finishes one; returns the results in the items' order.

@@ -58,7 +58,7 @@ pub struct Row {
 impl Sweep {
     /// Reads and checks a sweep file.
     pub fn load(path: &Path) -> Result<Sweep, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::Io {
+        let text = crate::spec::source::read_input(path).map_err(|e| InputError::Io {
             path: path.to_owned(),
             message: format!("cannot read sweep file: {e}"),
         })?;
@@ -69,7 +69,8 @@ impl Sweep {
     /// metric path against a short run of the base scene.
     pub fn from_str(path: &Path, text: &str) -> Result<Sweep, InputError> {
         let sweep = Sweep::parse(path, text)?;
-        sweep.check_metrics()?;
+        // The probe run is set-up: a signal during it still ends the program at once.
+        crate::interrupt::setup(|| sweep.check_metrics())?;
         Ok(sweep)
     }
 

@@ -90,7 +90,7 @@ pub(crate) fn cmd_merge(args: &MergeArgs) -> Result<ExitCode, Error> {
     let sweep = Sweep::load(&args.sweep)?;
     let mut shards = Vec::new();
     for p in &args.shards {
-        let text = std::fs::read_to_string(p).map_err(|e| InputError::Io {
+        let text = crate::spec::source::read_input(p).map_err(|e| InputError::Io {
             path: p.clone(),
             message: format!("cannot read shard: {e}"),
         })?;

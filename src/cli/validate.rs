@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use crate::cli::parse_in;
-use crate::error::{Error, InputError};
+use crate::error::Error;
 use crate::output::files::write_atomic;
 
 /// `ameoba validate`.
@@ -52,13 +52,7 @@ pub(crate) fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
     };
     let cases = grid.cases(&robot);
     let t0 = std::time::Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| InputError::Cli {
-            flag: "--threads".into(),
-            message: e.to_string(),
-        })?;
+    let pool = crate::batch::par::thread_pool(args.threads)?;
     let rows = pool.install(|| crate::analysis::validate::validate(&args.robot, ground, &robot, &cases));
     let secs = t0.elapsed().as_secs_f64();
     use crate::analysis::validate::Confusion;

@@ -115,7 +115,7 @@ pub(super) fn compile_turn(
                 "the calibration file written by `ameoba calibrate`",
             )?;
             let path = scene_dir.join(f);
-            let text = std::fs::read_to_string(&path)
+            let text = crate::spec::source::read_input(&path)
                 .map_err(|e| cx.err("control.calibration", format!("cannot read {}: {e}", path.display())))?;
             let cal: Calibration = toml::from_str(&text)
                 .map_err(|e| cx.err("control.calibration", format!("{}: {}", path.display(), e.message())))?;

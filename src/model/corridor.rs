@@ -44,7 +44,7 @@ pub(super) fn compile_corridor(
     }
     if let Some(f) = &spec.file {
         let path = scene_dir.join(f);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
+        let text = crate::spec::source::read_input(&path).map_err(|e| {
             cx.err(
                 "corridor.file",
                 format!("cannot read corridor file {}: {e}", path.display()),

@@ -70,7 +70,7 @@ pub(super) fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Res
         })?,
         (None, Some(f)) => {
             let path = scene_dir.join(f);
-            let text = std::fs::read_to_string(&path)
+            let text = crate::spec::source::read_input(&path)
                 .map_err(|e| cx.err("robot.file", format!("cannot read robot file {}: {e}", path.display())))?;
             let rs: RobotSpec = toml::from_str(&text).map_err(|e| {
                 let (line, col) = e.span().map_or((0, 0), |s| {

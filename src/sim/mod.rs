@@ -293,6 +293,7 @@ impl Simulation {
         }
         let pre = self.states();
         if self.step == 0 {
+            crate::interrupt::defer();
             self.guard(&pre)?;
         }
         let (q1, q2) = (

@@ -136,9 +136,40 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// The largest input file ameoba reads (scene, robot, corridor, calibration, sweep,
+/// golden trajectory, CSV, sweep journal): 64 MiB.
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// Reads an input file as text: it must be a regular file (a FIFO, a device such as
+/// `/dev/zero` or a directory is refused before it is opened, so nothing blocks or reads
+/// without end) of at most [`MAX_INPUT_BYTES`].
+pub fn read_input(path: &Path) -> std::io::Result<String> {
+    use std::io::{Error, ErrorKind, Read};
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() { "a directory" } else { "not a regular file (a FIFO, socket or device)" };
+        return Err(Error::new(ErrorKind::InvalidInput, format!("{what}; input files must be regular files")));
+    }
+    let too_big = || {
+        Error::new(
+            ErrorKind::InvalidData,
+            format!("larger than the {} MiB limit for input files", MAX_INPUT_BYTES >> 20),
+        )
+    };
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(too_big());
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)?.take(MAX_INPUT_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_INPUT_BYTES {
+        return Err(too_big());
+    }
+    Ok(text)
+}
+
 /// Reads and parses a scene file, then applies `--set` overrides (`path=value`).
 pub fn load(path: &Path, overrides: &[String]) -> Result<(SceneSpec, Source), InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::Io {
+    let text = read_input(path).map_err(|e| InputError::Io {
         path: path.to_owned(),
         message: format!("cannot read scene file: {e}"),
     })?;
