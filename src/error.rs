@@ -55,6 +55,9 @@ pub enum FaultKind {
     Guard,
     /// SIGINT or SIGTERM: the run stopped at a step boundary.
     Interrupted,
+    /// A wall-time limit (`ameoba check --timeout-s`) passed: the run stopped at a step
+    /// boundary (`value` is the limit in seconds).
+    TimedOut,
 }
 
 /// A simulation that cannot go on (a guard tripped) or was interrupted.
@@ -90,6 +93,11 @@ impl std::fmt::Display for SimError {
                 f,
                 "interrupted by {} at step {} (t = {:.4} s)",
                 self.quantity, self.step, self.time_s
+            ),
+            FaultKind::TimedOut => write!(
+                f,
+                "stopped at step {} (t = {:.4} s of simulated time): its wall time passed the {} s limit (--timeout-s)",
+                self.step, self.time_s, self.value
             ),
         }
     }

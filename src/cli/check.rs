@@ -1,94 +1,108 @@
-//! `ameoba check`: run scenes and judge their `[expect]` tables.
+//! `ameoba check`: run scenes in parallel, judge their `[expect]` tables, report for CI.
 
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
+use crate::batch::check::{CheckOptions, Status, check, junit_xml, record_case, text};
 use crate::error::{Error, InputError};
-use crate::run::run_scene;
+use crate::output::files::write_atomic;
 
 /// `ameoba check`.
 #[derive(Debug, clap::Args)]
 pub struct CheckArgs {
-    /// Scene files or directories (every `*.toml` below them).
+    /// Scene files or directories (every `*.toml` below them; sweep files are skipped
+    /// with a note).
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
-}
-
-fn scene_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
-        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
-            .map(|e| e.map(|e| e.path()))
-            .collect::<Result<_, _>>()?;
-        entries.sort();
-        for p in entries {
-            if p.is_dir() {
-                walk(&p, out)?;
-            } else if p.extension().is_some_and(|e| e == "toml") {
-                out.push(p);
-            }
-        }
-        Ok(())
-    }
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            walk(p, &mut out).map_err(|e| InputError::Io {
-                path: p.clone(),
-                message: format!("cannot list: {e}"),
-            })?;
-        } else {
-            out.push(p.clone());
-        }
-    }
-    Ok(out)
+    /// Worker threads [default: all cores; at most 256].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Only the scenes whose name or path contains PATTERN.
+    #[arg(long, value_name = "PATTERN")]
+    pub filter: Option<String>,
+    /// Write a JUnit XML report (the Jenkins JUnit format) to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Write the report as JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Rerun each scene that failed (or faulted) with a recorder: DIR/<scene>.rrd, each
+    /// expectation an event at the time it was decided.
+    #[arg(long, value_name = "DIR")]
+    pub rrd_dir: Option<PathBuf>,
+    /// With --rrd-dir: record every scene, not only the failing ones.
+    #[arg(long, requires = "rrd_dir")]
+    pub rrd_all: bool,
+    /// Stop a scene at the next step boundary after S seconds of wall time; it counts as
+    /// an error.
+    #[arg(long, value_name = "S")]
+    pub timeout_s: Option<f64>,
+    /// Finding no scene, or no scene with expectations, is not an error.
+    #[arg(long)]
+    pub allow_empty: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
-    let files = scene_files(&args.paths)?;
-    let (mut passed, mut failed, mut bad) = (0, 0, 0);
-    for f in &files {
-        match run_scene(f, &[]) {
-            Err(e) => {
-                bad += 1;
-                println!("ERROR {}: {e}", f.display());
+    if let Some(t) = args.timeout_s {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(InputError::Cli {
+                flag: "--timeout-s".into(),
+                message: format!("{t}: allowed a positive number of seconds"),
             }
-            Ok(o) => {
-                let fails: Vec<&crate::measure::summary::ExpectResult> =
-                    o.summary.expectations.iter().filter(|e| !e.ok).collect();
-                if let Some(fault) = &o.fault {
-                    failed += 1;
-                    println!("FAIL  {}: {fault}", f.display());
-                } else if fails.is_empty() {
-                    passed += 1;
-                    println!("ok    {} ({} expectations)", f.display(), o.summary.expectations.len());
-                } else {
-                    failed += 1;
-                    for e in fails {
-                        println!(
-                            "FAIL  {}: expect.{} = {}, expected {}",
-                            f.display(),
-                            e.field,
-                            e.measured.as_deref().unwrap_or("n/a"),
-                            e.expected
-                        );
-                    }
-                }
-            }
+            .into());
         }
     }
-    println!(
-        "{passed} passed, {failed} failed{}",
-        if bad > 0 {
-            format!(", {bad} with bad input")
-        } else {
-            String::new()
+    let opts = CheckOptions {
+        threads: args.threads,
+        filter: args.filter.clone(),
+        allow_empty: args.allow_empty,
+        timeout_s: args.timeout_s,
+        quiet: args.quiet,
+    };
+    let mut report = check(&args.paths, &opts)?;
+    if let Some(dir) = &args.rrd_dir {
+        let pool = crate::batch::par::thread_pool(args.threads)?;
+        let wanted: Vec<usize> = (0..report.cases.len())
+            .filter(|&k| {
+                let s = report.cases[k].status;
+                s != Status::BadInput && s != Status::Skipped && (args.rrd_all || s != Status::Passed)
+            })
+            .collect();
+        let recorded: Vec<Result<crate::batch::check::Case, InputError>> = pool.install(|| {
+            use rayon::prelude::*;
+            wanted
+                .par_iter()
+                .map(|&k| record_case(std::path::Path::new(&report.cases[k].path), dir, args.timeout_s))
+                .collect()
+        });
+        for (k, r) in wanted.into_iter().zip(recorded) {
+            // The recorded rerun is the same run; keep the first pass's verdicts and
+            // times, and add where its recording is.
+            report.cases[k].recording = r?.recording;
         }
-    );
-    Ok(ExitCode::from(if bad > 0 {
-        2
-    } else if failed > 0 {
-        1
-    } else {
-        0
-    }))
+    }
+    crate::interrupt::check("the check's reports")?;
+    if let Some(p) = &args.junit {
+        write_atomic(p, |w| w.write_all(junit_xml(&report).as_bytes()))?;
+    }
+    if let Some(p) = &args.json {
+        write_atomic(p, |w| {
+            serde_json::to_writer_pretty(&mut *w, &report)?;
+            writeln!(w)
+        })?;
+    }
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = write!(out, "{}", text(&report)) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("ameoba: cannot write to stdout: {e}");
+        }
+    }
+    for c in report.cases.iter().filter(|c| c.recording.is_some()) {
+        let _ = writeln!(out, "recorded {}: {}", c.path, c.recording.as_deref().unwrap_or(""));
+    }
+    Ok(ExitCode::from(report.exit_code()))
 }

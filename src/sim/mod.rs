@@ -33,7 +33,7 @@ mod run;
 mod world;
 
 pub use ledger::Ledger;
-pub use run::{NoObserver, Run, run};
+pub use run::{NoObserver, Run, run, run_until};
 
 /// Collision group of the robot's colliders.
 pub const ROBOT_GROUP: Group = Group::GROUP_1;

@@ -97,6 +97,16 @@ const REST_YAW_RATE_RAD_S: f64 = 5e-3;
 /// Runs a model for its whole duration, recording the trajectory; `observer` sees every
 /// step. On a simulation fault, returns the error with the run so far.
 pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError, Run)> {
+    run_until(model, observer, None)
+}
+
+/// [`run`], stopped with a [`FaultKind::TimedOut`] fault at the first step boundary after
+/// `deadline` (wall time, with the limit in seconds for the message), if one is given.
+pub fn run_until(
+    model: &Model,
+    observer: &mut dyn Observer,
+    deadline: Option<(std::time::Instant, f64)>,
+) -> Result<Run, (SimError, Run)> {
     let mut sim = Simulation::new(model);
     let first = Sample {
         time_s: 0.0,
@@ -124,7 +134,20 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> Result<Run, (SimError,
     rec.start(&sim);
     let mut stopped = None;
     for _ in 0..model.sim.steps {
-        if let Err(e) = sim.step(&mut rec) {
+        let stepped = sim.step(&mut rec).and_then(|()| match deadline {
+            Some((at, limit_s)) if std::time::Instant::now() >= at => Err(SimError {
+                kind: FaultKind::TimedOut,
+                step: sim.steps(),
+                time_s: sim.time_s(),
+                body: "",
+                quantity: "wall time",
+                value: limit_s,
+                bound: limit_s,
+                hint: "",
+            }),
+            _ => Ok(()),
+        });
+        if let Err(e) = stepped {
             // The trajectory ends at the last step completed.
             if let Some(s) = rec.latest.take() {
                 rec.samples.push(s);

@@ -1,6 +1,7 @@
 //! Integration tests, all in one binary (every extra test binary links rapier again).
 
 mod bad_input;
+mod check;
 mod cli;
 mod common;
 mod corridor;

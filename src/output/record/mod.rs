@@ -292,6 +292,13 @@ impl Recorder {
     pub fn frame_every_steps(&self) -> u64 {
         self.every
     }
+    /// Logs a verdict (an `[expect]` entry judged after the run) as an event at the
+    /// simulated time and step at which it was decided: an error when it failed.
+    pub fn verdict(&mut self, time_s: f64, step: u64, ok: bool, text: String) {
+        let level = if ok { rerun::TextLogLevel::INFO } else { TextLogLevel_ERROR };
+        self.event(time_s, step, level, text);
+    }
+
     fn event(&mut self, time_s: f64, step: u64, level: &str, text: String) {
         self.rec.set_duration_secs("sim_time", time_s);
         self.rec.set_time_sequence("step", step as i64);

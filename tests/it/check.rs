@@ -1,0 +1,327 @@
+//! `ameoba check` as a CI tool: reports CI systems read (JUnit against the vendored
+//! Jenkins schema, JSON), exit codes, recordings of failures, no silent green, limits.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::common::{ameoba, temp_dir};
+
+/// A directory with a failing collision regression (the bundled narrow-corridor case with
+/// its expectation flipped), a passing scene, and optionally a scene with bad input.
+fn suite(tag: &str, bad: bool) -> PathBuf {
+    let d = temp_dir(tag);
+    let text = std::fs::read_to_string("scenes/regression/narrow-corridor-collides.toml")
+        .unwrap()
+        .replace("collision = true", "collision = false");
+    std::fs::write(d.join("collides.toml"), text).unwrap();
+    std::fs::copy("scenes/prototype-straight.toml", d.join("straight.toml")).unwrap();
+    if bad {
+        std::fs::write(
+            d.join("bad.toml"),
+            "name = \"bad\"\n[robot]\npreset = \"nope\"\n[control]\ntype = \"constant\"\nbeta = \"pi\"\nv_t_m_s = 1.0\n[expect]\nmax_identity_residual = 0.1\n",
+        )
+        .unwrap();
+    }
+    d
+}
+
+fn xmllint_validates(xml: &Path) -> Result<(), String> {
+    let out = Command::new("xmllint")
+        .args(["--noout", "--schema", "tests/data/junit/jenkins-junit.xsd"])
+        .arg(xml)
+        .output()
+        .map_err(|e| format!("xmllint not found ({e}): install Debian's libxml2-utils (.ci/run does)"))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+}
+
+#[test]
+fn junit_report_of_a_failing_collision_regression_is_valid_jenkins_junit() {
+    let d = suite("junit", true);
+    let (xml, json) = (d.join("report.xml"), d.join("report.json"));
+    let out = ameoba(&[
+        "check",
+        d.to_str().unwrap(),
+        "--junit",
+        xml.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--quiet",
+    ]);
+    // Bad input outranks a failed expectation.
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stdout));
+    let report = std::fs::read_to_string(&xml).unwrap();
+    eprintln!("{report}");
+    xmllint_validates(&xml).unwrap();
+    // One testcase per scene; the flipped collision is a failure with what was measured,
+    // what was expected and when; the bad scene an error naming its field.
+    assert_eq!(report.matches("<testcase ").count(), 3);
+    assert!(report.contains("<testsuite name=\"ameoba check\" tests=\"3\" failures=\"1\" errors=\"1\""));
+    assert!(report.contains("<failure type=\"expectation\" message=\"expect.collision: measured 3.00000, expected &lt;= 0\""));
+    assert!(report.contains("decided at: t = 2.4070 s"), "decided at the first contact");
+    assert!(report.contains("<error type=\"bad input\"") && report.contains("robot.preset"));
+    // The schema test can fail: a document breaking the Jenkins element order is refused.
+    let broken = report.replacen("<failure", "<system-out>x</system-out><failure", 1);
+    let b = d.join("broken.xml");
+    std::fs::write(&b, broken).unwrap();
+    assert!(xmllint_validates(&b).is_err(), "xmllint accepted a failure after system-out");
+    // JSON: the same verdicts, machine-readable.
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let statuses: Vec<&str> = v["cases"].as_array().unwrap().iter().map(|c| c["status"].as_str().unwrap()).collect();
+    assert_eq!(statuses, ["bad_input", "failed", "passed"]);
+    let e = &v["cases"][1]["expectations"][0];
+    assert_eq!((e["field"].as_str(), e["ok"].as_bool()), (Some("collision"), Some(false)), "{e}");
+}
+
+#[test]
+fn exit_codes_rank_bad_input_then_faults_then_failures() {
+    let d = suite("exit", false);
+    let code = |extra: &[&str]| {
+        let mut args = vec!["check", d.to_str().unwrap(), "--quiet"];
+        args.extend_from_slice(extra);
+        ameoba(&args).status.code()
+    };
+    // A failure alone: 1.
+    assert_eq!(code(&[]), Some(1));
+    // A run stopped by a fault (here the wall-time limit; the compile step keeps scene
+    // files clear of guard faults) outranks it: 3.
+    std::fs::write(
+        d.join("long.toml"),
+        std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
+            .unwrap()
+            .replace("duration_s = 10.0", "duration_s = 100000.0"),
+    )
+    .unwrap();
+    assert_eq!(code(&["--timeout-s", "0.3"]), Some(3));
+    // Bad input outranks both: 2.
+    std::fs::write(d.join("bad.toml"), "[robot]
+preset = 3
+").unwrap();
+    assert_eq!(code(&["--timeout-s", "0.3"]), Some(2));
+    // Passing scenes only: 0.
+    let ok = temp_dir("exit-ok");
+    std::fs::copy("scenes/prototype-straight.toml", ok.join("straight.toml")).unwrap();
+    assert_eq!(ameoba(&["check", ok.to_str().unwrap(), "--quiet"]).status.code(), Some(0));
+}
+
+#[test]
+fn a_failing_scene_is_rerun_with_a_recording_that_logs_the_failed_expectation() {
+    let d = suite("rrd", false);
+    let rrd = d.join("rrd");
+    let out = ameoba(&["check", d.to_str().unwrap(), "--rrd-dir", rrd.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("recorded"), "{text}");
+    // Only the failing scene is recorded, named after its file.
+    let files: Vec<String> = std::fs::read_dir(&rrd)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(files, ["collides.rrd"]);
+    let events = events(&rrd.join("collides.rrd"));
+    eprintln!("{events:#?}");
+    let failed = events
+        .iter()
+        .find(|(_, t)| t.starts_with("expect.collision FAILED: measured 3.00000, expected <= 0"))
+        .unwrap_or_else(|| panic!("the failed verdict is an event in the recording: {events:?}"));
+    assert!((failed.0 - 2.407).abs() < 1e-9, "logged at the first contact, t = {} s", failed.0);
+    assert!(events.iter().any(|(_, t)| t.starts_with("expect.min_clearance_m met")), "{events:?}");
+    // --rrd-all records the passing scene too.
+    let all = d.join("all");
+    let out = ameoba(&["check", d.to_str().unwrap(), "--rrd-dir", all.to_str().unwrap(), "--rrd-all", "--quiet"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read_dir(&all).unwrap().count(), 2);
+}
+
+/// The `events` text log of a recording: (sim_time in s, text) per row.
+fn events(path: &Path) -> Vec<(f64, String)> {
+    let mut f = std::fs::File::open(path).unwrap();
+    let stores = rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::DEFAULT, &mut f).unwrap();
+    let component = rerun::TextLog::descriptor_text().component;
+    let mut out = Vec::new();
+    for (id, store) in &stores {
+        if id.kind() != rerun::external::re_log_types::StoreKind::Recording {
+            continue;
+        }
+        for chunk in store.iter_physical_chunks() {
+            if chunk.entity_path().to_string() != "/events" {
+                continue;
+            }
+            let times: Vec<i64> = chunk
+                .timelines()
+                .iter()
+                .find(|(name, _)| name.as_str() == "sim_time")
+                .map(|(_, col)| col.times_raw().to_vec())
+                .unwrap_or_default();
+            for (k, batch) in chunk.iter_component::<rerun::components::Text>(component).enumerate() {
+                for t in batch.iter() {
+                    out.push((times.get(k).map_or(f64::NAN, |ns| *ns as f64 * 1e-9), t.0.as_str().to_owned()));
+                }
+            }
+        }
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+/// The JSON report with its wall times and thread count taken out.
+fn masked(json: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("wall_s");
+    v.as_object_mut().unwrap().remove("threads");
+    for c in v["cases"].as_array_mut().unwrap() {
+        c.as_object_mut().unwrap().remove("wall_s");
+    }
+    v
+}
+
+#[test]
+fn the_bundled_scenes_give_the_same_report_on_one_and_two_threads() {
+    let d = temp_dir("threads");
+    let mut reports = Vec::new();
+    for t in ["1", "2"] {
+        let json = d.join(format!("t{t}.json"));
+        let out = ameoba(&["check", "scenes", "--threads", t, "--json", json.to_str().unwrap(), "--quiet"]);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
+        reports.push(masked(&json));
+    }
+    assert_eq!(reports[0], reports[1]);
+    let cases = reports[0]["cases"].as_array().unwrap();
+    assert!(cases.len() >= 12, "{}", cases.len());
+    // Sweep files are recognised and skipped with a note, not failed as bad scenes.
+    let notes = reports[0]["not_scenes"].as_array().unwrap();
+    assert_eq!(notes.len(), 4, "{notes:?}");
+}
+
+#[test]
+fn nothing_to_test_is_an_error_unless_allowed() {
+    let empty = temp_dir("empty");
+    let t0 = Instant::now();
+    let out = ameoba(&["check", empty.to_str().unwrap()]);
+    eprintln!("empty directory: exit {:?} in {:?}", out.status.code(), t0.elapsed());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("no scene found") && err.contains(empty.to_str().unwrap()), "{err}");
+    assert_eq!(ameoba(&["check", empty.to_str().unwrap(), "--allow-empty"]).status.code(), Some(0));
+    // Scenes, but none with an [expect] table.
+    let out = ameoba(&["check", "scenes/sweeps"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("no scene in scenes/sweeps has an [expect] table"), "{err}");
+    // A filter that matches nothing.
+    let out = ameoba(&["check", "scenes", "--filter", "no-such-scene"]);
+    assert_eq!(out.status.code(), Some(2));
+    // A filter that matches one scene runs only it.
+    let out = ameoba(&["check", "scenes", "--filter", "prototype-spin", "--quiet"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("1 passed, 0 failed, 0 skipped") && text.contains("(1 scenes"), "{text}");
+}
+
+#[test]
+fn a_scene_past_its_wall_time_limit_is_an_error_and_stops_promptly() {
+    let d = temp_dir("timeout");
+    std::fs::write(
+        d.join("long.toml"),
+        std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
+            .unwrap()
+            .replace("duration_s = 10.0", "duration_s = 100000.0"),
+    )
+    .unwrap();
+    let xml = d.join("r.xml");
+    let t0 = Instant::now();
+    let out = ameoba(&["check", d.to_str().unwrap(), "--timeout-s", "0.5", "--junit", xml.to_str().unwrap(), "--quiet"]);
+    let took = t0.elapsed();
+    eprintln!("timeout 0.5 s: exit {:?} in {took:?}", out.status.code());
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stdout));
+    assert!(took < Duration::from_secs(10), "{took:?}");
+    let report = std::fs::read_to_string(&xml).unwrap();
+    assert!(report.contains("<error type=\"timeout\"") && report.contains("0.5 s limit"), "{report}");
+}
+
+#[test]
+fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
+    let d = temp_dir("limits");
+    // A FIFO as a scene: refused at once, not waited on.
+    let fifo = d.join("fifo.toml");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let t0 = Instant::now();
+    let out = ameoba(&["run", fifo.to_str().unwrap()]);
+    eprintln!("FIFO scene: exit {:?} in {:?}", out.status.code(), t0.elapsed());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+    let out = ameoba(&["check", fifo.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    // /dev/zero as a robot file: refused, not read without end.
+    let scene = d.join("zero.toml");
+    std::fs::write(
+        &scene,
+        "[robot]\nfile = \"/dev/zero\"\n[control]\ntype = \"constant\"\nbeta = \"pi\"\nv_t_m_s = 1.0\n",
+    )
+    .unwrap();
+    let t0 = Instant::now();
+    let out = ameoba(&["run", scene.to_str().unwrap()]);
+    eprintln!("/dev/zero robot: exit {:?} in {:?}", out.status.code(), t0.elapsed());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("robot.file") && err.contains("/dev/zero") && err.contains("not a regular file"), "{err}");
+    // An input file over the size limit.
+    let big = d.join("big.toml");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len((64 << 20) + 1).unwrap();
+    let out = ameoba(&["run", big.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("64 MiB"), "{err}");
+    // --threads beyond the stated maximum.
+    for cmd in [vec!["sweep", "scenes/sweeps/fig7.toml", "--out"], vec!["check", "scenes"]] {
+        let mut args = cmd.clone();
+        let out_csv = d.join("x.csv");
+        if cmd[0] == "sweep" {
+            args.push(out_csv.to_str().unwrap());
+        }
+        args.extend(["--threads", "100000"]);
+        let t0 = Instant::now();
+        let out = ameoba(&args);
+        eprintln!("{} --threads 100000: exit {:?} in {:?}", cmd[0], out.status.code(), t0.elapsed());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("--threads") && err.contains("allowed 1 to 256"), "{err}");
+    }
+    // SIGTERM during the set-up of a large sweep (a million grid points): the program ends
+    // at once with 130, before any run.
+    let sweep = d.join("big.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "name = \"big\"\nbase = \"{}\"\nmetrics = [\"turn.radius_m\"]\n[[axis]]\nfield = \"control.v_t_m_s\"\nrange = {{ from = 0.1, to = 1.0, count = 1000 }}\n[[axis]]\nfield = \"control.beta\"\nrange = {{ from = 0.1, to = 3.0, count = 1000 }}\n",
+            std::fs::canonicalize("scenes/sweeps/base-steady-turn.toml").unwrap().display()
+        ),
+    )
+    .unwrap();
+    let out_csv = d.join("big.csv");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ameoba"))
+        .args(["sweep", sweep.to_str().unwrap(), "--out", out_csv.to_str().unwrap(), "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(50));
+    let t0 = Instant::now();
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(20), "SIGTERM did not end the sweep");
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    eprintln!("SIGTERM during a 10^6-point sweep's set-up: exit {:?} after {:?}", status.code(), t0.elapsed());
+    assert_eq!(status.code(), Some(130));
+    assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
+    assert!(!out_csv.exists(), "no CSV passed off as complete");
+}
