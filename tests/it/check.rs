@@ -325,3 +325,26 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
     assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
     assert!(!out_csv.exists(), "no CSV passed off as complete");
 }
+
+#[test]
+fn docs_ci_commands_run_as_written() {
+    // Every `ameoba check` line of docs/CI.md (the job, the GitHub and GitLab recipes),
+    // run here from an empty directory on this repository's scenes/regression.
+    let doc = std::fs::read_to_string("docs/CI.md").unwrap();
+    let regression = std::fs::canonicalize("scenes/regression").unwrap();
+    let mut ran = 0;
+    for line in doc.lines().filter(|l| l.contains("ameoba check scenes/regression")) {
+        let cmd = &line[line.find("ameoba check").unwrap() + "ameoba ".len()..];
+        let args: Vec<String> = cmd
+            .split_whitespace()
+            .map(|a| if a == "scenes/regression" { regression.display().to_string() } else { a.to_owned() })
+            .collect();
+        let d = temp_dir("ci-doc");
+        let out = Command::new(env!("CARGO_BIN_EXE_ameoba")).args(&args).current_dir(&d).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{line}\n{}", String::from_utf8_lossy(&out.stderr));
+        xmllint_validates(&d.join("report.xml")).unwrap();
+        assert!(d.join("report.json").is_file(), "{line}");
+        ran += 1;
+    }
+    assert_eq!(ran, 3, "the job, the GitHub step and the GitLab script");
+}
