@@ -4,6 +4,7 @@
 //!
 //! Layer 10 of docs/ARCHITECTURE.md: imports `run`, `output`, `measure`, `sim`, `model`, `spec` and the base.
 
+pub mod bless;
 pub mod check;
 pub mod csv;
 pub mod journal;

@@ -41,6 +41,14 @@ pub struct CheckArgs {
     /// Finding no scene, or no scene with expectations, is not an error.
     #[arg(long)]
     pub allow_empty: bool,
+    /// Set every `[expect]` entry of the scenes run to what was measured (6 significant
+    /// digits, tolerances kept; `collision` and `first_contact` to what happened), in
+    /// place, keeping the files' formatting and comments; print the diff.
+    #[arg(long, conflicts_with = "bless_failing")]
+    pub bless: bool,
+    /// As --bless, but only the entries that failed.
+    #[arg(long)]
+    pub bless_failing: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -103,6 +111,23 @@ pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
     }
     for c in report.cases.iter().filter(|c| c.recording.is_some()) {
         let _ = writeln!(out, "recorded {}: {}", c.path, c.recording.as_deref().unwrap_or(""));
+    }
+    if args.bless || args.bless_failing {
+        let mut blessed = 0;
+        for c in &report.cases {
+            if let Some(b) = crate::batch::bless::bless(std::path::Path::new(&c.path), c, args.bless_failing)? {
+                blessed += 1;
+                let _ = writeln!(out, "blessed {}:", b.path);
+                for ch in &b.changes {
+                    let _ = writeln!(out, "    {ch}");
+                }
+                let _ = writeln!(out, "--- {0}\n+++ {0}\n{1}", b.path, b.diff);
+            }
+        }
+        let _ = writeln!(out, "blessed {blessed} scene files");
+        // What failed is now what is expected: only bad input and faults still count.
+        let code = report.exit_code();
+        return Ok(ExitCode::from(if code == 1 { 0 } else { code }));
     }
     Ok(ExitCode::from(report.exit_code()))
 }

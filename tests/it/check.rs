@@ -348,3 +348,54 @@ fn docs_ci_commands_run_as_written() {
     }
     assert_eq!(ran, 3, "the job, the GitHub step and the GitLab script");
 }
+
+#[test]
+fn bless_sets_the_measured_values_in_place_and_prints_the_diff() {
+    let d = temp_dir("bless");
+    // Two stale expectations (the radius 3% off, the collision flipped), with comments
+    // and formatting that must survive.
+    let turn = std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
+        .unwrap()
+        .replace("value = 0.565341", "value = 0.55");
+    let collide = std::fs::read_to_string("scenes/regression/narrow-corridor-collides.toml")
+        .unwrap()
+        .replace("collision = true", "collision = false   # stale");
+    std::fs::write(d.join("turn.toml"), &turn).unwrap();
+    std::fs::write(d.join("collide.toml"), &collide).unwrap();
+    // Without --bless nothing is written.
+    let out = ameoba(&["check", d.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read_to_string(d.join("turn.toml")).unwrap(), turn);
+    // --bless: the stale radius gets the measured value, and only that line changes.
+    let out = ameoba(&["check", d.to_str().unwrap(), "--bless", "--quiet"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{text}");
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    let after = std::fs::read_to_string(d.join("turn.toml")).unwrap();
+    let changed: Vec<(&str, &str)> = turn.lines().zip(after.lines()).filter(|(a, b)| a != b).collect();
+    assert_eq!(turn.lines().count(), after.lines().count());
+    assert_eq!(changed.len(), 1, "{changed:?}");
+    assert_eq!(changed[0].1, "radius_m = { value = 0.565429, rel_tol = 0.001 }");
+    assert!(text.contains("-radius_m = { value = 0.55, rel_tol = 0.001 }\n+radius_m = { value = 0.565429, rel_tol = 0.001 }"), "{text}");
+    let collide_after = std::fs::read_to_string(d.join("collide.toml")).unwrap();
+    assert!(collide_after.contains("collision = true   # stale"), "the comment is kept: {collide_after}");
+    assert!(collide_after.contains("# Regression: a 0.25 m corridor"), "the header comment is kept");
+    // Blessed scenes pass.
+    assert_eq!(ameoba(&["check", d.to_str().unwrap(), "--quiet"]).status.code(), Some(0));
+}
+
+#[test]
+fn bless_failing_touches_only_the_failing_entries() {
+    let d = temp_dir("bless-failing");
+    // The radius passes (kept at the solver's 0.565341 although the run measures
+    // 0.565429); the speed fails.
+    let scene = std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
+        .unwrap()
+        .replace("max_identity_residual = 0.01", "max_identity_residual = 0.01\nspeed_m_s = { value = 0.5, abs_tol = 0.01 }");
+    std::fs::write(d.join("turn.toml"), &scene).unwrap();
+    let out = ameoba(&["check", d.to_str().unwrap(), "--bless-failing", "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
+    let after = std::fs::read_to_string(d.join("turn.toml")).unwrap();
+    assert!(after.contains("radius_m = { value = 0.565341, rel_tol = 0.001 }"), "{after}");
+    assert!(after.contains("speed_m_s = { value = 0.935068, abs_tol = 0.01 }"), "{after}");
+}
