@@ -139,6 +139,10 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
                     }
                 }
             }
+            "trajectory" => {
+                let n = rewrite_golden(path)?;
+                changes.push(format!("expect.trajectory: the golden file rewritten from this run ({n} rows, its times kept)"));
+            }
             "max_identity_residual" => {
                 if let (false, Some(m)) = (r.ok, r.measured_value) {
                     let new = six_digits(m * 1.000001);
@@ -183,6 +187,44 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
         changes,
         diff: line_diff(&text, &new_text),
     }))
+}
+
+/// Rewrites the golden trajectory of the scene at `path` from a fresh run (runs are
+/// deterministic) at the golden's own times, for the bodies it has; returns its rows.
+fn rewrite_golden(path: &Path) -> Result<usize, InputError> {
+    use std::fmt::Write;
+    let model = crate::model::load(path, &[])?;
+    let Some(golden) = model.expect.iter().find_map(|e| match &e.criterion {
+        crate::model::Criterion::Golden(g) => Some((**g).clone()),
+        _ => None,
+    }) else {
+        return Ok(0);
+    };
+    let o = crate::run::run_model(model);
+    let names = crate::data::robot::BODY_NAMES;
+    let mut csv = String::from("time_s");
+    for (b, _) in &golden.bodies {
+        let _ = write!(csv, ",{0}_x_m,{0}_y_m,{0}_theta_rad", names[*b]);
+    }
+    csv.push('\n');
+    let mut rows = 0;
+    for &t in &golden.times_s {
+        let poses: Option<Vec<[f64; 3]>> = golden
+            .bodies
+            .iter()
+            .map(|(b, _)| crate::measure::golden::pose_at(&o.run.samples, *b, t))
+            .collect();
+        // Times the run no longer reaches are dropped: the golden is what the run does.
+        let Some(poses) = poses else { continue };
+        let _ = write!(csv, "{t}");
+        for p in poses {
+            let _ = write!(csv, ",{},{},{}", p[0], p[1], p[2]);
+        }
+        csv.push('\n');
+        rows += 1;
+    }
+    crate::output::files::write_atomic(&golden.path, |w| std::io::Write::write_all(w, csv.as_bytes()))?;
+    Ok(rows)
 }
 
 /// A minimal line diff: the lines only in `old` as `-`, only in `new` as `+`, in order

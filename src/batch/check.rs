@@ -233,7 +233,7 @@ fn judge(
         .iter()
         .map(|e| Judged {
             result: e.clone(),
-            decided_at_s: decided_at(e.field, &o.summary, fit_to_s),
+            decided_at_s: e.at_s.unwrap_or_else(|| decided_at(e.field, &o.summary, fit_to_s)),
         })
         .collect();
     let (status, message) = match &o.fault {

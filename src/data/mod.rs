@@ -6,6 +6,7 @@
 
 pub mod corridor;
 pub mod footprint;
+pub mod golden;
 pub mod ground;
 pub mod plan;
 pub mod robot;

@@ -5,8 +5,28 @@ use crate::measure::summary::{ExpectResult, Summary};
 use crate::model::Quantity;
 
 impl Summary {
-    pub(super) fn check(&self, e: &crate::model::Expectation, partial: bool) -> ExpectResult {
+    pub(super) fn check(&self, e: &crate::model::Expectation, partial: bool, samples: &[crate::sim::Sample]) -> ExpectResult {
         use crate::model::Criterion;
+        if let Criterion::Golden(g) = &e.criterion {
+            let d = crate::measure::golden::compare(samples, g);
+            let measured = match d.missing_from_s {
+                Some(t) => format!("the run ended before the golden's t = {t} s"),
+                None => format!(
+                    "max {:.5} m at t = {:.3} s ({}), max {:.5} rad at t = {:.3} s ({})",
+                    d.max_m, d.max_m_at.0, d.max_m_at.1, d.max_rad, d.max_rad_at.0, d.max_rad_at.1
+                ),
+            };
+            // The time of the worse deviation relative to its tolerance.
+            let at = if d.max_rad / g.tol_rad > d.max_m / g.tol_m { d.max_rad_at.0 } else { d.max_m_at.0 };
+            return ExpectResult {
+                field: e.quantity.name(),
+                expected: format!("within {} m and {} rad of {}", g.tol_m, g.tol_rad, g.path.display()),
+                measured: Some(measured),
+                measured_value: Some(d.max_m),
+                ok: d.ok(g) && !partial,
+                at_s: Some(d.missing_from_s.unwrap_or(at)),
+            };
+        }
         let value = self.measure(e.quantity);
         let (expected, measured, ok) = match &e.criterion {
             Criterion::Is(name) => {
@@ -24,7 +44,7 @@ impl Summary {
                     Criterion::AtMost(b) => m <= *b,
                     Criterion::AtLeast(b) => m >= *b,
                     Criterion::Within(lo, hi) => m >= *lo && m <= *hi,
-                    Criterion::Is(_) => false,
+                    Criterion::Is(_) | Criterion::Golden(_) => false,
                 });
                 let expected = match c {
                     Criterion::Near { value, tol } => format!("{value} +- {tol:.4}"),
@@ -32,6 +52,7 @@ impl Summary {
                     Criterion::AtLeast(b) => format!(">= {b}"),
                     Criterion::Within(lo, hi) => format!("in [{lo}, {hi}]"),
                     Criterion::Is(n) => n.clone(),
+                    Criterion::Golden(_) => String::new(),
                 };
                 (expected, value.map(|m| format!("{m:.5}")), ok)
             }
@@ -42,6 +63,7 @@ impl Summary {
             measured,
             measured_value: value,
             ok: ok && !partial,
+            at_s: None,
         }
     }
 
@@ -65,6 +87,7 @@ impl Summary {
             Quantity::MinClearanceM => self.min_clearance_m.map(|c| c.overall),
             Quantity::FirstContact => None,
             Quantity::ElectricalJ => Some(self.energy.electrical_j),
+            Quantity::Trajectory => None,
         }
     }
 

@@ -145,6 +145,9 @@ pub struct ExpectResult {
     pub measured_value: Option<f64>,
     /// Whether it passed.
     pub ok: bool,
+    /// For a golden trajectory: the simulated time of the largest deviation (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at_s: Option<f64>,
 }
 
 /// The whole summary of a run.
@@ -356,7 +359,7 @@ impl Summary {
                 .first()
                 .map_or(model.initial.heading_rad, |s| s.bodies[2].angle_rad),
         };
-        s.expectations = model.expect.iter().map(|e| s.check(e, partial)).collect();
+        s.expectations = model.expect.iter().map(|e| s.check(e, partial, &run.samples)).collect();
         s
     }
 }

@@ -96,6 +96,8 @@ pub enum Quantity {
     FirstContact,
     /// Motor energy drawn over the run (J).
     ElectricalJ,
+    /// The path against a golden trajectory (largest position deviation, m).
+    Trajectory,
 }
 
 impl Quantity {
@@ -114,6 +116,7 @@ impl Quantity {
             Quantity::MinClearanceM => "min_clearance_m",
             Quantity::FirstContact => "first_contact",
             Quantity::ElectricalJ => "electrical_j",
+            Quantity::Trajectory => "trajectory",
         }
     }
 }
@@ -136,6 +139,8 @@ pub enum Criterion {
     Within(f64, f64),
     /// The measured name equals this.
     Is(String),
+    /// The whole path within the golden trajectory's tolerances at its times.
+    Golden(Box<crate::data::golden::Golden>),
 }
 
 /// One compiled expectation.
@@ -348,7 +353,7 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
             }
         }
     }
-    let expect = compile_expect(&cx, spec)?;
+    let expect = compile_expect(&cx, spec, scene_dir)?;
     let name = spec.name.clone().unwrap_or_else(|| {
         source
             .path

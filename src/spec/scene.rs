@@ -453,6 +453,21 @@ pub struct ExpectSpec {
     pub heading_change_rad: Option<Tolerance>,
     /// Energy drawn by the motors over the run (J).
     pub electrical_j: Option<Tolerance>,
+    /// The whole path against a golden trajectory CSV.
+    pub trajectory: Option<TrajectoryExpect>,
+}
+
+/// `trajectory = { file = "golden/x.csv", tol_m = 0.005, tol_rad = 0.01 }`: the run's
+/// poses at the golden file's times (interpolated) within these tolerances.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryExpect {
+    /// The golden trajectory CSV, relative to the scene file.
+    pub file: String,
+    /// Allowed position deviation of every body in the file (m).
+    pub tol_m: f64,
+    /// Allowed heading deviation (rad).
+    pub tol_rad: f64,
 }
 
 /// Lower and/or upper bounds.

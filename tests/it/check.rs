@@ -399,3 +399,114 @@ fn bless_failing_touches_only_the_failing_entries() {
     assert!(after.contains("radius_m = { value = 0.565341, rel_tol = 0.001 }"), "{after}");
     assert!(after.contains("speed_m_s = { value = 0.935068, abs_tol = 0.01 }"), "{after}");
 }
+
+/// A scene pinned to a golden trajectory written by `ameoba run --out` from the bundled
+/// right turn; `edit` may change the golden's rows (`(time, link_y)` -> new link_y).
+fn golden_scene(tag: &str, edit: impl Fn(f64, f64) -> f64) -> (PathBuf, PathBuf) {
+    let d = temp_dir(tag);
+    let scene = d.join("turn.toml");
+    let mut text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
+    let out = ameoba(&["run", "scenes/regression/wide-right-turn-clean.toml", "--out", d.join("out").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0));
+    let csv = std::fs::read_to_string(d.join("out/trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    let y = header.split(',').position(|h| h == "link_y_m").unwrap();
+    let mut golden = format!("{header}\n");
+    for l in lines {
+        let mut cells: Vec<String> = l.split(',').map(str::to_owned).collect();
+        let t: f64 = cells[0].parse().unwrap();
+        cells[y] = edit(t, cells[y].parse().unwrap()).to_string();
+        golden.push_str(&cells.join(","));
+        golden.push('\n');
+    }
+    std::fs::create_dir_all(d.join("golden")).unwrap();
+    let gpath = d.join("golden/turn.csv");
+    std::fs::write(&gpath, golden).unwrap();
+    text.push_str("trajectory = { file = \"golden/turn.csv\", tol_m = 0.005, tol_rad = 0.01 }\n");
+    std::fs::write(&scene, text).unwrap();
+    (scene, gpath)
+}
+
+#[test]
+fn a_golden_trajectory_pins_the_whole_path_and_reports_the_largest_deviation() {
+    // The run's own trajectory: passes, to round-off.
+    let (scene, _) = golden_scene("golden-ok", |_, y| y);
+    let json = scene.with_extension("json");
+    let out = ameoba(&["check", scene.to_str().unwrap(), "--json", json.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let e = v["cases"][0]["expectations"].as_array().unwrap().iter().find(|e| e["field"] == "trajectory").unwrap().clone();
+    assert!(e["measured_value"].as_f64().unwrap() < 1e-9, "{e}");
+    // The golden moved 8 mm sideways between 3 and 4 s: fails, at the right time and
+    // size, and the failure says so.
+    let (scene, _) = golden_scene("golden-bad", |t, y| if (3.0..=4.0).contains(&t) { y + 0.008 } else { y });
+    let xml = scene.with_extension("xml");
+    let out = ameoba(&["check", scene.to_str().unwrap(), "--junit", xml.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(1));
+    let report = std::fs::read_to_string(&xml).unwrap();
+    eprintln!("{report}");
+    assert!(report.contains("expect.trajectory: measured max 0.00800 m at t = 3.000 s (link)"), "{report}");
+    assert!(report.contains("decided at: t = 3.0000 s"), "{report}");
+    xmllint_validates(&xml).unwrap();
+}
+
+#[test]
+fn a_golden_is_compared_at_its_own_times_interpolating_the_run() {
+    // One golden row between two of the run's samples (every 10 ms): the midpoint of the
+    // neighbouring samples, which linear interpolation of the run reproduces.
+    let d = temp_dir("golden-interp");
+    let out = ameoba(&["run", "scenes/regression/wide-right-turn-clean.toml", "--out", d.join("out").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0));
+    let csv = std::fs::read_to_string(d.join("out/trajectory.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(19).map(|c| c.parse().unwrap()).collect())
+        .collect();
+    let k = rows.iter().position(|r| r[0] >= 2.0).unwrap();
+    let (a, b) = (&rows[k], &rows[k + 1]);
+    let mid: Vec<f64> = a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect();
+    // Link pose columns: 13, 14, 15.
+    std::fs::write(
+        d.join("golden.csv"),
+        format!("time_s,link_x_m,link_y_m,link_theta_rad\n{},{},{},{}\n", mid[0], mid[13], mid[14], mid[15]),
+    )
+    .unwrap();
+    let scene = d.join("turn.toml");
+    let mut text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
+    text.push_str("trajectory = { file = \"golden.csv\", tol_m = 1e-9, tol_rad = 1e-9 }\n");
+    std::fs::write(&scene, text).unwrap();
+    let out = ameoba(&["check", scene.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
+    // A golden time past the run's end fails, saying so.
+    std::fs::write(d.join("golden.csv"), "time_s,link_x_m,link_y_m,link_theta_rad\n1000,0,0,0\n").unwrap();
+    let out = ameoba(&["check", scene.to_str().unwrap(), "--quiet"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("the run ended before the golden's t = 1000 s"), "{text}");
+    // A malformed golden is bad input naming the file, the field and the row.
+    std::fs::write(d.join("golden.csv"), "time_s,link_x_m,link_y_m,link_theta_rad\n1,0,0,0\n0.5,0,0,0\n").unwrap();
+    let out = ameoba(&["check", scene.to_str().unwrap(), "--quiet"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(text.contains("expect.trajectory.file") && text.contains("golden.csv") && text.contains("data row 2"), "{text}");
+}
+
+#[test]
+fn bless_rewrites_a_stale_golden_from_the_run() {
+    let (scene, golden) = golden_scene("golden-bless", |t, y| if t > 5.0 { y - 0.02 } else { y });
+    assert_eq!(ameoba(&["check", scene.to_str().unwrap(), "--quiet"]).status.code(), Some(1));
+    let out = ameoba(&["check", scene.to_str().unwrap(), "--bless-failing", "--quiet"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.contains("expect.trajectory: the golden file rewritten from this run"), "{text}");
+    let rewritten = std::fs::read_to_string(&golden).unwrap();
+    let header = rewritten.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "time_s,module1_x_m,module1_y_m,module1_theta_rad,module2_x_m,module2_y_m,module2_theta_rad,link_x_m,link_y_m,link_theta_rad",
+        "every body the file had"
+    );
+    assert_eq!(ameoba(&["check", scene.to_str().unwrap(), "--quiet"]).status.code(), Some(0));
+}
