@@ -19,6 +19,7 @@ mod plot;
 mod reproduce;
 pub mod run;
 mod safety;
+mod schema;
 mod steady;
 mod sweep;
 mod validate;
@@ -63,6 +64,8 @@ pub enum Command {
     Accuracy(accuracy::AccuracyArgs),
     /// The independent steady-state solution of the rigid V beside the simulated steady turn.
     Steady(steady::SteadyArgs),
+    /// Write the JSON Schema of the scene, robot or sweep file format (for editors).
+    Schema(schema::SchemaArgs),
 }
 
 /// The ground model named by `--ground`.
@@ -153,6 +156,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Reproduce(a) => reproduce::cmd_reproduce(a),
         Command::Accuracy(a) => accuracy::cmd_accuracy(a),
         Command::Steady(a) => steady::cmd_steady(a),
+        Command::Schema(a) => schema::cmd_schema(a),
     };
     // A command that computed through an interruption printed what it had; say so.
     let result = result.and_then(|code| crate::interrupt::check("complete results").map(|_| code));

@@ -80,6 +80,26 @@ impl fmt::Display for Angle {
     }
 }
 
+/// The angle grammar of [`parse_angle`] as a regular expression (JSON Schema `pattern`):
+/// a plain number, or `[coef][*]pi[/den]` with `π` for `pi`, spaces anywhere.
+pub const ANGLE_PATTERN: &str = r"^\s*[+-]?\s*(((\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?)|(((\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?)?\s*\*?\s*(pi|π)\s*(/\s*(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?)?))\s*$";
+
+impl schemars::JsonSchema for Angle {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Angle".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "An angle: a number (radians) or a string multiple of pi (\"pi\", \"-pi/6\", \"0.5pi\", \"9pi/10\", \"2*pi/3\", \"π/2\").",
+            "anyOf": [
+                { "type": "number" },
+                { "type": "string", "pattern": ANGLE_PATTERN }
+            ]
+        })
+    }
+}
+
 impl Serialize for Angle {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_f64(self.rad)

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::spec::angle::Angle;
 
 /// `[corridor]` in a scene: a segment chain, explicit walls, or a wall file.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CorridorSpec {
     /// Centreline start of a segment chain, `[x, y]` (m; default `[0, 0]`).
@@ -31,7 +31,7 @@ pub struct CorridorSpec {
 }
 
 /// Which ends of a segment chain are closed by a cap.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Ends {
     /// Both ends open.
@@ -46,7 +46,7 @@ pub enum Ends {
 }
 
 /// One straight segment of a chain.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentSpec {
     /// Heading change at the corner before this segment (alpha; + = left). Not allowed
@@ -59,7 +59,7 @@ pub struct SegmentSpec {
 }
 
 /// A wall given directly.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
     /// Name used in collision reports.

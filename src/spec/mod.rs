@@ -8,5 +8,6 @@
 pub mod angle;
 pub mod corridor;
 pub mod scene;
+pub mod schema;
 pub mod source;
 pub mod sweep;

@@ -15,7 +15,7 @@ fn is_default<T: Default + PartialEq>(t: &T) -> bool {
 }
 
 /// A whole scene file.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SceneSpec {
     /// Short name shown in summaries (default: the file stem).
@@ -47,7 +47,7 @@ pub struct SceneSpec {
 /// Robot parameters: `preset` (a robot in `assets/robots/`) or `file` (a robot file
 /// relative to the scene), then any field overridden. Robot files use the same fields,
 /// without `preset` and `file`.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
     /// Name of a bundled robot: `prototype` or `paper-sim`.
@@ -83,7 +83,7 @@ pub struct RobotSpec {
 }
 
 /// Drive train of the energy model.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DriveSpec {
     /// Transmission efficiency eta in (0, 1] (default 1).
@@ -95,7 +95,7 @@ pub struct DriveSpec {
 }
 
 /// Joint actuator (PD position control with a torque limit) and joint limits.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JointSpec {
     /// Proportional gain (N m / rad).
@@ -114,7 +114,7 @@ pub struct JointSpec {
 }
 
 /// Which track-ground force model.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum GroundKind {
     /// Model A: contact patch split into `n_l x n_b` elements.
@@ -125,7 +125,7 @@ pub enum GroundKind {
 }
 
 /// Ground model and coefficients (MODEL.md section 5).
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GroundSpec {
     /// `patch` (model A, default) or `lumped` (model B).
@@ -145,8 +145,10 @@ pub struct GroundSpec {
     /// Gravity setting the normal loads (m/s^2, default 9.81).
     pub g_m_s2: Option<f64>,
     /// Patch elements along the track (default 20).
+    #[schemars(range(min = 1, max = 1000))]
     pub n_l: Option<i64>,
     /// Patch elements across the track (default 4).
+    #[schemars(range(min = 1, max = 100))]
     pub n_b: Option<i64>,
     /// Floor of the slip-ratio denominator (m/s, default 0.05).
     pub v_floor_m_s: Option<f64>,
@@ -155,7 +157,7 @@ pub struct GroundSpec {
 }
 
 /// Controller type.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ControlKind {
     /// Constant inputs: `beta`, `v1t_m_s`, `v2t_m_s` (or `v_t_m_s` for both).
@@ -171,7 +173,7 @@ pub enum ControlKind {
 }
 
 /// The controller.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControlSpec {
     /// `constant` or `schedule`.
@@ -215,7 +217,7 @@ pub struct ControlSpec {
 
 /// `[control.tuning]`: the turn controller's constants, each defaulting to the value
 /// every published result was made with (see the README, "The turn controller").
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TuningSpec {
     /// Path-holding gain on the lateral error (1/m^2, default 6).
@@ -324,7 +326,7 @@ impl ControlSpec {
 }
 
 /// How to turn through one corner of a drive.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CornerPlanSpec {
     /// Configuration angle of the turn, in [0, pi).
@@ -338,7 +340,7 @@ pub struct CornerPlanSpec {
 }
 
 /// How a phase moves from the previous phase's values to its own.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Ramp {
     /// Jump at the phase start.
@@ -349,7 +351,7 @@ pub enum Ramp {
 }
 
 /// One phase of a schedule; unset inputs keep the previous phase's values.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PhaseSpec {
     /// Name shown in events (e.g. `fold`, `turn`, `unfold`).
@@ -369,16 +371,19 @@ pub struct PhaseSpec {
 }
 
 /// Simulation settings.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimSpec {
     /// Time step (s, default 0.001).
     pub dt_s: Option<f64>,
     /// Simulated time (s, default 10).
+    #[schemars(range(max = 1e5), extend("exclusiveMinimum" = 0))]
     pub duration_s: Option<f64>,
     /// rapier solver iterations per step, i.e. substeps (default 1; see docs/PERFORMANCE.md).
+    #[schemars(range(min = 1, max = 64))]
     pub solver_iterations: Option<i64>,
     /// rapier PGS iterations inside each substep (default 1).
+    #[schemars(range(min = 1, max = 64))]
     pub pgs_iterations: Option<i64>,
     /// End the run once the controller is `done` and every body has come to rest (default
     /// false).
@@ -386,11 +391,12 @@ pub struct SimSpec {
     /// End the run at the first wall contact (default false).
     pub stop_at_contact: Option<bool>,
     /// Record a trajectory sample every this many steps (default 10).
+    #[schemars(range(min = 1, max = 1_000_000))]
     pub record_every: Option<i64>,
 }
 
 /// Initial pose of the link module and initial configuration.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InitialSpec {
     /// Link centre x (m, default 0).
@@ -404,7 +410,7 @@ pub struct InitialSpec {
 }
 
 /// Measurement settings.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MeasureSpec {
     /// Start of the steady-turn fit window (s, default: half the duration).
@@ -414,7 +420,7 @@ pub struct MeasureSpec {
 }
 
 /// A measured value with a tolerance.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Tolerance {
     /// Expected value.
@@ -426,7 +432,7 @@ pub struct Tolerance {
 }
 
 /// Expectations checked after the run.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExpectSpec {
     /// Steady-turn radius of the link centre (m).
@@ -459,7 +465,7 @@ pub struct ExpectSpec {
 
 /// `trajectory = { file = "golden/x.csv", tol_m = 0.005, tol_rad = 0.01 }`: the run's
 /// poses at the golden file's times (interpolated) within these tolerances.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TrajectoryExpect {
     /// The golden trajectory CSV, relative to the scene file.
@@ -471,7 +477,7 @@ pub struct TrajectoryExpect {
 }
 
 /// Lower and/or upper bounds.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Bounds {
     /// Lower bound.

@@ -37,7 +37,7 @@ use serde::Deserialize;
 use crate::error::InputError;
 
 /// A number in a sweep file: a plain number or a string with a pi multiple.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, PartialEq, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum Num {
     /// A number.
@@ -47,7 +47,7 @@ pub enum Num {
 }
 
 /// An inclusive range `from, from + step, ..., to` (or `count` evenly spaced values).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RangeSpec {
     /// First value.
@@ -61,19 +61,20 @@ pub struct RangeSpec {
 }
 
 /// One axis of the grid.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AxisSpec {
     /// Dotted scene field, e.g. `control.beta`.
     pub field: String,
     /// Values as a list (numbers, strings, booleans).
+    #[schemars(with = "Option<Vec<serde_json::Value>>")]
     pub values: Option<Vec<toml::Value>>,
     /// Values as a range.
     pub range: Option<RangeSpec>,
 }
 
 /// The sweep file.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
     /// Name (defaults to the file stem).
@@ -87,6 +88,7 @@ pub struct SweepSpec {
     pub trajectories: bool,
     /// Fixed overrides of the base scene.
     #[serde(default)]
+    #[schemars(with = "BTreeMap<String, serde_json::Value>")]
     pub set: BTreeMap<String, toml::Value>,
     /// Grid axes.
     #[serde(default)]

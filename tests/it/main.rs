@@ -21,5 +21,6 @@ mod radius;
 mod record;
 mod schedule;
 mod signs;
+mod schema;
 mod sweep;
 mod tuning;
