@@ -120,9 +120,12 @@ impl Report {
     }
 }
 
+/// Files found that are not scenes, with the reason.
+pub type NotScenes = Vec<(PathBuf, String)>;
+
 /// Scene files under `paths` (in order; directories walked in name order, `*.toml`),
 /// and the sweep files among them, which are not scenes.
-pub fn discover(paths: &[PathBuf]) -> Result<(Vec<PathBuf>, Vec<(PathBuf, String)>), InputError> {
+pub fn discover(paths: &[PathBuf]) -> Result<(Vec<PathBuf>, NotScenes), InputError> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
         let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
             .map(|e| e.map(|e| e.path()))
