@@ -310,7 +310,9 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(50));
+    // 300 ms: the handler is installed, and the sweep is still setting up (compiling a
+    // million grid points to order them by cost takes seconds).
+    std::thread::sleep(Duration::from_millis(300));
     let t0 = Instant::now();
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     let status = loop {
@@ -320,8 +322,11 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
         assert!(t0.elapsed() < Duration::from_secs(20), "SIGTERM did not end the sweep");
         std::thread::sleep(Duration::from_millis(5));
     };
-    eprintln!("SIGTERM during a 10^6-point sweep's set-up: exit {:?} after {:?}", status.code(), t0.elapsed());
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    eprintln!("SIGTERM during a 10^6-point sweep's set-up: exit {:?} after {:?}: {err}", status.code(), t0.elapsed());
     assert_eq!(status.code(), Some(130));
+    assert!(err.contains("before any simulation step"), "{err}");
     assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
     assert!(!out_csv.exists(), "no CSV passed off as complete");
 }
