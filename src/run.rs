@@ -40,7 +40,12 @@ pub fn run_model_with(model: Model, observer: &mut dyn Observer) -> Outcome {
 /// [`run_model_with`], stopped at the first step boundary after `timeout_s` seconds of
 /// wall time (a [`crate::error::FaultKind::TimedOut`] fault), if given.
 pub fn run_model_until(model: Model, observer: &mut dyn Observer, timeout_s: Option<f64>) -> Outcome {
-    let deadline = timeout_s.map(|t| (std::time::Instant::now() + std::time::Duration::from_secs_f64(t.max(0.0)), t));
+    let deadline = timeout_s.map(|t| {
+        (
+            std::time::Instant::now() + std::time::Duration::from_secs_f64(t.max(0.0)),
+            t,
+        )
+    });
     let (run, fault) = match crate::sim::run_until(&model, observer, deadline) {
         Ok(run) => (run, None),
         Err((e, run)) => (run, Some(e)),

@@ -235,7 +235,10 @@ pub fn solve(robot: &Robot, ground: &GroundParams, cmd: &Command) -> Result<Stea
     while norm(&r) > tol {
         if iterations == 200 {
             return Err(NoSolution {
-                reason: format!("Newton's method did not converge in 200 iterations (residual {:.3e})", norm(&r)),
+                reason: format!(
+                    "Newton's method did not converge in 200 iterations (residual {:.3e})",
+                    norm(&r)
+                ),
             });
         }
         iterations += 1;
@@ -345,7 +348,8 @@ pub fn compare(model: &Model) -> Result<Comparison, Error> {
         return Err(e.into());
     }
     let metrics = crate::measure::fit::turn_metrics(&outcome.run.samples, model.fit_from_s, model.fit_to_s);
-    let (sim_r, sim_w, sim_v) = metrics.map_or((None, f64::NAN, f64::NAN), |m| (m.radius_m, m.omega_rad_s, m.speed_m_s));
+    let (sim_r, sim_w, sim_v) =
+        metrics.map_or((None, f64::NAN, f64::NAN), |m| (m.radius_m, m.omega_rad_s, m.speed_m_s));
     Ok(Comparison {
         beta_rad: cmd.beta_rad,
         v1t_m_s: cmd.v1t_m_s,
@@ -413,9 +417,21 @@ mod tests {
         // s = v_t - v the same at every element: solved here by bisection.
         let robot = robot_of("prototype", &[]).unwrap();
         for kind in [GroundKind::Patch, GroundKind::Lumped] {
-            let g = GroundParams { kind, ..GroundParams::default() };
+            let g = GroundParams {
+                kind,
+                ..GroundParams::default()
+            };
             let vt = 0.8;
-            let s = solve(&robot, &g, &Command { beta_rad: PI, v1t_m_s: vt, v2t_m_s: vt }).unwrap();
+            let s = solve(
+                &robot,
+                &g,
+                &Command {
+                    beta_rad: PI,
+                    v1t_m_s: vt,
+                    v2t_m_s: vt,
+                },
+            )
+            .unwrap();
             let f = |v: f64| g.mu_d * (1.0 - (-g.k * (vt - v) / vt).exp()) - g.mu_x * (v / g.v_eps_m_s).tanh();
             let (mut lo, mut hi) = (0.0, vt);
             for _ in 0..200 {
@@ -432,11 +448,32 @@ mod tests {
     fn the_mirror_v_turns_the_other_way_on_the_same_circle() {
         let robot = robot_of("paper-sim", &[]).unwrap();
         for kind in [GroundKind::Patch, GroundKind::Lumped] {
-            let g = GroundParams { kind, ..GroundParams::default() };
+            let g = GroundParams {
+                kind,
+                ..GroundParams::default()
+            };
             for beta in [0.3, 1.2, 2.5] {
-                let a = solve(&robot, &g, &Command { beta_rad: beta, v1t_m_s: 1.0, v2t_m_s: 0.6 }).unwrap();
+                let a = solve(
+                    &robot,
+                    &g,
+                    &Command {
+                        beta_rad: beta,
+                        v1t_m_s: 1.0,
+                        v2t_m_s: 0.6,
+                    },
+                )
+                .unwrap();
                 // The mirror V reflects each module across the link's axis (MODEL.md 2).
-                let b = solve(&robot, &g, &Command { beta_rad: 2.0 * PI - beta, v1t_m_s: 1.0, v2t_m_s: 0.6 }).unwrap();
+                let b = solve(
+                    &robot,
+                    &g,
+                    &Command {
+                        beta_rad: 2.0 * PI - beta,
+                        v1t_m_s: 1.0,
+                        v2t_m_s: 0.6,
+                    },
+                )
+                .unwrap();
                 let (ra, rb) = (a.radius_m.unwrap(), b.radius_m.unwrap());
                 assert!((ra - rb).abs() < 1e-9 * ra, "{kind:?} {beta}: {ra} vs {rb}");
                 assert!((a.omega_rad_s + b.omega_rad_s).abs() < 1e-9, "{a:?} {b:?}");
@@ -451,8 +488,15 @@ mod tests {
         // the three bodies sums to zero: the belts' input is all dissipated.
         let robot = robot_of("paper-sim", &[]).unwrap();
         for kind in [GroundKind::Patch, GroundKind::Lumped] {
-            let g = GroundParams { kind, ..GroundParams::default() };
-            let cmd = Command { beta_rad: 2.0 * PI / 3.0, v1t_m_s: 1.0, v2t_m_s: 0.4 };
+            let g = GroundParams {
+                kind,
+                ..GroundParams::default()
+            };
+            let cmd = Command {
+                beta_rad: 2.0 * PI / 3.0,
+                v1t_m_s: 1.0,
+                v2t_m_s: 0.4,
+            };
             let s = solve(&robot, &g, &cmd).unwrap();
             let p = Problem::new(&robot, &g, &cmd);
             let v_link = Vector2::new(s.u_m_s, s.w_m_s);

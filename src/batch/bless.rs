@@ -112,7 +112,10 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
                             *x.decor_mut() = d;
                         }
                     }
-                    changes.push(format!("expect.collision: {} -> {happened}", was.map_or("-".into(), |b| b.to_string())));
+                    changes.push(format!(
+                        "expect.collision: {} -> {happened}",
+                        was.map_or("-".into(), |b| b.to_string())
+                    ));
                 }
             }
             "first_contact" => {
@@ -141,7 +144,9 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
             }
             "trajectory" => {
                 let n = rewrite_golden(path)?;
-                changes.push(format!("expect.trajectory: the golden file rewritten from this run ({n} rows, its times kept)"));
+                changes.push(format!(
+                    "expect.trajectory: the golden file rewritten from this run ({n} rows, its times kept)"
+                ));
             }
             "max_identity_residual" => {
                 if let (false, Some(m)) = (r.ok, r.measured_value) {
@@ -149,18 +154,25 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
                     if let Some(item) = expect.get_mut(key) {
                         let was = item.as_float().unwrap_or(f64::NAN);
                         set_number(item, new);
-                        changes.push(format!("expect.{key}: {was} -> {new} (a bound: moved to the measured value)"));
+                        changes.push(format!(
+                            "expect.{key}: {was} -> {new} (a bound: moved to the measured value)"
+                        ));
                     }
                 }
             }
             "min_clearance_m" => {
                 if let (false, Some(m), Some(item)) = (r.ok, r.measured_value, expect.get_mut(key)) {
                     let m = six_digits(m);
-                    for (end, violated) in [("min", get_in(item, "min").is_some_and(|lo| m < lo)), ("max", get_in(item, "max").is_some_and(|hi| m > hi))] {
+                    for (end, violated) in [
+                        ("min", get_in(item, "min").is_some_and(|lo| m < lo)),
+                        ("max", get_in(item, "max").is_some_and(|hi| m > hi)),
+                    ] {
                         if violated {
                             let was = get_in(item, end).unwrap_or(f64::NAN);
                             set_in(item, end, m);
-                            changes.push(format!("expect.min_clearance_m.{end}: {was} -> {m} (a bound: moved to the measured value)"));
+                            changes.push(format!(
+                                "expect.min_clearance_m.{end}: {was} -> {m} (a bound: moved to the measured value)"
+                            ));
                         }
                     }
                 }
@@ -172,7 +184,10 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
                 let new = six_digits(m);
                 let was = get_in(item, "value");
                 if was != Some(new) && set_in(item, "value", new) {
-                    changes.push(format!("expect.{key}.value: {} -> {new}", was.map_or("-".into(), |w| w.to_string())));
+                    changes.push(format!(
+                        "expect.{key}.value: {} -> {new}",
+                        was.map_or("-".into(), |w| w.to_string())
+                    ));
                 }
             }
         }
@@ -236,7 +251,11 @@ pub fn line_diff(old: &str, new: &str) -> String {
     let mut lcs = vec![vec![0u32; m + 1]; n + 1];
     for i in (0..n).rev() {
         for j in (0..m).rev() {
-            lcs[i][j] = if a[i] == b[j] { lcs[i + 1][j + 1] + 1 } else { lcs[i + 1][j].max(lcs[i][j + 1]) };
+            lcs[i][j] = if a[i] == b[j] {
+                lcs[i + 1][j + 1] + 1
+            } else {
+                lcs[i + 1][j].max(lcs[i][j + 1])
+            };
         }
     }
     let (mut i, mut j) = (0, 0);

@@ -191,7 +191,8 @@ fn decided_at(field: &str, summary: &crate::measure::summary::Summary, fit_to_s:
 }
 
 fn scene_name(path: &Path) -> String {
-    path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
+    path.file_stem()
+        .map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
 }
 
 /// Runs one scene (with `observer` watching, e.g. a recorder) and judges it.
@@ -225,7 +226,10 @@ fn judge(
     if model.expect.is_empty() {
         let case = Case {
             name,
-            ..fail(Status::Skipped, "the scene has no [expect] table: nothing to check".into())
+            ..fail(
+                Status::Skipped,
+                "the scene has no [expect] table: nothing to check".into(),
+            )
         };
         return (case, None);
     }
@@ -298,7 +302,13 @@ pub fn record_case(path: &Path, dir: &Path, timeout_s: Option<f64>) -> Result<Ca
 /// become `_`.
 fn safe_file_name(name: &str) -> String {
     name.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -310,14 +320,22 @@ pub fn check(paths: &[PathBuf], opts: &CheckOptions) -> Result<Report, InputErro
     if let Some(f) = &opts.filter {
         scenes.retain(|p| scene_name(p).contains(f.as_str()) || p.display().to_string().contains(f.as_str()));
     }
-    let where_ = || paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
+    let where_ = || {
+        paths
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     if scenes.is_empty() && !opts.allow_empty {
         return Err(InputError::Cli {
             flag: "PATHS".into(),
             message: format!(
                 "no scene found in {}{}: nothing would be tested (--allow-empty to accept that)",
                 where_(),
-                opts.filter.as_ref().map_or(String::new(), |f| format!(" matching `{f}`"))
+                opts.filter
+                    .as_ref()
+                    .map_or(String::new(), |f| format!(" matching `{f}`"))
             ),
         });
     }
@@ -343,7 +361,10 @@ pub fn check(paths: &[PathBuf], opts: &CheckOptions) -> Result<Report, InputErro
         threads: pool.current_num_threads(),
         wall_s: t0.elapsed().as_secs_f64(),
     };
-    let checked = report.cases.iter().filter(|c| c.status != Status::Skipped && c.status != Status::BadInput);
+    let checked = report
+        .cases
+        .iter()
+        .filter(|c| c.status != Status::Skipped && c.status != Status::BadInput);
     if !opts.allow_empty && !report.cases.is_empty() && checked.count() == 0 && report.count(Status::BadInput) == 0 {
         return Err(InputError::Cli {
             flag: "PATHS".into(),
@@ -460,7 +481,11 @@ pub fn junit_xml(report: &Report) -> String {
         match c.status {
             Status::Passed => {}
             Status::Skipped => {
-                let _ = writeln!(body, "      <skipped>{}</skipped>", xml_escape(c.message.as_deref().unwrap_or("")));
+                let _ = writeln!(
+                    body,
+                    "      <skipped>{}</skipped>",
+                    xml_escape(c.message.as_deref().unwrap_or(""))
+                );
             }
             Status::BadInput | Status::Fault | Status::TimedOut | Status::Interrupted => {
                 let kind = match c.status {

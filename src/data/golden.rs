@@ -27,18 +27,29 @@ impl Golden {
     /// Parses golden CSV text. Errors say which line and column.
     pub fn parse(path: PathBuf, text: &str, tol_m: f64, tol_rad: f64) -> Result<Golden, String> {
         let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
-        let header: Vec<&str> = lines.next().ok_or("empty file: expected a header line")?.split(',').collect();
+        let header: Vec<&str> = lines
+            .next()
+            .ok_or("empty file: expected a header line")?
+            .split(',')
+            .collect();
         if header.first().map(|h| h.trim()) != Some("time_s") {
             return Err("the first column must be `time_s`".into());
         }
         let col = |name: &str| header.iter().position(|h| h.trim() == name);
         let mut columns = Vec::new();
         for (b, name) in BODY_NAMES.iter().enumerate() {
-            let c: Vec<Option<usize>> = ["x_m", "y_m", "theta_rad"].iter().map(|f| col(&format!("{name}_{f}"))).collect();
+            let c: Vec<Option<usize>> = ["x_m", "y_m", "theta_rad"]
+                .iter()
+                .map(|f| col(&format!("{name}_{f}")))
+                .collect();
             match (c[0], c[1], c[2]) {
                 (Some(x), Some(y), Some(t)) => columns.push((b, [x, y, t])),
                 (None, None, None) => {}
-                _ => return Err(format!("body `{name}` needs all of {name}_x_m, {name}_y_m, {name}_theta_rad")),
+                _ => {
+                    return Err(format!(
+                        "body `{name}` needs all of {name}_x_m, {name}_y_m, {name}_theta_rad"
+                    ));
+                }
             }
         }
         if columns.is_empty() {
@@ -49,12 +60,16 @@ impl Golden {
         for (k, line) in lines.enumerate() {
             let cells: Vec<&str> = line.split(',').collect();
             let num = |c: usize| -> Result<f64, String> {
-                let s = cells.get(c).ok_or_else(|| format!("data row {}: missing column {}", k + 1, header[c].trim()))?;
-                s.trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| format!("data row {}, column {}: `{s}` is not a finite number", k + 1, header[c].trim()))
+                let s = cells
+                    .get(c)
+                    .ok_or_else(|| format!("data row {}: missing column {}", k + 1, header[c].trim()))?;
+                s.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                    format!(
+                        "data row {}, column {}: `{s}` is not a finite number",
+                        k + 1,
+                        header[c].trim()
+                    )
+                })
             };
             let t = num(0)?;
             if times_s.last().is_some_and(|&p: &f64| t <= p) {

@@ -418,7 +418,11 @@ mod tests {
 
     #[test]
     fn a_schedule_is_constant_over_a_window_only_where_its_inputs_hold() {
-        let c = |beta_rad: f64, v: f64| Command { beta_rad, v1t_m_s: v, v2t_m_s: v };
+        let c = |beta_rad: f64, v: f64| Command {
+            beta_rad,
+            v1t_m_s: v,
+            v2t_m_s: v,
+        };
         let phase = |start_s: f64, end_s: f64, from: Command, to: Command, ramp: Ramp| Phase {
             name: "p".into(),
             start_s,
@@ -435,8 +439,16 @@ mod tests {
             phase(2.5, 4.5, v, v, Ramp::Step),
             phase(4.5, 5.5, v, line, Ramp::Linear),
         ]);
-        assert_eq!(p.constant_over(2.5, 4.5), Some(v), "the hold, ending where the unfold starts");
-        assert_eq!(p.constant_over(0.0, 1.5), Some(line), "the straight, up to the fold's start");
+        assert_eq!(
+            p.constant_over(2.5, 4.5),
+            Some(v),
+            "the hold, ending where the unfold starts"
+        );
+        assert_eq!(
+            p.constant_over(0.0, 1.5),
+            Some(line),
+            "the straight, up to the fold's start"
+        );
         assert_eq!(p.constant_over(2.0, 3.0), None, "inside the fold's ramp");
         assert_eq!(p.constant_over(4.0, 5.0), None, "into the unfold");
         assert_eq!(p.constant_over(6.0, 9.0), Some(line), "after the last ramp has ended");

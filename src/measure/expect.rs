@@ -5,7 +5,12 @@ use crate::measure::summary::{ExpectResult, Summary};
 use crate::model::Quantity;
 
 impl Summary {
-    pub(super) fn check(&self, e: &crate::model::Expectation, partial: bool, samples: &[crate::sim::Sample]) -> ExpectResult {
+    pub(super) fn check(
+        &self,
+        e: &crate::model::Expectation,
+        partial: bool,
+        samples: &[crate::sim::Sample],
+    ) -> ExpectResult {
         use crate::model::Criterion;
         if let Criterion::Golden(g) = &e.criterion {
             let d = crate::measure::golden::compare(samples, g);
@@ -17,7 +22,11 @@ impl Summary {
                 ),
             };
             // The time of the worse deviation relative to its tolerance.
-            let at = if d.max_rad / g.tol_rad > d.max_m / g.tol_m { d.max_rad_at.0 } else { d.max_m_at.0 };
+            let at = if d.max_rad / g.tol_rad > d.max_m / g.tol_m {
+                d.max_rad_at.0
+            } else {
+                d.max_m_at.0
+            };
             return ExpectResult {
                 field: e.quantity.name(),
                 expected: format!("within {} m and {} rad of {}", g.tol_m, g.tol_rad, g.path.display()),

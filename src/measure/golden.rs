@@ -24,7 +24,11 @@ pub fn pose_at(samples: &[Sample], body: usize, t: f64) -> Option<[f64; 3]> {
     let (pa, pb) = (exact(a), exact(b));
     let mut dth = pb[2] - pa[2];
     dth -= std::f64::consts::TAU * (dth / std::f64::consts::TAU).round();
-    Some([pa[0] + u * (pb[0] - pa[0]), pa[1] + u * (pb[1] - pa[1]), pa[2] + u * dth])
+    Some([
+        pa[0] + u * (pb[0] - pa[0]),
+        pa[1] + u * (pb[1] - pa[1]),
+        pa[2] + u * dth,
+    ])
 }
 
 /// The comparison of a run with a golden trajectory.

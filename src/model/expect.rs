@@ -5,7 +5,11 @@ use crate::model::Ctx;
 use crate::model::{Criterion, Expectation, Quantity};
 use crate::spec::scene::{SceneSpec, Tolerance};
 
-pub(super) fn compile_expect(cx: &Ctx, spec: &SceneSpec, scene_dir: &std::path::Path) -> Result<Vec<Expectation>, InputError> {
+pub(super) fn compile_expect(
+    cx: &Ctx,
+    spec: &SceneSpec,
+    scene_dir: &std::path::Path,
+) -> Result<Vec<Expectation>, InputError> {
     let Some(e) = &spec.expect else {
         return Ok(Vec::new());
     };
@@ -84,8 +88,12 @@ pub(super) fn compile_expect(cx: &Ctx, spec: &SceneSpec, scene_dir: &std::path::
         let tol_m = cx.positive("expect.trajectory.tol_m", t.tol_m, 100.0, " m")?;
         let tol_rad = cx.positive("expect.trajectory.tol_rad", t.tol_rad, 10.0, " rad")?;
         let path = scene_dir.join(&t.file);
-        let text = crate::spec::source::read_input(&path)
-            .map_err(|e| cx.err("expect.trajectory.file", format!("cannot read golden trajectory {}: {e}", path.display())))?;
+        let text = crate::spec::source::read_input(&path).map_err(|e| {
+            cx.err(
+                "expect.trajectory.file",
+                format!("cannot read golden trajectory {}: {e}", path.display()),
+            )
+        })?;
         let golden = crate::data::golden::Golden::parse(path.clone(), &text, tol_m, tol_rad)
             .map_err(|m| cx.err("expect.trajectory.file", format!("{}: {m}", path.display())))?;
         out.push(Expectation {

@@ -13,13 +13,25 @@ pub const KINDS: [&str; 3] = ["scene", "robot", "sweep"];
 /// The schema of `kind` (`scene`, `robot`, `sweep`), or `None` for another name.
 pub fn schema(kind: &str) -> Option<Value> {
     let (mut s, title) = match kind {
-        "scene" => (schemars::schema_for!(crate::spec::scene::SceneSpec), "ameoba scene file"),
-        "robot" => (schemars::schema_for!(crate::spec::scene::RobotSpec), "ameoba robot file"),
-        "sweep" => (schemars::schema_for!(crate::spec::sweep::SweepSpec), "ameoba sweep file"),
+        "scene" => (
+            schemars::schema_for!(crate::spec::scene::SceneSpec),
+            "ameoba scene file",
+        ),
+        "robot" => (
+            schemars::schema_for!(crate::spec::scene::RobotSpec),
+            "ameoba robot file",
+        ),
+        "sweep" => (
+            schemars::schema_for!(crate::spec::sweep::SweepSpec),
+            "ameoba sweep file",
+        ),
         _ => return None,
     };
     s.insert("title".into(), title.into());
-    s.insert("$id".into(), format!("https://ameoba.invalid/schemas/{kind}.schema.json").into());
+    s.insert(
+        "$id".into(),
+        format!("https://ameoba.invalid/schemas/{kind}.schema.json").into(),
+    );
     Some(s.to_value())
 }
 

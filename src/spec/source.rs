@@ -147,8 +147,15 @@ pub fn read_input(path: &Path) -> std::io::Result<String> {
     use std::io::{Error, ErrorKind, Read};
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
-        let what = if meta.is_dir() { "a directory" } else { "not a regular file (a FIFO, socket or device)" };
-        return Err(Error::new(ErrorKind::InvalidInput, format!("{what}; input files must be regular files")));
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file (a FIFO, socket or device)"
+        };
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!("{what}; input files must be regular files"),
+        ));
     }
     let too_big = || {
         Error::new(
@@ -160,7 +167,9 @@ pub fn read_input(path: &Path) -> std::io::Result<String> {
         return Err(too_big());
     }
     let mut text = String::new();
-    std::fs::File::open(path)?.take(MAX_INPUT_BYTES + 1).read_to_string(&mut text)?;
+    std::fs::File::open(path)?
+        .take(MAX_INPUT_BYTES + 1)
+        .read_to_string(&mut text)?;
     if text.len() as u64 > MAX_INPUT_BYTES {
         return Err(too_big());
     }

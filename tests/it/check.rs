@@ -61,20 +61,38 @@ fn junit_report_of_a_failing_collision_regression_is_valid_jenkins_junit() {
     // what was expected and when; the bad scene an error naming its field.
     assert_eq!(report.matches("<testcase ").count(), 3);
     assert!(report.contains("<testsuite name=\"ameoba check\" tests=\"3\" failures=\"1\" errors=\"1\""));
-    assert!(report.contains("<failure type=\"expectation\" message=\"expect.collision: measured 3.00000, expected &lt;= 0\""));
-    assert!(report.contains("decided at: t = 2.4070 s"), "decided at the first contact");
+    assert!(
+        report
+            .contains("<failure type=\"expectation\" message=\"expect.collision: measured 3.00000, expected &lt;= 0\"")
+    );
+    assert!(
+        report.contains("decided at: t = 2.4070 s"),
+        "decided at the first contact"
+    );
     assert!(report.contains("<error type=\"bad input\"") && report.contains("robot.preset"));
     // The schema test can fail: a document breaking the Jenkins element order is refused.
     let broken = report.replacen("<failure", "<system-out>x</system-out><failure", 1);
     let b = d.join("broken.xml");
     std::fs::write(&b, broken).unwrap();
-    assert!(xmllint_validates(&b).is_err(), "xmllint accepted a failure after system-out");
+    assert!(
+        xmllint_validates(&b).is_err(),
+        "xmllint accepted a failure after system-out"
+    );
     // JSON: the same verdicts, machine-readable.
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let statuses: Vec<&str> = v["cases"].as_array().unwrap().iter().map(|c| c["status"].as_str().unwrap()).collect();
+    let statuses: Vec<&str> = v["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["status"].as_str().unwrap())
+        .collect();
     assert_eq!(statuses, ["bad_input", "failed", "passed"]);
     let e = &v["cases"][1]["expectations"][0];
-    assert_eq!((e["field"].as_str(), e["ok"].as_bool()), (Some("collision"), Some(false)), "{e}");
+    assert_eq!(
+        (e["field"].as_str(), e["ok"].as_bool()),
+        (Some("collision"), Some(false)),
+        "{e}"
+    );
 }
 
 #[test]
@@ -98,21 +116,34 @@ fn exit_codes_rank_bad_input_then_faults_then_failures() {
     .unwrap();
     assert_eq!(code(&["--timeout-s", "0.3"]), Some(3));
     // Bad input outranks both: 2.
-    std::fs::write(d.join("bad.toml"), "[robot]
+    std::fs::write(
+        d.join("bad.toml"),
+        "[robot]
 preset = 3
-").unwrap();
+",
+    )
+    .unwrap();
     assert_eq!(code(&["--timeout-s", "0.3"]), Some(2));
     // Passing scenes only: 0.
     let ok = temp_dir("exit-ok");
     std::fs::copy("scenes/prototype-straight.toml", ok.join("straight.toml")).unwrap();
-    assert_eq!(ameoba(&["check", ok.to_str().unwrap(), "--quiet"]).status.code(), Some(0));
+    assert_eq!(
+        ameoba(&["check", ok.to_str().unwrap(), "--quiet"]).status.code(),
+        Some(0)
+    );
 }
 
 #[test]
 fn a_failing_scene_is_rerun_with_a_recording_that_logs_the_failed_expectation() {
     let d = suite("rrd", false);
     let rrd = d.join("rrd");
-    let out = ameoba(&["check", d.to_str().unwrap(), "--rrd-dir", rrd.to_str().unwrap(), "--quiet"]);
+    let out = ameoba(&[
+        "check",
+        d.to_str().unwrap(),
+        "--rrd-dir",
+        rrd.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("recorded"), "{text}");
@@ -128,11 +159,25 @@ fn a_failing_scene_is_rerun_with_a_recording_that_logs_the_failed_expectation() 
         .iter()
         .find(|(_, t)| t.starts_with("expect.collision FAILED: measured 3.00000, expected <= 0"))
         .unwrap_or_else(|| panic!("the failed verdict is an event in the recording: {events:?}"));
-    assert!((failed.0 - 2.407).abs() < 1e-9, "logged at the first contact, t = {} s", failed.0);
-    assert!(events.iter().any(|(_, t)| t.starts_with("expect.min_clearance_m met")), "{events:?}");
+    assert!(
+        (failed.0 - 2.407).abs() < 1e-9,
+        "logged at the first contact, t = {} s",
+        failed.0
+    );
+    assert!(
+        events.iter().any(|(_, t)| t.starts_with("expect.min_clearance_m met")),
+        "{events:?}"
+    );
     // --rrd-all records the passing scene too.
     let all = d.join("all");
-    let out = ameoba(&["check", d.to_str().unwrap(), "--rrd-dir", all.to_str().unwrap(), "--rrd-all", "--quiet"]);
+    let out = ameoba(&[
+        "check",
+        d.to_str().unwrap(),
+        "--rrd-dir",
+        all.to_str().unwrap(),
+        "--rrd-all",
+        "--quiet",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(std::fs::read_dir(&all).unwrap().count(), 2);
 }
@@ -159,7 +204,10 @@ fn events(path: &Path) -> Vec<(f64, String)> {
                 .unwrap_or_default();
             for (k, batch) in chunk.iter_component::<rerun::components::Text>(component).enumerate() {
                 for t in batch.iter() {
-                    out.push((times.get(k).map_or(f64::NAN, |ns| *ns as f64 * 1e-9), t.0.as_str().to_owned()));
+                    out.push((
+                        times.get(k).map_or(f64::NAN, |ns| *ns as f64 * 1e-9),
+                        t.0.as_str().to_owned(),
+                    ));
                 }
             }
         }
@@ -185,7 +233,15 @@ fn the_bundled_scenes_give_the_same_report_on_one_and_two_threads() {
     let mut reports = Vec::new();
     for t in ["1", "2"] {
         let json = d.join(format!("t{t}.json"));
-        let out = ameoba(&["check", "scenes", "--threads", t, "--json", json.to_str().unwrap(), "--quiet"]);
+        let out = ameoba(&[
+            "check",
+            "scenes",
+            "--threads",
+            t,
+            "--json",
+            json.to_str().unwrap(),
+            "--quiet",
+        ]);
         assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
         reports.push(masked(&json));
     }
@@ -205,8 +261,16 @@ fn nothing_to_test_is_an_error_unless_allowed() {
     eprintln!("empty directory: exit {:?} in {:?}", out.status.code(), t0.elapsed());
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("no scene found") && err.contains(empty.to_str().unwrap()), "{err}");
-    assert_eq!(ameoba(&["check", empty.to_str().unwrap(), "--allow-empty"]).status.code(), Some(0));
+    assert!(
+        err.contains("no scene found") && err.contains(empty.to_str().unwrap()),
+        "{err}"
+    );
+    assert_eq!(
+        ameoba(&["check", empty.to_str().unwrap(), "--allow-empty"])
+            .status
+            .code(),
+        Some(0)
+    );
     // Scenes, but none with an [expect] table.
     let out = ameoba(&["check", "scenes/sweeps"]);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -218,7 +282,10 @@ fn nothing_to_test_is_an_error_unless_allowed() {
     // A filter that matches one scene runs only it.
     let out = ameoba(&["check", "scenes", "--filter", "prototype-spin", "--quiet"]);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("1 passed, 0 failed, 0 skipped") && text.contains("(1 scenes"), "{text}");
+    assert!(
+        text.contains("1 passed, 0 failed, 0 skipped") && text.contains("(1 scenes"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -233,13 +300,24 @@ fn a_scene_past_its_wall_time_limit_is_an_error_and_stops_promptly() {
     .unwrap();
     let xml = d.join("r.xml");
     let t0 = Instant::now();
-    let out = ameoba(&["check", d.to_str().unwrap(), "--timeout-s", "0.5", "--junit", xml.to_str().unwrap(), "--quiet"]);
+    let out = ameoba(&[
+        "check",
+        d.to_str().unwrap(),
+        "--timeout-s",
+        "0.5",
+        "--junit",
+        xml.to_str().unwrap(),
+        "--quiet",
+    ]);
     let took = t0.elapsed();
     eprintln!("timeout 0.5 s: exit {:?} in {took:?}", out.status.code());
     assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stdout));
     assert!(took < Duration::from_secs(10), "{took:?}");
     let report = std::fs::read_to_string(&xml).unwrap();
-    assert!(report.contains("<error type=\"timeout\"") && report.contains("0.5 s limit"), "{report}");
+    assert!(
+        report.contains("<error type=\"timeout\"") && report.contains("0.5 s limit"),
+        "{report}"
+    );
 }
 
 #[test]
@@ -268,7 +346,10 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
     eprintln!("/dev/zero robot: exit {:?} in {:?}", out.status.code(), t0.elapsed());
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("robot.file") && err.contains("/dev/zero") && err.contains("not a regular file"), "{err}");
+    assert!(
+        err.contains("robot.file") && err.contains("/dev/zero") && err.contains("not a regular file"),
+        "{err}"
+    );
     // An input file over the size limit.
     let big = d.join("big.toml");
     let f = std::fs::File::create(&big).unwrap();
@@ -278,7 +359,10 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("64 MiB"), "{err}");
     // --threads beyond the stated maximum.
-    for cmd in [vec!["sweep", "scenes/sweeps/fig7.toml", "--out"], vec!["check", "scenes"]] {
+    for cmd in [
+        vec!["sweep", "scenes/sweeps/fig7.toml", "--out"],
+        vec!["check", "scenes"],
+    ] {
         let mut args = cmd.clone();
         let out_csv = d.join("x.csv");
         if cmd[0] == "sweep" {
@@ -287,7 +371,12 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
         args.extend(["--threads", "100000"]);
         let t0 = Instant::now();
         let out = ameoba(&args);
-        eprintln!("{} --threads 100000: exit {:?} in {:?}", cmd[0], out.status.code(), t0.elapsed());
+        eprintln!(
+            "{} --threads 100000: exit {:?} in {:?}",
+            cmd[0],
+            out.status.code(),
+            t0.elapsed()
+        );
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{err}");
         assert!(err.contains("--threads") && err.contains("allowed 1 to 256"), "{err}");
@@ -305,7 +394,13 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
     .unwrap();
     let out_csv = d.join("big.csv");
     let mut child = Command::new(env!("CARGO_BIN_EXE_ameoba"))
-        .args(["sweep", sweep.to_str().unwrap(), "--out", out_csv.to_str().unwrap(), "--quiet"])
+        .args([
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--out",
+            out_csv.to_str().unwrap(),
+            "--quiet",
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -314,7 +409,13 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
     // million grid points to order them by cost takes seconds).
     std::thread::sleep(Duration::from_millis(300));
     let t0 = Instant::now();
-    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
     let status = loop {
         if let Some(s) = child.try_wait().unwrap() {
             break s;
@@ -324,7 +425,11 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
     };
     let mut err = String::new();
     std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
-    eprintln!("SIGTERM during a 10^6-point sweep's set-up: exit {:?} after {:?}: {err}", status.code(), t0.elapsed());
+    eprintln!(
+        "SIGTERM during a 10^6-point sweep's set-up: exit {:?} after {:?}: {err}",
+        status.code(),
+        t0.elapsed()
+    );
     assert_eq!(status.code(), Some(130));
     assert!(err.contains("before any simulation step"), "{err}");
     assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
@@ -342,11 +447,26 @@ fn docs_ci_commands_run_as_written() {
         let cmd = &line[line.find("ameoba check").unwrap() + "ameoba ".len()..];
         let args: Vec<String> = cmd
             .split_whitespace()
-            .map(|a| if a == "scenes/regression" { regression.display().to_string() } else { a.to_owned() })
+            .map(|a| {
+                if a == "scenes/regression" {
+                    regression.display().to_string()
+                } else {
+                    a.to_owned()
+                }
+            })
             .collect();
         let d = temp_dir("ci-doc");
-        let out = Command::new(env!("CARGO_BIN_EXE_ameoba")).args(&args).current_dir(&d).output().unwrap();
-        assert_eq!(out.status.code(), Some(0), "{line}\n{}", String::from_utf8_lossy(&out.stderr));
+        let out = Command::new(env!("CARGO_BIN_EXE_ameoba"))
+            .args(&args)
+            .current_dir(&d)
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{line}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         xmllint_validates(&d.join("report.xml")).unwrap();
         assert!(d.join("report.json").is_file(), "{line}");
         ran += 1;
@@ -381,12 +501,26 @@ fn bless_sets_the_measured_values_in_place_and_prints_the_diff() {
     assert_eq!(turn.lines().count(), after.lines().count());
     assert_eq!(changed.len(), 1, "{changed:?}");
     assert_eq!(changed[0].1, "radius_m = { value = 0.565429, rel_tol = 0.001 }");
-    assert!(text.contains("-radius_m = { value = 0.55, rel_tol = 0.001 }\n+radius_m = { value = 0.565429, rel_tol = 0.001 }"), "{text}");
+    assert!(
+        text.contains(
+            "-radius_m = { value = 0.55, rel_tol = 0.001 }\n+radius_m = { value = 0.565429, rel_tol = 0.001 }"
+        ),
+        "{text}"
+    );
     let collide_after = std::fs::read_to_string(d.join("collide.toml")).unwrap();
-    assert!(collide_after.contains("collision = true   # stale"), "the comment is kept: {collide_after}");
-    assert!(collide_after.contains("# Regression: a 0.25 m corridor"), "the header comment is kept");
+    assert!(
+        collide_after.contains("collision = true   # stale"),
+        "the comment is kept: {collide_after}"
+    );
+    assert!(
+        collide_after.contains("# Regression: a 0.25 m corridor"),
+        "the header comment is kept"
+    );
     // Blessed scenes pass.
-    assert_eq!(ameoba(&["check", d.to_str().unwrap(), "--quiet"]).status.code(), Some(0));
+    assert_eq!(
+        ameoba(&["check", d.to_str().unwrap(), "--quiet"]).status.code(),
+        Some(0)
+    );
 }
 
 #[test]
@@ -396,13 +530,22 @@ fn bless_failing_touches_only_the_failing_entries() {
     // 0.565429); the speed fails.
     let scene = std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
         .unwrap()
-        .replace("max_identity_residual = 0.01", "max_identity_residual = 0.01\nspeed_m_s = { value = 0.5, abs_tol = 0.01 }");
+        .replace(
+            "max_identity_residual = 0.01",
+            "max_identity_residual = 0.01\nspeed_m_s = { value = 0.5, abs_tol = 0.01 }",
+        );
     std::fs::write(d.join("turn.toml"), &scene).unwrap();
     let out = ameoba(&["check", d.to_str().unwrap(), "--bless-failing", "--quiet"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
     let after = std::fs::read_to_string(d.join("turn.toml")).unwrap();
-    assert!(after.contains("radius_m = { value = 0.565341, rel_tol = 0.001 }"), "{after}");
-    assert!(after.contains("speed_m_s = { value = 0.935068, abs_tol = 0.01 }"), "{after}");
+    assert!(
+        after.contains("radius_m = { value = 0.565341, rel_tol = 0.001 }"),
+        "{after}"
+    );
+    assert!(
+        after.contains("speed_m_s = { value = 0.935068, abs_tol = 0.01 }"),
+        "{after}"
+    );
 }
 
 /// A scene pinned to a golden trajectory written by `ameoba run --out` from the bundled
@@ -411,7 +554,12 @@ fn golden_scene(tag: &str, edit: impl Fn(f64, f64) -> f64) -> (PathBuf, PathBuf)
     let d = temp_dir(tag);
     let scene = d.join("turn.toml");
     let mut text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
-    let out = ameoba(&["run", "scenes/regression/wide-right-turn-clean.toml", "--out", d.join("out").to_str().unwrap()]);
+    let out = ameoba(&[
+        "run",
+        "scenes/regression/wide-right-turn-clean.toml",
+        "--out",
+        d.join("out").to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(0));
     let csv = std::fs::read_to_string(d.join("out/trajectory.csv")).unwrap();
     let mut lines = csv.lines();
@@ -438,20 +586,44 @@ fn a_golden_trajectory_pins_the_whole_path_and_reports_the_largest_deviation() {
     // The run's own trajectory: passes, to round-off.
     let (scene, _) = golden_scene("golden-ok", |_, y| y);
     let json = scene.with_extension("json");
-    let out = ameoba(&["check", scene.to_str().unwrap(), "--json", json.to_str().unwrap(), "--quiet"]);
+    let out = ameoba(&[
+        "check",
+        scene.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let e = v["cases"][0]["expectations"].as_array().unwrap().iter().find(|e| e["field"] == "trajectory").unwrap().clone();
+    let e = v["cases"][0]["expectations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["field"] == "trajectory")
+        .unwrap()
+        .clone();
     assert!(e["measured_value"].as_f64().unwrap() < 1e-9, "{e}");
     // The golden moved 8 mm sideways between 3 and 4 s: fails, at the right time and
     // size, and the failure says so.
-    let (scene, _) = golden_scene("golden-bad", |t, y| if (3.0..=4.0).contains(&t) { y + 0.008 } else { y });
+    let (scene, _) = golden_scene(
+        "golden-bad",
+        |t, y| if (3.0..=4.0).contains(&t) { y + 0.008 } else { y },
+    );
     let xml = scene.with_extension("xml");
-    let out = ameoba(&["check", scene.to_str().unwrap(), "--junit", xml.to_str().unwrap(), "--quiet"]);
+    let out = ameoba(&[
+        "check",
+        scene.to_str().unwrap(),
+        "--junit",
+        xml.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     let report = std::fs::read_to_string(&xml).unwrap();
     eprintln!("{report}");
-    assert!(report.contains("expect.trajectory: measured max 0.00800 m at t = 3.000 s (link)"), "{report}");
+    assert!(
+        report.contains("expect.trajectory: measured max 0.00800 m at t = 3.000 s (link)"),
+        "{report}"
+    );
     assert!(report.contains("decided at: t = 3.0000 s"), "{report}");
     xmllint_validates(&xml).unwrap();
 }
@@ -461,7 +633,12 @@ fn a_golden_is_compared_at_its_own_times_interpolating_the_run() {
     // One golden row between two of the run's samples (every 10 ms): the midpoint of the
     // neighbouring samples, which linear interpolation of the run reproduces.
     let d = temp_dir("golden-interp");
-    let out = ameoba(&["run", "scenes/regression/wide-right-turn-clean.toml", "--out", d.join("out").to_str().unwrap()]);
+    let out = ameoba(&[
+        "run",
+        "scenes/regression/wide-right-turn-clean.toml",
+        "--out",
+        d.join("out").to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(0));
     let csv = std::fs::read_to_string(d.join("out/trajectory.csv")).unwrap();
     let rows: Vec<Vec<f64>> = csv
@@ -475,7 +652,10 @@ fn a_golden_is_compared_at_its_own_times_interpolating_the_run() {
     // Link pose columns: 13, 14, 15.
     std::fs::write(
         d.join("golden.csv"),
-        format!("time_s,link_x_m,link_y_m,link_theta_rad\n{},{},{},{}\n", mid[0], mid[13], mid[14], mid[15]),
+        format!(
+            "time_s,link_x_m,link_y_m,link_theta_rad\n{},{},{},{}\n",
+            mid[0], mid[13], mid[14], mid[15]
+        ),
     )
     .unwrap();
     let scene = d.join("turn.toml");
@@ -485,27 +665,44 @@ fn a_golden_is_compared_at_its_own_times_interpolating_the_run() {
     let out = ameoba(&["check", scene.to_str().unwrap(), "--quiet"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
     // A golden time past the run's end fails, saying so.
-    std::fs::write(d.join("golden.csv"), "time_s,link_x_m,link_y_m,link_theta_rad\n1000,0,0,0\n").unwrap();
+    std::fs::write(
+        d.join("golden.csv"),
+        "time_s,link_x_m,link_y_m,link_theta_rad\n1000,0,0,0\n",
+    )
+    .unwrap();
     let out = ameoba(&["check", scene.to_str().unwrap(), "--quiet"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{text}");
     assert!(text.contains("the run ended before the golden's t = 1000 s"), "{text}");
     // A malformed golden is bad input naming the file, the field and the row.
-    std::fs::write(d.join("golden.csv"), "time_s,link_x_m,link_y_m,link_theta_rad\n1,0,0,0\n0.5,0,0,0\n").unwrap();
+    std::fs::write(
+        d.join("golden.csv"),
+        "time_s,link_x_m,link_y_m,link_theta_rad\n1,0,0,0\n0.5,0,0,0\n",
+    )
+    .unwrap();
     let out = ameoba(&["check", scene.to_str().unwrap(), "--quiet"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(2), "{text}");
-    assert!(text.contains("expect.trajectory.file") && text.contains("golden.csv") && text.contains("data row 2"), "{text}");
+    assert!(
+        text.contains("expect.trajectory.file") && text.contains("golden.csv") && text.contains("data row 2"),
+        "{text}"
+    );
 }
 
 #[test]
 fn bless_rewrites_a_stale_golden_from_the_run() {
     let (scene, golden) = golden_scene("golden-bless", |t, y| if t > 5.0 { y - 0.02 } else { y });
-    assert_eq!(ameoba(&["check", scene.to_str().unwrap(), "--quiet"]).status.code(), Some(1));
+    assert_eq!(
+        ameoba(&["check", scene.to_str().unwrap(), "--quiet"]).status.code(),
+        Some(1)
+    );
     let out = ameoba(&["check", scene.to_str().unwrap(), "--bless-failing", "--quiet"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{text}");
-    assert!(text.contains("expect.trajectory: the golden file rewritten from this run"), "{text}");
+    assert!(
+        text.contains("expect.trajectory: the golden file rewritten from this run"),
+        "{text}"
+    );
     let rewritten = std::fs::read_to_string(&golden).unwrap();
     let header = rewritten.lines().next().unwrap();
     assert_eq!(
@@ -513,5 +710,8 @@ fn bless_rewrites_a_stale_golden_from_the_run() {
         "time_s,module1_x_m,module1_y_m,module1_theta_rad,module2_x_m,module2_y_m,module2_theta_rad,link_x_m,link_y_m,link_theta_rad",
         "every body the file had"
     );
-    assert_eq!(ameoba(&["check", scene.to_str().unwrap(), "--quiet"]).status.code(), Some(0));
+    assert_eq!(
+        ameoba(&["check", scene.to_str().unwrap(), "--quiet"]).status.code(),
+        Some(0)
+    );
 }

@@ -117,18 +117,35 @@ fn steady_prints_the_solver_beside_the_simulation_and_refuses_unsteady_scenes() 
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rel = v["radius_rel"].as_f64().unwrap();
-    let (r_solver, r_sim) = (v["solver"]["radius_m"].as_f64().unwrap(), v["sim_radius_m"].as_f64().unwrap());
+    let (r_solver, r_sim) = (
+        v["solver"]["radius_m"].as_f64().unwrap(),
+        v["sim_radius_m"].as_f64().unwrap(),
+    );
     assert!((r_sim / r_solver - 1.0 - rel).abs() < 1e-12 && rel.abs() < 1e-3, "{v}");
     let text = ameoba(&["steady", "scenes/prototype-turn-half-pi.toml"]);
     let text = String::from_utf8_lossy(&text.stdout);
-    assert!(text.contains("solver") && text.contains("simulation") && text.contains("sim/solver-1"), "{text}");
+    assert!(
+        text.contains("solver") && text.contains("simulation") && text.contains("sim/solver-1"),
+        "{text}"
+    );
     // README quotes the first five lines of this output.
     let readme = std::fs::read_to_string("README.md").unwrap();
     let quoted: String = text.lines().take(5).map(|l| format!("{l}\n")).collect();
-    assert!(readme.contains(&quoted), "README.md does not quote `ameoba steady`'s output:\n{quoted}");
+    assert!(
+        readme.contains(&quoted),
+        "README.md does not quote `ameoba steady`'s output:\n{quoted}"
+    );
     // A schedule that folds inside the fit window has no steady state: exit 2, named.
-    let out = ameoba(&["steady", "scenes/prototype-fold-turn-unfold.toml", "--set", "measure.fit_from_s=0"]);
+    let out = ameoba(&[
+        "steady",
+        "scenes/prototype-fold-turn-unfold.toml",
+        "--set",
+        "measure.fit_from_s=0",
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("prototype-fold-turn-unfold.toml") && err.contains("not constant over the fit window"), "{err}");
+    assert!(
+        err.contains("prototype-fold-turn-unfold.toml") && err.contains("not constant over the fit window"),
+        "{err}"
+    );
 }

@@ -239,7 +239,10 @@ fn the_table2_discussion_quotes_the_generated_table_and_a_fresh_run() {
             .lines()
             .find(|l| {
                 let f: Vec<&str> = l.split(',').collect();
-                f[0] == b && f[1].parse::<f64>().is_ok_and(|a| (a / std::f64::consts::PI - alpha_pi).abs() < 1e-9)
+                f[0] == b
+                    && f[1]
+                        .parse::<f64>()
+                        .is_ok_and(|a| (a / std::f64::consts::PI - alpha_pi).abs() < 1e-9)
             })
             .unwrap_or_else(|| panic!("no table2.csv row for B = {b}, alpha = {alpha_pi}pi"));
         let f: Vec<&str> = line.split(',').collect();

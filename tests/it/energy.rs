@@ -155,7 +155,12 @@ fn identity_closes_to_1e5_in_every_bundled_scene_with_the_constraint_terms_booke
             e.max_impulse_mismatch_n_s,
             e.identity_residual_unbooked
         );
-        assert!(e.identity_residual <= 1e-5, "{}: residual {:.3e}", path.display(), e.identity_residual);
+        assert!(
+            e.identity_residual <= 1e-5,
+            "{}: residual {:.3e}",
+            path.display(),
+            e.identity_residual
+        );
         assert!(
             e.max_impulse_mismatch_n_s <= 1e-5,
             "{}: booked impulses differ from the momentum change by {:.3e} N s",
@@ -168,7 +173,10 @@ fn identity_closes_to_1e5_in_every_bundled_scene_with_the_constraint_terms_booke
             assert!(e.identity_residual_unbooked > 1e-3, "{}", path.display());
         }
     }
-    assert!(with_contacts >= 3, "the bundled collisions book contact work: {with_contacts}");
+    assert!(
+        with_contacts >= 3,
+        "the bundled collisions book contact work: {with_contacts}"
+    );
 }
 
 #[test]
@@ -204,9 +212,16 @@ points = [[-1.0, -0.25], [1.5, -0.25], [3.5, -0.05], [6.0, -0.05]]
         e.identity_residual,
         e.identity_residual_unbooked
     );
-    assert!(!o.summary.collisions.is_empty() && e.contact_friction_work_j < 0.0, "it wedged: {e:?}");
+    assert!(
+        !o.summary.collisions.is_empty() && e.contact_friction_work_j < 0.0,
+        "it wedged: {e:?}"
+    );
     assert!(e.identity_residual <= 1e-5, "residual {:.3e}", e.identity_residual);
-    assert!(e.identity_residual_unbooked > 1e-3, "unbooked {:.3e}", e.identity_residual_unbooked);
+    assert!(
+        e.identity_residual_unbooked > 1e-3,
+        "unbooked {:.3e}",
+        e.identity_residual_unbooked
+    );
 }
 
 #[test]

@@ -20,7 +20,7 @@ mod properties;
 mod radius;
 mod record;
 mod schedule;
-mod signs;
 mod schema;
+mod signs;
 mod sweep;
 mod tuning;

@@ -133,11 +133,19 @@ fn random_runs_stay_finite_and_close_the_energy_identity() {
             }
             // A run without a steady turn (it turns less than pi/4 in its 1 s window) withholds
             // its radius and r0, and says why; every other number stays a number.
-            let withheld = ["/turn/radius_m", "/turn/center_m", "/turn/radius_v_over_omega_m", "/turn/kinematic_r0_m"];
+            let withheld = [
+                "/turn/radius_m",
+                "/turn/center_m",
+                "/turn/radius_v_over_omega_m",
+                "/turn/kinematic_r0_m",
+            ];
             let not_steady = v.pointer("/turn/not_steady").is_some_and(|w| w.is_string());
             for (p, _) in &ref_numbers {
                 if let Some(w) = withheld.iter().find(|w| p.starts_with(*w)).filter(|_| not_steady) {
-                    prop_assert!(v.pointer(w).is_some_and(|x| x.is_null()), "{c:?}: {w} reported without a steady turn");
+                    prop_assert!(
+                        v.pointer(w).is_some_and(|x| x.is_null()),
+                        "{c:?}: {w} reported without a steady turn"
+                    );
                     continue;
                 }
                 if p.starts_with("/turn") || p.starts_with("/energy") || p.starts_with("/final_pose") {

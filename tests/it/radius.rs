@@ -29,13 +29,21 @@ fn steady_points() -> Vec<Point> {
         for k in 0..10 {
             out.push(point(
                 format!("fig7 {g} beta={k}pi/10"),
-                &["robot.preset=paper-sim".into(), format!("control.beta={k}pi/10"), ground.clone()],
+                &[
+                    "robot.preset=paper-sim".into(),
+                    format!("control.beta={k}pi/10"),
+                    ground.clone(),
+                ],
             ));
         }
         for b in ["0", "pi/2", "9pi/10"] {
             out.push(point(
                 format!("fig10 {g} beta={b}"),
-                &["robot.preset=prototype".into(), format!("control.beta={b}"), ground.clone()],
+                &[
+                    "robot.preset=prototype".into(),
+                    format!("control.beta={b}"),
+                    ground.clone(),
+                ],
             ));
         }
         for v in [0.1, 1.0, 2.0] {
@@ -101,8 +109,13 @@ fn simulated_steady_turns_agree_with_the_independent_steady_state_solver() {
     let mut r0_far = 0;
     let mut failed: Vec<(&Point, &str, f64)> = Vec::new();
     for (p, c) in points.iter().zip(&results) {
-        let r = c.solver.radius_m.unwrap_or_else(|| panic!("{}: the solver says straight", p.label));
-        let dr = c.radius_rel.unwrap_or_else(|| panic!("{}: no simulated radius", p.label));
+        let r = c
+            .solver
+            .radius_m
+            .unwrap_or_else(|| panic!("{}: the solver says straight", p.label));
+        let dr = c
+            .radius_rel
+            .unwrap_or_else(|| panic!("{}: no simulated radius", p.label));
         let r0_rel = c.kinematic_r0_m / r - 1.0;
         eprintln!(
             "{:<26} {:>10.6} {:>10.6} {:>+10.2e} {:>10.6} {:>+10.2e} {:>+9.3}",
@@ -132,15 +145,31 @@ fn simulated_steady_turns_agree_with_the_independent_steady_state_solver() {
     // the turn rotates by omega dt. Where a point is beyond 1e-3 at 1 ms (model B's spin
     // in place, omega = 3.4 rad/s), it must halve at 0.5 ms, to below 1e-3: converging
     // to the solver, not to something else. At most two such points.
-    assert!(failed.len() <= 2, "beyond 1e-3 at 1 ms: {failed:?}", failed = failed.iter().map(|f| (&f.0.label, f.1, f.2)).collect::<Vec<_>>());
+    assert!(
+        failed.len() <= 2,
+        "beyond 1e-3 at 1 ms: {failed:?}",
+        failed = failed.iter().map(|f| (&f.0.label, f.1, f.2)).collect::<Vec<_>>()
+    );
     for (p, what, e) in failed {
         let mut set: Vec<&str> = p.set.iter().map(String::as_str).collect();
         set.push("sim.dt_s=0.0005");
         let c = compare(&crate::common::model(&set)).unwrap();
-        let e2 = if what == "radius" { c.radius_rel.unwrap() } else { c.omega_rel };
-        eprintln!("{} {what}: {e:+.3e} at 1 ms, {e2:+.3e} at 0.5 ms (ratio {:.2})", p.label, e / e2);
+        let e2 = if what == "radius" {
+            c.radius_rel.unwrap()
+        } else {
+            c.omega_rel
+        };
+        eprintln!(
+            "{} {what}: {e:+.3e} at 1 ms, {e2:+.3e} at 0.5 ms (ratio {:.2})",
+            p.label,
+            e / e2
+        );
         assert!(e2.abs() <= 1e-3, "{} {what}: {e2:+.3e} at 0.5 ms", p.label);
-        assert!((1.7..=2.3).contains(&(e / e2)), "{} {what}: not first order: {e:+.3e} -> {e2:+.3e}", p.label);
+        assert!(
+            (1.7..=2.3).contains(&(e / e2)),
+            "{} {what}: not first order: {e:+.3e} -> {e2:+.3e}",
+            p.label
+        );
     }
     // README's table of the prototype's radii: the simulation and the solver, both models,
     // beside r0 and the measured radius (a comparison, not a tolerance), from these runs.
@@ -150,7 +179,10 @@ fn simulated_steady_turns_agree_with_the_independent_steady_state_solver() {
         &results[k]
     };
     for (b, measured) in [("0", "0.29"), ("pi/2", "0.56"), ("9pi/10", "2.46")] {
-        let (a, l) = (find(&format!("fig10 patch beta={b}")), find(&format!("fig10 lumped beta={b}")));
+        let (a, l) = (
+            find(&format!("fig10 patch beta={b}")),
+            find(&format!("fig10 lumped beta={b}")),
+        );
         let row = format!(
             "| prototype | {b} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {measured} |",
             a.sim_radius_m.unwrap(),
@@ -162,7 +194,10 @@ fn simulated_steady_turns_agree_with_the_independent_steady_state_solver() {
         assert!(readme.contains(&row), "README.md lacks the row `{row}`");
     }
     // The kinematic formula would fail this test almost everywhere.
-    assert!(r0_far * 2 > points.len(), "r0 within 1% of the solver at most points: {r0_far}");
+    assert!(
+        r0_far * 2 > points.len(),
+        "r0 within 1% of the solver at most points: {r0_far}"
+    );
 }
 
 #[test]
@@ -172,9 +207,16 @@ fn prototype_radii_beside_the_measured_ones() {
     // states (the simulated radius rises with beta through all three measured points).
     let mut last = 0.0;
     for (beta, measured) in [("0", 0.29), ("0.5pi", 0.56), ("0.9pi", 2.46)] {
-        let o = run(&[&format!("control.beta={beta}"), "sim.duration_s=16", "measure.fit_from_s=6"]);
+        let o = run(&[
+            &format!("control.beta={beta}"),
+            "sim.duration_s=16",
+            "measure.fit_from_s=6",
+        ]);
         let r = o.summary.turn.as_ref().unwrap().metrics.radius_m.unwrap();
-        eprintln!("prototype beta {beta}: r = {r:.4} m, measured {measured} m ({:+.1}%)", 100.0 * (r / measured - 1.0));
+        eprintln!(
+            "prototype beta {beta}: r = {r:.4} m, measured {measured} m ({:+.1}%)",
+            100.0 * (r / measured - 1.0)
+        );
         assert!(r > last, "beta {beta}: {r} m after {last} m");
         last = r;
     }
@@ -234,7 +276,12 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
             .chunks(grid.len() / 2)
             .map(|chunk| {
                 let refs = &refs;
-                s.spawn(move || chunk.iter().map(|st| measure_passes(*st, refs, "patch", 1)).collect::<Vec<_>>())
+                s.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|st| measure_passes(*st, refs, "patch", 1))
+                        .collect::<Vec<_>>()
+                })
             })
             .collect();
         h.into_iter().flat_map(|h| h.join().unwrap()).collect()
@@ -256,8 +303,15 @@ fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_r
         );
     }
     // The worst default error is the row the defaults test above measured.
-    let row = format!("| 1 | 1 | 1 | {:.3}% | {:.1}pi |", 100.0 * worst.0, worst.1 as f64 * 0.1);
-    assert!(doc.contains(&row), "docs/PERFORMANCE.md has no row `{row}`: rerun `ameoba accuracy`");
+    let row = format!(
+        "| 1 | 1 | 1 | {:.3}% | {:.1}pi |",
+        100.0 * worst.0,
+        worst.1 as f64 * 0.1
+    );
+    assert!(
+        doc.contains(&row),
+        "docs/PERFORMANCE.md has no row `{row}`: rerun `ameoba accuracy`"
+    );
 }
 
 #[test]
@@ -270,15 +324,30 @@ fn a_radius_and_r0_only_for_a_steady_turn_and_the_summary_says_why() {
     let o = load("scenes/prototype-straight.toml", &[]);
     let t = o.summary.turn.as_ref().unwrap();
     assert_eq!((t.metrics.radius_m, t.kinematic_r0_m), (None, None));
-    assert!(t.not_steady.as_deref().unwrap().contains("less than pi/4"), "{:?}", t.not_steady);
+    assert!(
+        t.not_steady.as_deref().unwrap().contains("less than pi/4"),
+        "{:?}",
+        t.not_steady
+    );
     assert!(o.summary.human().contains("no steady turn"), "{}", o.summary.human());
     // A closed-loop drive through three corners: the commands change in the window, so the
     // 1.46 m "radius" with a 149 mm fit rms is not reported; the rms still is.
     let o = load("scenes/regression/drive-three-corners.toml", &[]);
     let t = o.summary.turn.as_ref().unwrap();
-    assert_eq!((t.metrics.radius_m, t.kinematic_r0_m, t.metrics.center_m), (None, None, None));
-    assert!(t.not_steady.as_deref().unwrap().contains("commands change"), "{:?}", t.not_steady);
-    assert!(t.metrics.fit_residual_m.unwrap() > 0.05, "{:?}", t.metrics.fit_residual_m);
+    assert_eq!(
+        (t.metrics.radius_m, t.kinematic_r0_m, t.metrics.center_m),
+        (None, None, None)
+    );
+    assert!(
+        t.not_steady.as_deref().unwrap().contains("commands change"),
+        "{:?}",
+        t.not_steady
+    );
+    assert!(
+        t.metrics.fit_residual_m.unwrap() > 0.05,
+        "{:?}",
+        t.metrics.fit_residual_m
+    );
     // A steady turn that turns less than pi/4 in a short window: withheld.
     let o = load("scenes/prototype-turn-half-pi.toml", &["measure.fit_from_s=9.6"]);
     let t = o.summary.turn.as_ref().unwrap();
@@ -291,5 +360,8 @@ fn a_radius_and_r0_only_for_a_steady_turn_and_the_summary_says_why() {
     // Fig. 8's spiral at 4 m/s: still a steady command, and its drift is reported.
     let o = load("scenes/sweeps/base-steady-turn.toml", &["control.v_t_m_s=4"]);
     let t = o.summary.turn.as_ref().unwrap();
-    assert!(t.metrics.center_drift_m.unwrap() > 1e-3 && t.metrics.fit_residual_m.is_some(), "{t:?}");
+    assert!(
+        t.metrics.center_drift_m.unwrap() > 1e-3 && t.metrics.fit_residual_m.is_some(),
+        "{t:?}"
+    );
 }

@@ -295,7 +295,11 @@ impl Recorder {
     /// Logs a verdict (an `[expect]` entry judged after the run) as an event at the
     /// simulated time and step at which it was decided: an error when it failed.
     pub fn verdict(&mut self, time_s: f64, step: u64, ok: bool, text: String) {
-        let level = if ok { rerun::TextLogLevel::INFO } else { TextLogLevel_ERROR };
+        let level = if ok {
+            rerun::TextLogLevel::INFO
+        } else {
+            TextLogLevel_ERROR
+        };
         self.event(time_s, step, level, text);
     }
 
