@@ -70,10 +70,6 @@ impl std::fmt::Display for NoSolution {
     }
 }
 
-fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
 /// `omega z x r`.
 fn spin(omega: f64, r: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(-omega * r.y, omega * r.x)
@@ -168,7 +164,7 @@ impl Problem {
                     let r = x * h + y * n;
                     let fe = shear(v + spin(omega, r) - vt * h, weight);
                     f += fe;
-                    moment += cross(r, fe);
+                    moment += r.perp(&fe);
                 }
                 (f, moment)
             }
@@ -181,7 +177,7 @@ impl Problem {
                 for &(x, y) in &self.patch {
                     let r = x * h + y * n;
                     let ve = v + spin(omega, r);
-                    moment += cross(r, -weight * ve / (ve.norm_squared() + eps2).sqrt());
+                    moment += r.perp(&(-weight * ve / (ve.norm_squared() + eps2).sqrt()));
                 }
                 (traction + rolling + lateral, moment)
             }
@@ -198,7 +194,7 @@ impl Problem {
             let v = v_link + spin(omega, part.centre);
             let net = fg - part.mass_kg * spin(omega, v);
             f += net;
-            m += cross(part.centre, net) + mg;
+            m += part.centre.perp(&net) + mg;
         }
         Vector3::new(f.x, f.y, m)
     }

@@ -17,6 +17,7 @@ use toml_edit::{DocumentMut, Item, Value};
 
 use crate::batch::check::{Case, Status};
 use crate::error::InputError;
+use crate::model::Quantity;
 
 /// What blessing one scene changed.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,9 +38,10 @@ pub fn six_digits(v: f64) -> f64 {
     format!("{v:.5e}").parse().unwrap_or(v)
 }
 
-fn set_number(item: &mut Item, v: f64) {
+/// Replaces an entry's value, keeping the comments and spacing around it.
+fn replace(item: &mut Item, v: impl Into<Value>) {
     let decor = item.as_value().map(|x| x.decor().clone());
-    *item = toml_edit::value(v);
+    *item = Item::Value(v.into());
     if let (Some(d), Some(x)) = (decor, item.as_value_mut()) {
         *x.decor_mut() = d;
     }
@@ -59,7 +61,7 @@ fn set_in(item: &mut Item, key: &str, v: f64) -> bool {
         },
         Item::Table(t) => match t.get_mut(key) {
             Some(x) => {
-                set_number(x, v);
+                replace(x, v);
                 true
             }
             None => false,
@@ -99,18 +101,14 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
         if only_failing && r.ok {
             continue;
         }
-        let key = r.field;
-        match key {
-            "collision" => {
+        let key = r.field();
+        match r.quantity {
+            Quantity::Collisions => {
                 let happened = r.measured_value.is_some_and(|n| n > 0.0);
                 let was = expect.get(key).and_then(Item::as_bool);
                 if was != Some(happened) {
                     if let Some(item) = expect.get_mut(key) {
-                        let decor = item.as_value().map(|x| x.decor().clone());
-                        *item = toml_edit::value(happened);
-                        if let (Some(d), Some(x)) = (decor, item.as_value_mut()) {
-                            *x.decor_mut() = d;
-                        }
+                        replace(item, happened);
                     }
                     changes.push(format!(
                         "expect.collision: {} -> {happened}",
@@ -118,17 +116,13 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
                     ));
                 }
             }
-            "first_contact" => {
+            Quantity::FirstContact => {
                 let was = expect.get(key).and_then(Item::as_str).map(str::to_owned);
                 match r.measured.as_deref() {
                     Some(body) if body != "no contact" => {
                         if was.as_deref() != Some(body) {
                             if let Some(item) = expect.get_mut(key) {
-                                let decor = item.as_value().map(|x| x.decor().clone());
-                                *item = toml_edit::value(body);
-                                if let (Some(d), Some(x)) = (decor, item.as_value_mut()) {
-                                    *x.decor_mut() = d;
-                                }
+                                replace(item, body);
                             }
                             changes.push(format!("expect.first_contact: {} -> {body}", was.unwrap_or_default()));
                         }
@@ -142,25 +136,25 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
                     }
                 }
             }
-            "trajectory" => {
+            Quantity::Trajectory => {
                 let n = rewrite_golden(path)?;
                 changes.push(format!(
                     "expect.trajectory: the golden file rewritten from this run ({n} rows, its times kept)"
                 ));
             }
-            "max_identity_residual" => {
+            Quantity::IdentityResidual => {
                 if let (false, Some(m)) = (r.ok, r.measured_value) {
                     let new = six_digits(m * 1.000001);
                     if let Some(item) = expect.get_mut(key) {
                         let was = item.as_float().unwrap_or(f64::NAN);
-                        set_number(item, new);
+                        replace(item, new);
                         changes.push(format!(
                             "expect.{key}: {was} -> {new} (a bound: moved to the measured value)"
                         ));
                     }
                 }
             }
-            "min_clearance_m" => {
+            Quantity::MinClearanceM => {
                 if let (false, Some(m), Some(item)) = (r.ok, r.measured_value, expect.get_mut(key)) {
                     let m = six_digits(m);
                     for (end, violated) in [
@@ -177,7 +171,14 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
                     }
                 }
             }
-            _ => {
+            Quantity::RadiusM
+            | Quantity::OmegaRadS
+            | Quantity::SpeedMS
+            | Quantity::FinalXM
+            | Quantity::FinalYM
+            | Quantity::FinalHeadingRad
+            | Quantity::HeadingChangeRad
+            | Quantity::ElectricalJ => {
                 let (Some(m), Some(item)) = (r.measured_value, expect.get_mut(key)) else {
                     continue;
                 };

@@ -14,6 +14,7 @@ use serde::Serialize;
 
 use crate::error::{FaultKind, InputError};
 use crate::measure::summary::ExpectResult;
+use crate::model::Quantity;
 
 /// What `check` was asked to do.
 #[derive(Clone, Debug, Default)]
@@ -177,15 +178,15 @@ fn sweep_file(path: &Path) -> Option<String> {
 }
 
 /// The simulated time at which an expectation on `field` is decided.
-fn decided_at(field: &str, summary: &crate::measure::summary::Summary, fit_to_s: f64) -> f64 {
+fn decided_at(q: Quantity, summary: &crate::measure::summary::Summary, fit_to_s: f64) -> f64 {
     let end = summary.sim.duration_s;
-    match field {
-        "collision" | "first_contact" => summary
+    match q {
+        Quantity::Collisions | Quantity::FirstContact => summary
             .collisions
             .iter()
             .find(|c| c.kind == crate::sim::contact::ContactKind::Start)
             .map_or(end, |c| c.time_s),
-        "radius_m" | "omega_rad_s" | "speed_m_s" => fit_to_s.min(end),
+        Quantity::RadiusM | Quantity::OmegaRadS | Quantity::SpeedMS => fit_to_s.min(end),
         _ => end,
     }
 }
@@ -197,12 +198,14 @@ fn scene_name(path: &Path) -> String {
 
 /// Runs one scene (with `observer` watching, e.g. a recorder) and judges it.
 pub fn run_case(path: &Path, timeout_s: Option<f64>, observer: &mut dyn crate::sim::Observer) -> Case {
-    judge(path, timeout_s, observer).0
+    let loaded = crate::model::load(path, &[]).map_err(|e| e.to_string());
+    judge(path, loaded, timeout_s, observer).0
 }
 
 /// [`run_case`], with the fault that stopped the run, if one did.
 fn judge(
     path: &Path,
+    loaded: Result<crate::model::Model, String>,
     timeout_s: Option<f64>,
     observer: &mut dyn crate::sim::Observer,
 ) -> (Case, Option<crate::error::SimError>) {
@@ -217,9 +220,9 @@ fn judge(
         wall_s: t0.elapsed().as_secs_f64(),
         recording: None,
     };
-    let model = match crate::model::load(path, &[]) {
+    let model = match loaded {
         Ok(m) => m,
-        Err(e) => return (fail(Status::BadInput, e.to_string()), None),
+        Err(e) => return (fail(Status::BadInput, e), None),
     };
     let name = model.name.clone();
     let fit_to_s = model.fit_to_s;
@@ -240,7 +243,7 @@ fn judge(
         .iter()
         .map(|e| Judged {
             result: e.clone(),
-            decided_at_s: e.at_s.unwrap_or_else(|| decided_at(e.field, &o.summary, fit_to_s)),
+            decided_at_s: e.at_s.unwrap_or_else(|| decided_at(e.quantity, &o.summary, fit_to_s)),
         })
         .collect();
     let (status, message) = match &o.fault {
@@ -281,12 +284,12 @@ pub fn record_case(path: &Path, dir: &Path, timeout_s: Option<f64>) -> Result<Ca
     let opts = crate::output::record::RecordOptions::file(&file);
     let dt = model.sim.dt_s;
     let mut rec = crate::output::record::Recorder::start(&model, &opts)?;
-    let (mut case, fault) = judge(path, timeout_s, &mut rec);
+    let (mut case, fault) = judge(path, Ok(model), timeout_s, &mut rec);
     for e in &case.expectations {
         let r = &e.result;
         let text = format!(
             "expect.{} {}: measured {}, expected {}",
-            r.field,
+            r.field(),
             if r.ok { "met" } else { "FAILED" },
             r.measured.as_deref().unwrap_or("not measurable"),
             r.expected
@@ -341,11 +344,17 @@ pub fn check(paths: &[PathBuf], opts: &CheckOptions) -> Result<Report, InputErro
     }
     let pb = crate::batch::journal::progress_bar(scenes.len(), opts.quiet, "check");
     let cases: Vec<Case> = pool.install(|| {
+        use rayon::prelude::*;
+        // Each scene compiled once: for its cost estimate, then for its run.
+        let loaded: Vec<(&PathBuf, Result<crate::model::Model, String>)> = scenes
+            .par_iter()
+            .map(|p| (p, crate::model::load(p, &[]).map_err(|e| e.to_string())))
+            .collect();
         crate::batch::par::longest_first(
-            &scenes,
-            |p| crate::model::load(p, &[]).map_or(0.0, |m| crate::batch::par::cost_estimate(&m)),
-            |p| {
-                let c = run_case(p, opts.timeout_s, &mut crate::sim::NoObserver);
+            &loaded,
+            |(_, m)| m.as_ref().map_or(0.0, crate::batch::par::cost_estimate),
+            |(p, m)| {
+                let c = judge(p, m.clone(), opts.timeout_s, &mut crate::sim::NoObserver).0;
                 pb.inc(1);
                 c
             },
@@ -408,7 +417,7 @@ pub fn text(report: &Report) -> String {
             let _ = writeln!(
                 o,
                 "        expect.{} = {}, expected {} (decided at t = {:.3} s)",
-                e.result.field,
+                e.result.field(),
                 e.result.measured.as_deref().unwrap_or("not measurable"),
                 e.result.expected,
                 e.decided_at_s
@@ -502,7 +511,8 @@ pub fn junit_xml(report: &Report) -> String {
                     let measured = e.result.measured.as_deref().unwrap_or("not measurable");
                     let message = format!(
                         "expect.{}: measured {measured}, expected {}",
-                        e.result.field, e.result.expected
+                        e.result.field(),
+                        e.result.expected
                     );
                     let detail = format!(
                         "measured: {measured}\nexpected: {}\ndecided at: t = {:.4} s (simulated)\n",

@@ -28,7 +28,7 @@ impl Summary {
                 d.max_m_at.0
             };
             return ExpectResult {
-                field: e.quantity.name(),
+                quantity: e.quantity,
                 expected: format!("within {} m and {} rad of {}", g.tol_m, g.tol_rad, g.path.display()),
                 measured: Some(measured),
                 measured_value: Some(d.max_m),
@@ -67,7 +67,7 @@ impl Summary {
             }
         };
         ExpectResult {
-            field: e.quantity.name(),
+            quantity: e.quantity,
             expected,
             measured,
             measured_value: value,

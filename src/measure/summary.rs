@@ -132,11 +132,23 @@ pub struct FinalPose {
     pub beta_rad: f64,
 }
 
+fn quantity_name<S: serde::Serializer>(q: &crate::model::Quantity, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(q.name())
+}
+
+impl ExpectResult {
+    /// The field of `[expect]` (`radius_m`, `collision`, ...).
+    pub fn field(&self) -> &'static str {
+        self.quantity.name()
+    }
+}
+
 /// One checked expectation.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ExpectResult {
-    /// Field of `[expect]`.
-    pub field: &'static str,
+    /// What is compared; serialised as its `[expect]` field name, `field`.
+    #[serde(rename = "field", serialize_with = "quantity_name")]
+    pub quantity: crate::model::Quantity,
     /// What was expected, as text (`0.56 +- 0.084`, `<= 0`, `module1`).
     pub expected: String,
     /// What was measured, as text (`None` when not measurable).

@@ -135,7 +135,7 @@ impl Summary {
             let _ = writeln!(
                 o,
                 "expect  {} = {}, expected {}: {}",
-                x.field,
+                x.field(),
                 x.measured.as_deref().unwrap_or("n/a"),
                 x.expected,
                 if x.ok { "ok" } else { "FAILED" }

@@ -55,10 +55,6 @@ impl Impulse {
     }
 }
 
-fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
 /// One constraint row: linear part, angular parts on body 1 and body 2.
 #[derive(Clone, Copy)]
 struct Row {
@@ -87,13 +83,13 @@ pub fn joint_impulses(
     let mut rows = [
         Row {
             lin: e0,
-            a1: cross(r1, e0),
-            a2: cross(r2, e0),
+            a1: r1.perp(&e0),
+            a2: r2.perp(&e0),
         },
         Row {
             lin: e1,
-            a1: cross(r1, e1),
-            a2: cross(r2, e1),
+            a1: r1.perp(&e1),
+            a2: r2.perp(&e1),
         },
         Row {
             lin: Vector2::zeros(),
@@ -150,21 +146,22 @@ pub struct ContactImpulse {
     pub friction: Impulse,
 }
 
-/// The contact impulses on the robot's bodies from every manifold between a robot
-/// collider (`parts`: handle and body index) and anything else.
+/// The contact impulses on the robot's bodies from every manifold between one of the
+/// monitor's robot colliders and anything else.
 pub fn contact_impulses(
     narrow: &NarrowPhase,
     colliders: &ColliderSet,
-    parts: &[(ColliderHandle, usize)],
+    monitor: &crate::sim::contact::ContactMonitor,
     out: &mut Vec<ContactImpulse>,
 ) {
     out.clear();
-    for &(handle, body) in parts {
+    let parts = monitor.parts();
+    for (handle, body) in parts.clone() {
         for pair in narrow.contact_pairs_with(handle) {
             let first = pair.collider1 == handle;
             let other = if first { pair.collider2 } else { pair.collider1 };
             // Robot-robot pairs are filtered out by the collision groups; skip them anyway.
-            if parts.iter().any(|(h, _)| *h == other) || colliders.get(other).is_none() {
+            if parts.clone().any(|(h, _)| h == other) || colliders.get(other).is_none() {
                 continue;
             }
             for m in pair.manifolds() {
@@ -184,11 +181,11 @@ pub fn contact_impulses(
                         body,
                         normal: Impulse {
                             linear: n,
-                            angular: cross(dp, n),
+                            angular: dp.perp(&n),
                         },
                         friction: Impulse {
                             linear: f,
-                            angular: cross(dp, f),
+                            angular: dp.perp(&f),
                         },
                     });
                 }

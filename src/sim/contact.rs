@@ -291,8 +291,8 @@ impl ContactMonitor {
     }
 
     /// The robot's colliders and the bodies they belong to.
-    pub fn parts(&self) -> Vec<(ColliderHandle, usize)> {
-        self.parts.iter().map(|(h, b, _)| (*h, *b)).collect()
+    pub fn parts(&self) -> impl Iterator<Item = (ColliderHandle, usize)> + Clone + '_ {
+        self.parts.iter().map(|(h, b, _)| (*h, *b))
     }
 
     /// After a physics step: turns collision events into contact records, tracks

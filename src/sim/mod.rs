@@ -130,8 +130,6 @@ pub struct Simulation {
     anchor_link_m: [f64; 2],
     /// The two revolute joints (link = body 1, module i = body 2).
     joint_handles: [ImpulseJointHandle; 2],
-    /// The robot's colliders and their body indices, for the contact impulses.
-    contact_parts: Vec<(ColliderHandle, usize)>,
     /// Scratch list of the step's contact impulses.
     contact_scratch: Vec<constraint::ContactImpulse>,
 }
@@ -435,9 +433,9 @@ impl Simulation {
             booked[2].add(on_link);
             booked[i].add(on_module);
         }
-        if self.monitor.is_some() {
+        if let Some(monitor) = &self.monitor {
             let mut contacts = std::mem::take(&mut self.contact_scratch);
-            constraint::contact_impulses(&self.narrow_phase, &self.colliders, &self.contact_parts, &mut contacts);
+            constraint::contact_impulses(&self.narrow_phase, &self.colliders, monitor, &mut contacts);
             for c in &contacts {
                 let b = c.body;
                 l.contact_normal_work_j += c.normal.work_j(&pre[b], &post[b]);

@@ -84,7 +84,6 @@ impl Simulation {
             let link_r = (0.25 * r.joint_spacing_m.powi(2) + 0.25 * r.link_width_m.powi(2)).sqrt();
             ContactMonitor::new(corridor, &mut colliders, parts, [drive_r, drive_r, link_r])
         });
-        let contact_parts = monitor.as_ref().map_or_else(Vec::new, |m| m.parts());
 
         let mut impulse_joints = ImpulseJointSet::new();
         let lim = r.joint.limit_rad as f32;
@@ -160,7 +159,6 @@ impl Simulation {
             anchor_module_m,
             anchor_link_m,
             joint_handles,
-            contact_parts,
             contact_scratch: Vec::new(),
         };
         sim.state = sim.read_states();
