@@ -16,7 +16,7 @@ use crate::data::ground::GroundParams;
 use crate::data::plan::ControlProgram;
 use crate::data::robot::Robot;
 use crate::error::InputError;
-use crate::spec::scene::SceneSpec;
+use crate::spec::scene::{Integrator, SceneSpec};
 use crate::spec::source::Source;
 
 mod control;
@@ -33,6 +33,8 @@ pub use robot::{dt_limits, preset};
 /// Simulation settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimParams {
+    /// How the ground forces and joint actuators are integrated.
+    pub integrator: Integrator,
     /// Time step (s).
     pub dt_s: f64,
     /// Number of steps (duration / dt, rounded).
@@ -263,9 +265,16 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
         ));
     }
     let solver_iterations = cx.count("sim.solver_iterations", s.solver_iterations.unwrap_or(1), 1, 64)?;
-    let pgs_iterations = cx.count("sim.pgs_iterations", s.pgs_iterations.unwrap_or(1), 1, 64)?;
+    let integrator = s.integrator.unwrap_or_default();
+    // The implicit solve assumes rapier's joint solve converged (src/sim/implicit.rs):
+    // four PGS iterations do, one does not (docs/PERFORMANCE.md).
+    let default_pgs = match integrator {
+        Integrator::Explicit => 1,
+        Integrator::Implicit => 4,
+    };
+    let pgs_iterations = cx.count("sim.pgs_iterations", s.pgs_iterations.unwrap_or(default_pgs), 1, 64)?;
     let record_every = cx.count("sim.record_every", s.record_every.unwrap_or(10), 1, 1_000_000)? as u64;
-    for (what, knob, dt_max) in dt_limits(&robot, &ground) {
+    for (what, knob, dt_max) in dt_limits(&robot, &ground, integrator) {
         if dt > dt_max {
             return Err(cx.err(
                 "sim.dt_s",
@@ -277,6 +286,7 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
         }
     }
     let sim = SimParams {
+        integrator,
         dt_s: dt,
         steps,
         solver_iterations,

@@ -9,7 +9,7 @@ use crate::data::ground::GroundParams;
 use crate::data::robot::{JointParams, PRESETS, Robot};
 use crate::error::InputError;
 use crate::model::Ctx;
-use crate::spec::scene::{GroundKind, RobotSpec, SceneSpec};
+use crate::spec::scene::{GroundKind, Integrator, RobotSpec, SceneSpec};
 
 /// Parses a bundled robot preset by name.
 pub fn preset(name: &str) -> Option<RobotSpec> {
@@ -257,7 +257,13 @@ pub(super) fn compile_ground(cx: &Ctx, spec: &SceneSpec) -> Result<GroundParams,
 /// and the joint actuators, as `(what, field to change, dt_max)`. The ground forces are
 /// computed from the velocities at the start of a step and held over it, so a term of
 /// slope `c` (N per m/s) on a mass `m` needs `c dt / m <= 1` to stay non-oscillating.
-pub fn dt_limits(robot: &Robot, g: &GroundParams) -> Vec<(&'static str, &'static str, f64)> {
+///
+/// The implicit integrator solves these terms with their Jacobians (linearised backward
+/// Euler, unconditionally stable for dissipative terms), so none of them limits its step.
+pub fn dt_limits(robot: &Robot, g: &GroundParams, integrator: Integrator) -> Vec<(&'static str, &'static str, f64)> {
+    if integrator == Integrator::Implicit {
+        return Vec::new();
+    }
     let (l, b) = (robot.track_length_m, robot.track_width_m);
     let shape = 1.0 + (b / l).powi(2);
     let mut out = vec![

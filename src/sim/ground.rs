@@ -11,7 +11,7 @@
 //! The link module (support wheels) gets a lateral resistance only, in both models.
 //! Every Coulomb sign is regularised as `tanh(v / v_eps)`.
 
-use nalgebra::Vector2;
+use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::data::ground::GroundParams;
 use crate::data::state::BodyState;
@@ -67,6 +67,100 @@ impl Wrench {
     }
 }
 
+/// A body's ground forces linearised in its body-frame velocity `u = (v_x, v_y, omega)`
+/// (x along the body's heading): the generalised forces `(f_x, f_y, tau)` about the
+/// body's centre in the body frame, and their Jacobians `d f / d u`, traction and
+/// resistance apart so that the energy ledger can keep them apart. The implicit
+/// integrator ([`crate::sim::implicit`]) solves the step's velocity update with them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearWrench {
+    /// Traction (belt-ground shear), body frame.
+    pub traction: Vector3<f64>,
+    /// Resistances, body frame.
+    pub resistance: Vector3<f64>,
+    /// `d traction / d u`.
+    pub d_traction: Matrix3<f64>,
+    /// `d resistance / d u`.
+    pub d_resistance: Matrix3<f64>,
+}
+
+impl Default for LinearWrench {
+    fn default() -> Self {
+        Self {
+            traction: Vector3::zeros(),
+            resistance: Vector3::zeros(),
+            d_traction: Matrix3::zeros(),
+            d_resistance: Matrix3::zeros(),
+        }
+    }
+}
+
+/// The slip law `f = -p (1 - exp(-k |s| / v_ref)) s / |s|` of one element (or of a model B
+/// track) at slip velocity `(sx, sy)`, with `k_vref = k / v_ref`: the force and its
+/// Jacobian `d f / d s` as the symmetric `(a, b, c)` of `[[a, b], [b, c]]`. At `s = 0` the
+/// Jacobian is its limit, `-p k / v_ref` times the identity.
+fn slip_law(p: f64, k_vref: f64, sx: f64, sy: f64) -> (Vector2<f64>, (f64, f64, f64)) {
+    let s = (sx * sx + sy * sy).sqrt();
+    let x = k_vref * s;
+    if x < 1e-12 {
+        let d = -p * k_vref;
+        return (Vector2::new(d * sx, d * sy), (d, 0.0, d));
+    }
+    // (1 - e) / s and its derivative's factor, with expm1 for small slips.
+    let one_minus_e = -(-x).exp_m1();
+    let g_s = one_minus_e / s;
+    let g_prime = k_vref * (1.0 - one_minus_e);
+    let (ux, uy) = (sx / s, sy / s);
+    let f = Vector2::new(-p * g_s * sx, -p * g_s * sy);
+    let a = -p * (g_s * (1.0 - ux * ux) + g_prime * ux * ux);
+    let b = -p * (g_prime - g_s) * ux * uy;
+    let c = -p * (g_s * (1.0 - uy * uy) + g_prime * uy * uy);
+    (f, (a, b, c))
+}
+
+/// Adds a patch point's force `f` at `(x, y)` and its Jacobian `[[a, b], [b, c]]` with
+/// respect to the point's velocity to a body's generalised force and its Jacobian in
+/// `u = (v_x, v_y, omega)`: the point moves with `(v_x - omega y, v_y + omega x)`, so
+/// the body sees `T^T f` and `T^T D T` with `T = [[1, 0, -y], [0, 1, x]]`.
+fn add_point(
+    force: &mut Vector3<f64>,
+    jac: &mut Matrix3<f64>,
+    (x, y): (f64, f64),
+    f: Vector2<f64>,
+    (a, b, c): (f64, f64, f64),
+) {
+    force.x += f.x;
+    force.y += f.y;
+    force.z += x * f.y - y * f.x;
+    let p = -y * a + x * b;
+    let q = -y * b + x * c;
+    let r = -y * p + x * q;
+    jac[(0, 0)] += a;
+    jac[(0, 1)] += b;
+    jac[(1, 0)] += b;
+    jac[(1, 1)] += c;
+    jac[(0, 2)] += p;
+    jac[(2, 0)] += p;
+    jac[(1, 2)] += q;
+    jac[(2, 1)] += q;
+    jac[(2, 2)] += r;
+}
+
+/// `-c tanh(v / eps)` and its slope.
+fn tanh_law(c: f64, v: f64, eps: f64) -> (f64, f64) {
+    let t = (v / eps).tanh();
+    (-c * t, -c / eps * (1.0 - t * t))
+}
+
+/// Lateral resistance of the link module, linearised.
+fn link_resistance_linear(u: Vector3<f64>, load_n: f64, mu_y: f64, v_eps: f64) -> LinearWrench {
+    let (f, d) = tanh_law(mu_y * load_n, u.y, v_eps);
+    let mut w = LinearWrench::default();
+    w.resistance.y = f;
+    w.d_resistance[(1, 1)] = d;
+    w
+}
+
 /// A track-ground force model, called once per body per step.
 pub trait GroundModel: Send + Sync {
     /// Forces on a drive module (mass at its track centre) whose belt runs at `v_t_m_s`.
@@ -77,6 +171,13 @@ pub trait GroundModel: Send + Sync {
 
     /// Short name (`patch` or `lumped`).
     fn name(&self) -> &'static str;
+
+    /// [`GroundModel::track`] in the body frame at body-frame velocity `u`, with its
+    /// Jacobian (analytic).
+    fn track_linear(&self, u: Vector3<f64>, v_t_m_s: f64) -> LinearWrench;
+
+    /// [`GroundModel::link`] in the body frame, with its Jacobian.
+    fn link_linear(&self, u: Vector3<f64>) -> LinearWrench;
 
     /// Per-element forces of a track's contact patch, `(world point, force)`, for
     /// drawing; empty for models without a patch.
@@ -237,6 +338,25 @@ impl GroundModel for PatchModel {
         "patch"
     }
 
+    fn track_linear(&self, u: Vector3<f64>, v_t_m_s: f64) -> LinearWrench {
+        let p = &self.params;
+        let pda = p.mu_d * self.drive_load_n / self.elements.len() as f64;
+        let k_vref = p.k / v_t_m_s.abs().max(p.v_floor_m_s);
+        let mut w = LinearWrench::default();
+        for (&x, &y) in self.xs_m.iter().zip(&self.ys_m) {
+            let (f, d) = slip_law(pda, k_vref, u.x - v_t_m_s - u.z * y, u.y + u.z * x);
+            add_point(&mut w.traction, &mut w.d_traction, (x, y), f, d);
+        }
+        let (roll, d_roll) = tanh_law(p.mu_x * self.drive_load_n, u.x, p.v_eps_m_s);
+        w.resistance.x = roll;
+        w.d_resistance[(0, 0)] = d_roll;
+        w
+    }
+
+    fn link_linear(&self, u: Vector3<f64>) -> LinearWrench {
+        link_resistance_linear(u, self.link_load_n, self.params.link_mu_y, self.params.v_eps_m_s)
+    }
+
     fn element_forces(&self, body: &BodyState, v_t_m_s: f64) -> Vec<(Vector2<f64>, Vector2<f64>)> {
         let p = &self.params;
         let h = body.heading();
@@ -345,6 +465,49 @@ impl GroundModel for LumpedModel {
     fn name(&self) -> &'static str {
         "lumped"
     }
+
+    fn track_linear(&self, u: Vector3<f64>, v_t_m_s: f64) -> LinearWrench {
+        let p = &self.params;
+        let g = self.drive_load_n;
+        let mut w = LinearWrench::default();
+        // Traction from the mean slip: a point force at the centre.
+        let k_vref = p.k / v_t_m_s.abs().max(p.v_floor_m_s);
+        let (q, d) = slip_law(p.mu_d * g, k_vref, u.x - v_t_m_s, u.y);
+        let mut no_torque = Matrix3::zeros();
+        add_point(&mut w.traction, &mut no_torque, (0.0, 0.0), q, d);
+        w.d_traction = no_torque;
+        let (rx, drx) = tanh_law(p.mu_x * g, u.x, p.v_eps_m_s);
+        let (ry, dry) = tanh_law(p.mu_y * g, u.y, p.v_eps_m_s);
+        w.resistance.x = rx;
+        w.resistance.y = ry;
+        w.d_resistance[(0, 0)] = drx;
+        w.d_resistance[(1, 1)] = dry;
+        // The turning moment of eq. 3: only its moment acts, so only the torque row.
+        let pda = p.mu_r * g / self.elements.len() as f64;
+        let eps2 = p.v_eps_m_s * p.v_eps_m_s;
+        for r in &self.elements {
+            let (x, y) = (r.x, r.y);
+            let vx = u.x - u.z * y;
+            let vy = u.y + u.z * x;
+            let n2 = vx * vx + vy * vy + eps2;
+            let inv = 1.0 / n2.sqrt();
+            let inv3 = inv / n2;
+            w.resistance.z += -pda * inv * (x * vy - y * vx);
+            let a = -pda * (inv - vx * vx * inv3);
+            let b = pda * vx * vy * inv3;
+            let c = -pda * (inv - vy * vy * inv3);
+            let pp = -y * a + x * b;
+            let qq = -y * b + x * c;
+            w.d_resistance[(2, 0)] += pp;
+            w.d_resistance[(2, 1)] += qq;
+            w.d_resistance[(2, 2)] += -y * pp + x * qq;
+        }
+        w
+    }
+
+    fn link_linear(&self, u: Vector3<f64>) -> LinearWrench {
+        link_resistance_linear(u, self.link_load_n, self.params.link_mu_y, self.params.v_eps_m_s)
+    }
 }
 
 #[cfg(test)]
@@ -414,6 +577,102 @@ mod tests {
                 );
                 if case == 0 {
                     assert_eq!((f.x, f.y, tau, diss), (0.0, 0.0, 0.0, 0.0));
+                }
+            }
+        }
+    }
+
+    /// The body-frame wrench of `track` / `link` at the world state `b`.
+    fn body_frame(w: &Wrench, b: &BodyState) -> (Vector3<f64>, Vector3<f64>) {
+        let h = b.heading();
+        let n = Vector2::new(-h.y, h.x);
+        let f = |v: Vector2<f64>, t: f64| Vector3::new(v.dot(&h), v.dot(&n), t);
+        (
+            f(w.traction_n, w.traction_torque_nm),
+            f(w.resistance_n, w.resistance_torque_nm),
+        )
+    }
+
+    fn models() -> Vec<Box<dyn GroundModel>> {
+        let (l, b, g1, g3) = (0.352, 0.146, 3.5 * 9.81, 3.0 * 9.81);
+        vec![
+            Box::new(PatchModel::new(GroundParams::default(), l, b, g1, g3)),
+            Box::new(LumpedModel::new(GroundParams::default(), l, b, g1, g3)),
+        ]
+    }
+
+    #[test]
+    fn the_linearised_wrench_is_the_wrench_in_the_body_frame() {
+        for m in models() {
+            for (u, v_t) in [
+                (Vector3::new(0.7, 0.05, -1.3), 0.8),
+                (Vector3::new(-0.2, 0.3, 2.0), -0.5),
+                (Vector3::new(0.004, -0.002, 0.01), 0.0),
+            ] {
+                let angle = 0.7;
+                let (s, c) = f64::sin_cos(angle);
+                let body = BodyState {
+                    pos: Vector2::new(1.0, -2.0),
+                    angle_rad: angle,
+                    vel: Vector2::new(c * u.x - s * u.y, s * u.x + c * u.y),
+                    omega_rad_s: u.z,
+                };
+                for (lin, w) in [
+                    (m.track_linear(u, v_t), m.track(&body, v_t)),
+                    (m.link_linear(u), m.link(&body)),
+                ] {
+                    let (tr, res) = body_frame(&w, &body);
+                    assert!(
+                        (lin.traction - tr).norm() < 1e-9 * (1.0 + tr.norm()),
+                        "{}: {lin:?} vs {tr}",
+                        m.name()
+                    );
+                    assert!(
+                        (lin.resistance - res).norm() < 1e-9 * (1.0 + res.norm()),
+                        "{}: {lin:?} vs {res}",
+                        m.name()
+                    );
+                }
+            }
+        }
+    }
+
+    /// The analytic Jacobians against central differences of the forces themselves.
+    #[test]
+    fn the_analytic_jacobians_match_central_differences() {
+        for m in models() {
+            for (u, v_t) in [
+                (Vector3::new(0.7, 0.05, -1.3), 0.8),
+                (Vector3::new(-0.2, 0.3, 2.0), -0.5),
+                (Vector3::new(0.9, 0.004, -0.02), 1.0),
+                (Vector3::new(0.03, -0.02, 0.2), 0.0),
+            ] {
+                for link in [false, true] {
+                    let eval = |u: Vector3<f64>| if link { m.link_linear(u) } else { m.track_linear(u, v_t) };
+                    let w = eval(u);
+                    for k in 0..3 {
+                        let h = 1e-7;
+                        let mut up = u;
+                        let mut dn = u;
+                        up[k] += h;
+                        dn[k] -= h;
+                        let (wp, wd) = (eval(up), eval(dn));
+                        let fd_t = (wp.traction - wd.traction) / (2.0 * h);
+                        let fd_r = (wp.resistance - wd.resistance) / (2.0 * h);
+                        let scale = 1.0 + w.d_traction.norm() + w.d_resistance.norm();
+                        assert!(
+                            (w.d_traction.column(k) - fd_t).norm() < 1e-5 * scale,
+                            "{} link={link} u={u:?} column {k}: {} vs {fd_t}",
+                            m.name(),
+                            w.d_traction.column(k)
+                        );
+                        assert!(
+                            (w.d_resistance.column(k) - fd_r).norm() < 1e-5 * scale,
+                            "{} link={link} u={u:?} column {k}: {} vs {fd_r}",
+                            m.name(),
+                            w.d_resistance.column(k)
+                        );
+                    }
                 }
             }
         }

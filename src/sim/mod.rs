@@ -22,12 +22,13 @@ use crate::error::{FaultKind, SimError};
 use crate::model::Model;
 use crate::sim::contact::{Clearance, ContactEvent, ContactMonitor};
 use crate::sim::ground::{GroundModel, LumpedModel, PatchModel, Wrench};
-use crate::spec::scene::GroundKind;
+use crate::spec::scene::{GroundKind, Integrator};
 
 pub mod constraint;
 pub mod contact;
 pub mod ground;
 mod guard;
+pub mod implicit;
 pub mod ledger;
 mod run;
 mod world;
@@ -322,6 +323,11 @@ impl Simulation {
         };
         let (t1, t2) = joint_angles(self.beta_target);
         let mut tau = [0.0; 2];
+        let mut actuators = [implicit::Actuator {
+            tau0_nm: 0.0,
+            c_nm_s_rad: j.kp_nm_rad * dt + j.kd_nm_s_rad,
+            max_nm: j.max_torque_nm,
+        }; 2];
         for (i, (target, q)) in [(t1, q1), (t2, q2)].into_iter().enumerate() {
             let err = target - q;
             let qdot = pre[i].omega_rad_s - pre[2].omega_rad_s;
@@ -333,16 +339,44 @@ impl Simulation {
                 0.0
             };
             self.joint_integral[i] = (self.joint_integral[i] + err * dt).clamp(-i_max, i_max);
-            tau[i] = (j.kp_nm_rad * err + j.ki_nm_rad_s * self.joint_integral[i] - j.kd_nm_s_rad * qdot)
-                .clamp(-j.max_torque_nm, j.max_torque_nm);
+            let pid = j.kp_nm_rad * err + j.ki_nm_rad_s * self.joint_integral[i] - j.kd_nm_s_rad * qdot;
+            tau[i] = pid.clamp(-j.max_torque_nm, j.max_torque_nm);
+            // Implicit: the spring acts at the end of the step's angle.
+            actuators[i].tau0_nm = pid - j.kp_nm_rad * dt * qdot;
         }
 
         // Ground forces.
-        let w = [
-            self.ground.track(&pre[0], cmd.v1t_m_s),
-            self.ground.track(&pre[1], cmd.v2t_m_s),
-            self.ground.link(&pre[2]),
-        ];
+        let w = match self.model.sim.integrator {
+            Integrator::Explicit => [
+                self.ground.track(&pre[0], cmd.v1t_m_s),
+                self.ground.track(&pre[1], cmd.v2t_m_s),
+                self.ground.link(&pre[2]),
+            ],
+            Integrator::Implicit => {
+                let lin = [
+                    self.ground
+                        .track_linear(implicit::velocity_before(&pre[0], dt), cmd.v1t_m_s),
+                    self.ground
+                        .track_linear(implicit::velocity_before(&pre[1], dt), cmd.v2t_m_s),
+                    self.ground.link_linear(implicit::velocity_before(&pre[2], dt)),
+                ];
+                let joints = implicit::Joints {
+                    link_m: self.anchor_link_m,
+                    module_m: self.anchor_module_m,
+                };
+                let applied = implicit::solve(
+                    &pre,
+                    &self.masses,
+                    dt,
+                    &lin,
+                    [cmd.v1t_m_s, cmd.v2t_m_s],
+                    &actuators,
+                    &joints,
+                );
+                tau = applied.tau_nm;
+                applied.wrenches
+            }
+        };
         let torques = [
             w[0].torque_nm() + tau[0],
             w[1].torque_nm() + tau[1],

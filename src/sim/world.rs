@@ -104,6 +104,13 @@ impl Simulation {
             dt: model.sim.dt_s as f32,
             num_solver_iterations: model.sim.solver_iterations,
             num_internal_pgs_iterations: model.sim.pgs_iterations,
+            // The implicit integrator keeps the velocity that moved the bodies (no unbiased
+            // pass after the position update): its solve predicts that velocity, and the
+            // ledger's trapezoid needs it (src/sim/implicit.rs).
+            num_internal_stabilization_iterations: match model.sim.integrator {
+                Integrator::Explicit => 1,
+                Integrator::Implicit => 0,
+            },
             ..IntegrationParameters::default()
         };
         let g = model.ground.g_m_s2;

@@ -124,6 +124,30 @@ pub enum GroundKind {
     Lumped,
 }
 
+/// How the stiff forces (ground, joint actuators) are integrated over a step.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Today's scheme: ground forces and actuator torques computed from the velocities at
+    /// the start of the step and held over it (stable only below the compile step's
+    /// `dt_s` limits).
+    #[default]
+    Explicit,
+    /// Linearised backward Euler on the ground forces and the joint actuators, solved with
+    /// the joints' coupling (MODEL.md section 9; docs/PERFORMANCE.md).
+    Implicit,
+}
+
+impl Integrator {
+    /// The scene-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Explicit => "explicit",
+            Integrator::Implicit => "implicit",
+        }
+    }
+}
+
 /// Ground model and coefficients (MODEL.md section 5).
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -374,6 +398,8 @@ pub struct PhaseSpec {
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimSpec {
+    /// `implicit` or `explicit` (default explicit).
+    pub integrator: Option<Integrator>,
     /// Time step (s, default 0.001).
     pub dt_s: Option<f64>,
     /// Simulated time (s, default 10).
@@ -382,7 +408,7 @@ pub struct SimSpec {
     /// rapier solver iterations per step, i.e. substeps (default 1; see docs/PERFORMANCE.md).
     #[schemars(range(min = 1, max = 64))]
     pub solver_iterations: Option<i64>,
-    /// rapier PGS iterations inside each substep (default 1).
+    /// rapier PGS iterations inside each substep (default 1 explicit, 4 implicit).
     #[schemars(range(min = 1, max = 64))]
     pub pgs_iterations: Option<i64>,
     /// End the run once the controller is `done` and every body has come to rest (default
