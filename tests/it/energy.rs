@@ -114,7 +114,7 @@ fn divergence_is_caught_by_the_guard() {
 }
 
 /// Every bundled scene (`scenes/` and `scenes/regression/`), in name order.
-fn bundled_scenes() -> Vec<std::path::PathBuf> {
+pub(crate) fn bundled_scenes() -> Vec<std::path::PathBuf> {
     let mut out = Vec::new();
     for dir in ["scenes", "scenes/regression"] {
         for entry in std::fs::read_dir(dir).unwrap() {

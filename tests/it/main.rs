@@ -11,6 +11,7 @@ mod energy;
 mod failure_modes;
 mod fuzz_regressions;
 mod guards;
+mod implicit;
 mod interrupt;
 mod layers;
 mod optimize;

@@ -4,9 +4,9 @@
 use crate::common::run;
 
 /// One steady point: the scene's overrides and a label.
-struct Point {
-    label: String,
-    set: Vec<String>,
+pub(crate) struct Point {
+    pub(crate) label: String,
+    pub(crate) set: Vec<String>,
 }
 
 fn point(label: String, set: &[String]) -> Point {
@@ -22,7 +22,7 @@ fn point(label: String, set: &[String]) -> Point {
 
 /// The points of issue 15: every Fig. 7 point, the three prototype points of Fig. 10,
 /// Fig. 8 up to 2 m/s and Fig. 9 with v2t >= 0, each for both ground models.
-fn steady_points() -> Vec<Point> {
+pub(crate) fn steady_points() -> Vec<Point> {
     let mut out = Vec::new();
     for g in ["patch", "lumped"] {
         let ground = format!("ground.model={g}");

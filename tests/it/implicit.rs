@@ -1,0 +1,134 @@
+//! The implicit integrator (src/sim/implicit.rs) against independent answers: the steady
+//! state solver at steps the explicit integrator cannot take, the energy ledger, and the
+//! explicit integrator's quarter-millisecond reference as the step shrinks.
+
+use crate::common::model;
+use crate::radius::steady_points;
+
+fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    std::thread::scope(|s| {
+        let f = &f;
+        let chunks: Vec<_> = items.chunks(items.len().div_ceil(2).max(1)).collect();
+        let h: Vec<_> = chunks
+            .into_iter()
+            .map(|chunk| s.spawn(move || chunk.iter().map(f).collect::<Vec<_>>()))
+            .collect();
+        h.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    })
+}
+
+#[test]
+fn at_a_5_ms_step_implicit_steady_turns_agree_with_the_solver_where_explicit_cannot_run() {
+    // The 52 steady points of issue 15 (both ground models) at five times the explicit
+    // step. The compile step rejects the explicit integrator there (its stiffness
+    // limits); the implicit one must hold radius and yaw rate to the independent
+    // solver at 1e-3, the bound the explicit integrator meets at 1 ms.
+    use ameoba::analysis::steady::compare;
+    let points = steady_points();
+    let explicit = ameoba::model::from_str(
+        "test.toml",
+        crate::common::BASE,
+        &["sim.dt_s=0.005".to_owned(), "sim.integrator=explicit".to_owned()],
+    );
+    let err = explicit.expect_err("the explicit integrator at 5 ms").to_string();
+    assert!(err.contains("sim.dt_s") && err.contains("explicit stability"), "{err}");
+    let results = par_map(&points, |p| {
+        let mut set: Vec<&str> = p.set.iter().map(String::as_str).collect();
+        set.extend(["sim.integrator=implicit", "sim.dt_s=0.005"]);
+        compare(&model(&set)).unwrap_or_else(|e| panic!("{}: {e}", p.label))
+    });
+    // Besides 1e-3 relative, a floor for the slowest turns: at Fig. 9's v2t = 0 a 5 ms
+    // step moves a module 35 um and turns it 6e-5 rad, a few hundred ulps of rapier's f32
+    // position and rotation, whose rounding is then 1e-3 of the step; 5e-5 rad/s is 0.4%
+    // of that point's yaw rate.
+    let floor_rad_s = 5e-5;
+    let mut worst = (0.0f64, String::new());
+    eprintln!(
+        "{:<26} {:>10} {:>10} {:>10}",
+        "point (implicit, 5 ms)", "r solver", "rel", "w rel"
+    );
+    for (p, c) in points.iter().zip(&results) {
+        let dr = c.radius_rel.unwrap_or_else(|| panic!("{}: no radius", p.label));
+        eprintln!(
+            "{:<26} {:>10.6} {:>+10.2e} {:>+10.2e}",
+            p.label,
+            c.solver.radius_m.unwrap(),
+            dr,
+            c.omega_rel
+        );
+        let omega_err = (c.omega_rel * c.solver.omega_rad_s).abs();
+        let omega_rel = if omega_err <= floor_rad_s { 0.0 } else { c.omega_rel };
+        for (what, e) in [("radius", dr), ("yaw rate", omega_rel)] {
+            if e.abs() > worst.0 {
+                worst = (e.abs(), format!("{} {what}", p.label));
+            }
+        }
+    }
+    eprintln!(
+        "{} points, worst {:.2e} ({}; yaw rates within {floor_rad_s} rad/s not counted)",
+        points.len(),
+        worst.0,
+        worst.1
+    );
+    assert!(worst.0 <= 1e-3, "worst {:.3e} at {}", worst.0, worst.1);
+}
+
+#[test]
+fn the_ledger_closes_under_the_implicit_integrator_in_every_bundled_scene_at_5_ms() {
+    // The ledger books the wrench the implicit solve hands rapier (not the one at the
+    // step's start), its slip and resistance parts from that wrench's own work; rapier
+    // keeps the velocity that moved the bodies, so the trapezoid is exact again and the
+    // identity closes to round-off, walls included.
+    let scenes = crate::energy::bundled_scenes();
+    for path in &scenes {
+        let set = ["sim.integrator=implicit".to_owned(), "sim.dt_s=0.005".to_owned()];
+        let model = ameoba::model::load(path, &set).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let o = ameoba::run::run_model(model);
+        assert!(o.fault.is_none(), "{}: {:?}", path.display(), o.fault);
+        let e = &o.summary.energy;
+        eprintln!(
+            "{:<34} residual {:>10.2e} mismatch {:>10.2e} joint c {:>11.3e} normal {:>11.3e}",
+            path.file_stem().unwrap().to_string_lossy(),
+            e.identity_residual,
+            e.max_impulse_mismatch_n_s,
+            e.joint_constraint_work_j,
+            e.contact_normal_work_j
+        );
+        assert!(
+            e.identity_residual <= 1e-5,
+            "{}: residual {:.3e}",
+            path.display(),
+            e.identity_residual
+        );
+        assert!(
+            e.max_impulse_mismatch_n_s <= 1e-5,
+            "{}: mismatch {:.3e} N s",
+            path.display(),
+            e.max_impulse_mismatch_n_s
+        );
+    }
+}
+
+#[test]
+fn the_implicit_step_converges_to_the_explicit_reference_at_first_order() {
+    // The fold-turn-unfold schedule's final pose against the explicit integrator at
+    // 0.25 ms with 4 substeps: the error falls about linearly with the step (backward
+    // Euler in the transients), and at 10 ms it is within 5 mm.
+    let scene = std::path::Path::new("scenes/prototype-fold-turn-unfold.toml");
+    let pose = |set: &[&str]| {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let o = ameoba::run::run_model(ameoba::model::load(scene, &set).unwrap());
+        assert!(o.fault.is_none());
+        let f = &o.summary.final_pose;
+        nalgebra::Vector2::new(f.x_m, f.y_m)
+    };
+    let reference = pose(&["sim.dt_s=0.00025", "sim.solver_iterations=4"]);
+    let errors: Vec<f64> = ["0.01", "0.005", "0.0025"]
+        .iter()
+        .map(|dt| (pose(&["sim.integrator=implicit", &format!("sim.dt_s={dt}")]) - reference).norm())
+        .collect();
+    eprintln!("final position error at 10, 5, 2.5 ms: {errors:?} m");
+    assert!(errors[0] <= 5e-3, "{errors:?}");
+    assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
+    assert!(errors[0] / errors[2] >= 2.0, "not converging: {errors:?}");
+}
