@@ -6,6 +6,7 @@
 //! Layer 11 of docs/ARCHITECTURE.md: imports every layer but `cli`.
 
 pub mod accuracy;
+pub mod bench;
 pub mod drive;
 pub mod optimize;
 pub mod report;

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 use crate::error::InputError;
 
 mod accuracy;
+mod bench;
 mod calibrate;
 mod check;
 mod compare;
@@ -64,6 +65,8 @@ pub enum Command {
     Accuracy(accuracy::AccuracyArgs),
     /// The independent steady-state solution of the rigid V beside the simulated steady turn.
     Steady(steady::SteadyArgs),
+    /// Steps per second, real-time factor and where a step's time goes, for a scene.
+    Bench(bench::BenchArgs),
     /// Write the JSON Schema of the scene, robot or sweep file format (for editors).
     Schema(schema::SchemaArgs),
 }
@@ -156,6 +159,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Reproduce(a) => reproduce::cmd_reproduce(a),
         Command::Accuracy(a) => accuracy::cmd_accuracy(a),
         Command::Steady(a) => steady::cmd_steady(a),
+        Command::Bench(a) => bench::cmd_bench(a),
         Command::Schema(a) => schema::cmd_schema(a),
     };
     // A command that computed through an interruption printed what it had; say so.

@@ -30,10 +30,12 @@ pub mod ground;
 mod guard;
 pub mod implicit;
 pub mod ledger;
+pub mod profile;
 mod run;
 mod world;
 
 pub use ledger::Ledger;
+pub use profile::Profile;
 pub use run::{NoObserver, Run, run, run_until};
 
 /// Collision group of the robot's colliders.
@@ -133,6 +135,8 @@ pub struct Simulation {
     joint_handles: [ImpulseJointHandle; 2],
     /// Scratch list of the step's contact impulses.
     contact_scratch: Vec<constraint::ContactImpulse>,
+    /// Where the time goes, when asked for ([`Simulation::enable_profile`]).
+    profile: Option<Box<Profile>>,
 }
 
 /// A joint whose two halves are farther apart than this has come apart (m).
@@ -184,6 +188,18 @@ impl Simulation {
     /// Energy ledger so far.
     pub fn ledger(&self) -> &Ledger {
         &self.ledger
+    }
+
+    /// Starts timing every stage of the step (rapier's counters included); see
+    /// [`Profile`]. Timing reads the clock a few times per step and changes no result.
+    pub fn enable_profile(&mut self) {
+        self.pipeline.counters.enable();
+        self.profile = Some(Box::default());
+    }
+
+    /// The time spent so far in each stage, if [`Simulation::enable_profile`] was called.
+    pub fn profile(&self) -> Option<&Profile> {
+        self.profile.as_deref()
     }
 
     /// The wall contact monitor, when the scene has a corridor.
@@ -290,6 +306,7 @@ impl Simulation {
                 hint: "",
             });
         }
+        let clock = self.profile.as_ref().map(|_| std::time::Instant::now());
         let pre = self.states();
         if self.step == 0 {
             crate::interrupt::defer();
@@ -345,6 +362,7 @@ impl Simulation {
             actuators[i].tau0_nm = pid - j.kp_nm_rad * dt * qdot;
         }
 
+        let t_control = clock.map(|_| std::time::Instant::now());
         // Ground forces.
         let w = match self.model.sim.integrator {
             Integrator::Explicit => [
@@ -390,6 +408,7 @@ impl Simulation {
             rb.add_torque(torques[i] as f32, false);
         }
 
+        let t_ground = clock.map(|_| std::time::Instant::now());
         self.pipeline.step(
             Vector::ZERO,
             &self.params,
@@ -408,6 +427,7 @@ impl Simulation {
                 None => &(),
             },
         );
+        let t_rapier = clock.map(|_| std::time::Instant::now());
         self.step += 1;
         self.state = self.read_states();
         let post = self.state;
@@ -416,6 +436,7 @@ impl Simulation {
             m.after_step(&self.narrow_phase, &self.colliders, time, self.step, dt, &post);
         }
         self.guard(&post)?;
+        let t_contacts = clock.map(|_| std::time::Instant::now());
 
         // Energy ledger, trapezoid between pre- and post-step velocities.
         let l = &mut self.ledger;
@@ -494,6 +515,25 @@ impl Simulation {
             l.max_constraint_impulse_n_s = l.max_constraint_impulse_n_s.max(implied.size(length));
         }
 
+        if let (Some(p), Some(t0), Some(tc), Some(tg), Some(tr), Some(tm)) = (
+            self.profile.as_deref_mut(),
+            clock,
+            t_control,
+            t_ground,
+            t_rapier,
+            t_contacts,
+        ) {
+            let now = std::time::Instant::now();
+            p.add_step(
+                [tc - t0, tg - tc, tr - tg, tm - tr, now - tm],
+                &self.pipeline.counters,
+                if self.monitor.is_some() {
+                    self.contact_scratch.len()
+                } else {
+                    0
+                },
+            );
+        }
         let (pq1, pq2) = (
             wrap(post[0].angle_rad - post[2].angle_rad),
             wrap(post[1].angle_rad - post[2].angle_rad),

@@ -167,6 +167,7 @@ impl Simulation {
             anchor_link_m,
             joint_handles,
             contact_scratch: Vec::new(),
+            profile: None,
         };
         sim.state = sim.read_states();
         let ke = sim.kinetic_energy_j();

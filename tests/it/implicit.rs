@@ -132,3 +132,52 @@ fn the_implicit_step_converges_to_the_explicit_reference_at_first_order() {
     assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
     assert!(errors[0] / errors[2] >= 2.0, "not converging: {errors:?}");
 }
+
+#[test]
+fn profiling_a_run_changes_none_of_its_numbers_and_accounts_for_its_time() {
+    // `ameoba bench` profiles a pass; the profile must only watch. A corridor scene with
+    // wall contacts, both integrators: the profiled run's ledger and final state are
+    // bit-identical to the bare run's, and the stages' sum is within the pass's wall time.
+    use ameoba::sim::{NoObserver, Simulation};
+    for integrator in ["explicit", "implicit"] {
+        let set = [format!("sim.integrator={integrator}")];
+        let model = ameoba::model::load(
+            std::path::Path::new("scenes/regression/narrow-corridor-collides.toml"),
+            &set,
+        )
+        .unwrap();
+        let run = |profile: bool| {
+            let t = std::time::Instant::now();
+            let mut sim = Simulation::new(&model);
+            if profile {
+                sim.enable_profile();
+            }
+            for _ in 0..model.sim.steps {
+                sim.step(&mut NoObserver).unwrap();
+            }
+            (*sim.ledger(), sim.states(), sim.profile().cloned(), t.elapsed())
+        };
+        let (bare_ledger, bare_states, bare_profile, _) = run(false);
+        let (ledger, states, profile, wall) = run(true);
+        assert!(bare_profile.is_none());
+        assert_eq!(
+            format!("{bare_ledger:?}{bare_states:?}"),
+            format!("{ledger:?}{states:?}"),
+            "{integrator}"
+        );
+        let p = profile.unwrap();
+        assert_eq!(p.steps, model.sim.steps);
+        assert!(
+            p.total() <= wall,
+            "{integrator}: stages {:?} > wall {wall:?}",
+            p.total()
+        );
+        let inside = p.rapier_collision + p.rapier_islands + p.rapier_solver + p.rapier_ccd + p.rapier_update;
+        assert!(
+            inside <= p.rapier,
+            "{integrator}: rapier's stages {inside:?} > its step {:?}",
+            p.rapier
+        );
+        assert!(p.solver_contacts > 0, "{integrator}: the scene hits a wall");
+    }
+}
