@@ -3,6 +3,8 @@
 //! - `steady_turn_1s`: one simulated second of the prototype's steady turn at beta =
 //!   pi/2 (1 ms step, model A with a 20 x 4 patch per track): 1000 steps, including
 //!   building the world.
+//! - `steady_turn_1s_{patch,lumped}_implicit_5ms`: the same with the implicit
+//!   integrator at a 5 ms step (200 steps).
 //! - `steady_turn_1s_corridor`: the same inside a 3 m wide corridor ring of walls (contact
 //!   monitoring and clearance queries every step).
 //! - `ground_patch_eval_20x4` / `ground_lumped_eval`: one evaluation of a track's ground
@@ -25,19 +27,27 @@ use nalgebra::Vector2;
 const SCENE: &str = include_str!("../scenes/prototype-turn-half-pi.toml");
 
 fn steady_turn(c: &mut Criterion) {
-    for ground in ["patch", "lumped"] {
-        let model = from_str(
-            "prototype-turn-half-pi.toml",
-            SCENE,
-            &[
-                "sim.duration_s=1".into(),
-                format!("ground.model={ground}"),
-                "expect.radius_m.rel_tol=10".into(),
-                "measure.fit_from_s=0.5".into(),
-            ],
-        )
-        .expect("bench scene compiles");
-        c.bench_function(&format!("steady_turn_1s_{ground}"), |b| {
+    for (ground, integrator) in [
+        ("patch", None),
+        ("lumped", None),
+        ("patch", Some("implicit_5ms")),
+        ("lumped", Some("implicit_5ms")),
+    ] {
+        let mut set = vec![
+            "sim.duration_s=1".into(),
+            format!("ground.model={ground}"),
+            "expect.radius_m.rel_tol=10".into(),
+            "measure.fit_from_s=0.5".into(),
+        ];
+        if integrator.is_some() {
+            set.extend(["sim.integrator=implicit".into(), "sim.dt_s=0.005".into()]);
+        }
+        let model = from_str("prototype-turn-half-pi.toml", SCENE, &set).expect("bench scene compiles");
+        let name = match integrator {
+            Some(i) => format!("steady_turn_1s_{ground}_{i}"),
+            None => format!("steady_turn_1s_{ground}"),
+        };
+        c.bench_function(&name, |b| {
             b.iter(|| {
                 let mut sim = Simulation::new(&model);
                 for _ in 0..model.sim.steps {

@@ -343,10 +343,60 @@ impl GroundModel for PatchModel {
         let pda = p.mu_d * self.drive_load_n / self.elements.len() as f64;
         let k_vref = p.k / v_t_m_s.abs().max(p.v_floor_m_s);
         let mut w = LinearWrench::default();
-        for (&x, &y) in self.xs_m.iter().zip(&self.ys_m) {
-            let (f, d) = slip_law(pda, k_vref, u.x - v_t_m_s - u.z * y, u.y + u.z * x);
-            add_point(&mut w.traction, &mut w.d_traction, (x, y), f, d);
+        // In passes per chunk, as `patch_sum_body`: slips, the `exp` calls alone, then each
+        // element's force and Jacobian `[[a, b], [b, c]]` (`slip_law`, with `1 - exp`),
+        // then the sums; the loops without calls vectorise.
+        const CHUNK: usize = 16;
+        let (mut sx, mut sy, mut e, mut speed) = ([0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+        let base_x = u.x - v_t_m_s;
+        let (mut jxx, mut jxy, mut jyy, mut jxw, mut jyw, mut jww) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut fx, mut fy, mut tau) = (0.0, 0.0, 0.0);
+        for (xs, ys) in self.xs_m.chunks(CHUNK).zip(self.ys_m.chunks(CHUNK)) {
+            let m = xs.len();
+            for i in 0..m {
+                sx[i] = base_x - u.z * ys[i];
+                sy[i] = u.y + u.z * xs[i];
+                let s = (sx[i] * sx[i] + sy[i] * sy[i]).sqrt();
+                speed[i] = s;
+                e[i] = -k_vref * s;
+            }
+            for v in e[..m].iter_mut() {
+                *v = v.exp();
+            }
+            for i in 0..m {
+                let s = speed[i];
+                let (x, y) = (xs[i], ys[i]);
+                let (f_x, f_y, a, b, c);
+                if k_vref * s < 1e-12 {
+                    let d = -pda * k_vref;
+                    (f_x, f_y, a, b, c) = (d * sx[i], d * sy[i], d, 0.0, d);
+                } else {
+                    let r = 1.0 / s;
+                    let one_minus_e = 1.0 - e[i];
+                    let g_s = one_minus_e * r;
+                    let g_prime = k_vref * e[i];
+                    let (ux, uy) = (sx[i] * r, sy[i] * r);
+                    f_x = -pda * g_s * sx[i];
+                    f_y = -pda * g_s * sy[i];
+                    a = -pda * (g_s * (1.0 - ux * ux) + g_prime * ux * ux);
+                    b = -pda * (g_prime - g_s) * ux * uy;
+                    c = -pda * (g_s * (1.0 - uy * uy) + g_prime * uy * uy);
+                }
+                fx += f_x;
+                fy += f_y;
+                tau += x * f_y - y * f_x;
+                let pp = -y * a + x * b;
+                let qq = -y * b + x * c;
+                jxx += a;
+                jxy += b;
+                jyy += c;
+                jxw += pp;
+                jyw += qq;
+                jww += -y * pp + x * qq;
+            }
         }
+        w.traction = Vector3::new(fx, fy, tau);
+        w.d_traction = Matrix3::new(jxx, jxy, jxw, jxy, jyy, jyw, jxw, jyw, jww);
         let (roll, d_roll) = tanh_law(p.mu_x * self.drive_load_n, u.x, p.v_eps_m_s);
         w.resistance.x = roll;
         w.d_resistance[(0, 0)] = d_roll;
