@@ -134,7 +134,7 @@ pub enum Integrator {
     #[default]
     Explicit,
     /// Linearised backward Euler on the ground forces and the joint actuators, solved with
-    /// the joints' coupling (MODEL.md section 9; docs/PERFORMANCE.md).
+    /// the joints' coupling (src/sim/implicit.rs; docs/PERFORMANCE.md).
     Implicit,
 }
 
