@@ -131,6 +131,7 @@ fn optimizer(c: &mut Criterion) {
         alpha_rad: std::f64::consts::FRAC_PI_2,
         v_t_m_s: 1.0,
         tuning: None,
+        sim: None,
     };
     let mut g = c.benchmark_group("optimizer");
     g.sample_size(10);

@@ -107,6 +107,7 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
                 alpha_rad: f64::from_bits(k.2),
                 v_t_m_s: v,
                 tuning: None,
+                sim: None,
             };
             optimize(&corner, &search).map(|o| (*k, o))
         })

@@ -14,3 +14,4 @@ pub mod safety;
 pub mod scenes;
 pub mod steady;
 pub mod validate;
+pub mod widened;

@@ -20,9 +20,23 @@ pub struct AccuracyArgs {
     /// PGS iterations per substep (sim.pgs_iterations) to try.
     #[arg(long, default_value = "1")]
     pub pgs: String,
+    /// The widened table instead: Fig. 7 radii, fold-turn-unfold pose and energy, first
+    /// wall contact and 12 Table 2 cells, per integrator and step, against the explicit
+    /// integrator at 0.25 ms with 4 substeps, and the default step it implies.
+    #[arg(long)]
+    pub widened: bool,
+    /// With --widened: the integrators to try.
+    #[arg(long, default_value = "explicit,implicit", requires = "widened")]
+    pub integrators: String,
+    /// With --widened: the steps to try (ms; range or list).
+    #[arg(long, default_value = "0.5:10:0.5", requires = "widened")]
+    pub steps_ms: String,
 }
 
 pub(crate) fn cmd_accuracy(args: &AccuracyArgs) -> Result<ExitCode, Error> {
+    if args.widened {
+        return cmd_widened(args);
+    }
     use crate::analysis::accuracy::{Settings, defaults, markdown, measure, reference};
     if !["patch", "lumped"].contains(&args.ground.as_str()) {
         return Err(bad("--ground", format!("`{}`: allowed patch, lumped", args.ground)).into());
@@ -57,5 +71,65 @@ pub(crate) fn cmd_accuracy(args: &AccuracyArgs) -> Result<ExitCode, Error> {
         args.ground
     );
     print!("{}", markdown(&rows, defaults()));
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_widened(args: &AccuracyArgs) -> Result<ExitCode, Error> {
+    use crate::analysis::widened::{REFERENCE, Row, Setup, compare, default_step, markdown, measure, winners};
+    use crate::spec::scene::Integrator;
+    let mut integrators = Vec::new();
+    for name in args.integrators.split(',').map(str::trim) {
+        integrators.push(match name {
+            "explicit" => Integrator::Explicit,
+            "implicit" => Integrator::Implicit,
+            other => return Err(bad("--integrators", format!("`{other}`: allowed explicit, implicit")).into()),
+        });
+    }
+    let steps = crate::cli::parse_in("--steps-ms", &args.steps_ms, (0.05, 10.0), true)?;
+    let t = std::time::Instant::now();
+    let winners = winners()?;
+    let winners_s = t.elapsed().as_secs_f64();
+    let reference = measure(&REFERENCE, &winners)?;
+    println!(
+        "Widened accuracy against the explicit integrator at 0.25 ms with 4 substeps ({:.1} s): Fig. 7 radii \
+         (paper-sim, patch), the prototype's fold-turn-unfold, its 0.40 m corner at beta = 0.75pi into the wall, \
+         and the reference's Table 2 winners at B = 0.40, 0.60, 0.75 m for every alpha (prototype, patch; \
+         found in {winners_s:.1} s). Bounds: radius 0.1%, energies 1%, final position 5 mm and heading 5 mrad, \
+         first contact 10 ms and 5 mm, every cell's feasibility; wall time on this machine's threads.\n",
+        reference.wall_s
+    );
+    let mut rows: Vec<Row> = Vec::new();
+    let mut rejected = Vec::new();
+    for integrator in &integrators {
+        for dt_ms in &steps {
+            let setup = Setup {
+                integrator: *integrator,
+                dt_s: dt_ms * 1e-3,
+                substeps: 1,
+                pgs: None,
+            };
+            match measure(&setup, &winners) {
+                Ok(m) => {
+                    rows.push(compare(setup, &reference, &m))
+                }
+                Err(e) => rejected.push(format!("{} at {dt_ms} ms: {e}", integrator.name())),
+            }
+        }
+    }
+    let chosen: Vec<(Integrator, Option<f64>)> = integrators.iter().map(|i| (*i, default_step(&rows, *i))).collect();
+    let default = chosen
+        .iter()
+        .find(|(i, _)| *i == Integrator::Implicit)
+        .and_then(|(i, d)| d.map(|d| (*i, d)));
+    print!("{}", markdown(&rows, default));
+    for r in &rejected {
+        println!("rejected: {r}");
+    }
+    for (i, d) in chosen {
+        match d {
+            Some(d) => println!("{}: largest step within every bound (0.5 ms grid): {} ms", i.name(), d * 1e3),
+            None => println!("{}: no step on the grid is within every bound", i.name()),
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }

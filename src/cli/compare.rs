@@ -63,6 +63,7 @@ pub(crate) fn cmd_compare(args: &CompareArgs) -> Result<ExitCode, Error> {
         alpha_rad: alpha,
         v_t_m_s: 1.0,
         tuning: None,
+        sim: None,
     };
     let rows = crate::analysis::optimize::compare::compare(
         &corner,

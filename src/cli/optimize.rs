@@ -122,6 +122,7 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
         alpha_rad: alpha,
         v_t_m_s: v_t,
         tuning: tuning.clone(),
+        sim: None,
     };
     if !args.table {
         let b1 = args.b1.unwrap_or(0.0);

@@ -33,6 +33,7 @@ fn the_optimiser_gives_the_same_candidates_on_one_and_two_threads() {
         alpha_rad: PI / 3.0,
         v_t_m_s: 1.0,
         tuning: None,
+        sim: None,
     };
     let search = Search {
         betas_rad: vec![0.55 * PI, 0.65 * PI, 0.75 * PI],

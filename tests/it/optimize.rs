@@ -18,6 +18,7 @@ fn prototype_corner(b_m: f64, alpha_rad: f64) -> Corner {
         alpha_rad,
         v_t_m_s: 1.0,
         tuning: None,
+        sim: None,
     }
 }
 

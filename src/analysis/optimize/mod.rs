@@ -26,7 +26,7 @@ use crate::error::InputError;
 use crate::model::compile_generated;
 use crate::run::run_model;
 use crate::sim::contact::ContactKind;
-use crate::spec::scene::{GroundKind, SceneSpec, TuningSpec};
+use crate::spec::scene::{GroundKind, SceneSpec, SimSpec, TuningSpec};
 
 pub mod compare;
 pub mod table2;
@@ -50,6 +50,10 @@ pub struct Corner {
     /// candidate's scene).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tuning: Option<TuningSpec>,
+    /// Simulation settings of every candidate's scene (integrator, step, solver
+    /// iterations), if not the defaults: what `ameoba accuracy` varies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sim: Option<SimSpec>,
 }
 
 /// One simulated candidate.
@@ -135,6 +139,13 @@ fn evaluate(robot: &Robot, c: &Corner, fold: FoldMode, beta: f64, frac: f64) -> 
 pub fn manoeuvre_scene(c: &Corner, case: &TurnCase, fold: FoldMode, turn_v2t_ratio: Option<f64>) -> SceneSpec {
     let mut s = crate::analysis::scenes::manoeuvre_scene(&c.robot, c.ground, c.v_t_m_s, case, fold, turn_v2t_ratio);
     s.control.tuning = c.tuning.clone();
+    if let Some(sim) = &c.sim {
+        let t = &mut s.sim;
+        t.integrator = sim.integrator.or(t.integrator);
+        t.dt_s = sim.dt_s.or(t.dt_s);
+        t.solver_iterations = sim.solver_iterations.or(t.solver_iterations);
+        t.pgs_iterations = sim.pgs_iterations.or(t.pgs_iterations);
+    }
     s
 }
 

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::analysis::optimize::{Corner, Evaluation, Optimum, Search, optimize};
 use crate::data::plan::FoldMode;
 use crate::error::InputError;
-use crate::spec::scene::{GroundKind, TuningSpec};
+use crate::spec::scene::{GroundKind, SimSpec, TuningSpec};
 
 /// The paper's Table 2 (`assets/paper/table2.csv`): optimal beta in units of pi per
 /// width and turn angle; `None` = no safe turn.
@@ -112,11 +112,25 @@ pub fn table2(
     tuning: Option<&TuningSpec>,
     search: &Search,
 ) -> Result<Vec<Table2Cell>, InputError> {
-    let paper = paper_table();
     let cells: Vec<(f64, usize)> = table2_widths_m()
         .into_iter()
         .flat_map(|b| (0..4).map(move |k| (b, k)))
         .collect();
+    table2_cells(robot, ground, v_t_m_s, tuning, None, search, &cells)
+}
+
+/// [`table2`] for the cells `(B, alpha index)` only, each candidate's scene with the
+/// simulation settings `sim` (if given).
+pub fn table2_cells(
+    robot: &str,
+    ground: GroundKind,
+    v_t_m_s: f64,
+    tuning: Option<&TuningSpec>,
+    sim: Option<&SimSpec>,
+    search: &Search,
+    cells: &[(f64, usize)],
+) -> Result<Vec<Table2Cell>, InputError> {
+    let paper = paper_table();
     cells
         .par_iter()
         .map(|&(b, k)| {
@@ -129,6 +143,7 @@ pub fn table2(
                 alpha_rad: TABLE2_ALPHAS_RAD[k],
                 v_t_m_s,
                 tuning: tuning.cloned(),
+                sim: sim.cloned(),
             };
             let optimum = optimize(&corner, search)?;
             let paper_beta_pi = paper

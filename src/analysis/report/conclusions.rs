@@ -41,6 +41,7 @@ pub(super) fn conclusions(
         alpha_rad: 0.5 * PI,
         v_t_m_s: 1.0,
         tuning: None,
+        sim: None,
     };
     let tc = std::time::Instant::now();
     let strategies = crate::analysis::optimize::compare::compare(

@@ -373,6 +373,7 @@ mod tests {
                     alpha_rad: TABLE2_ALPHAS_RAD[k],
                     v_t_m_s: 1.0,
                     tuning: None,
+                    sim: None,
                 };
                 let best = paper.map(|p| Evaluation {
                     fold: FoldMode::Stopped,

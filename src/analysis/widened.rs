@@ -1,0 +1,422 @@
+//! Accuracy against cost, widened (issue 17): besides the steady radius at the Fig. 7
+//! points, the fold-turn-unfold schedule (final pose and motor energy), a corridor
+//! manoeuvre into a wall (time and place of first contact) and the Table 2 winners at
+//! B = 0.40, 0.60 and 0.75 m for every alpha (12 cells: the reference's winning
+//! manoeuvre re-simulated, its energy and whether it is still safe), each against the
+//! explicit integrator at 0.25 ms with 4 substeps.
+//!
+//! A row is within its bounds when every measure is: radius 0.1%, energies 1%, the same
+//! feasibility in all 12 cells, first contact within 10 ms and 5 mm, final position within
+//! 5 mm and heading within 5 mrad. The default step of an integrator is the largest one,
+//! in 0.5 ms steps, whose row is within (`default_step`); `ameoba accuracy --widened`
+//! prints the table and that choice.
+
+use std::f64::consts::PI;
+
+use rayon::prelude::*;
+
+use crate::analysis::accuracy::fig7_betas;
+use crate::analysis::optimize::table2::{TABLE2_ALPHAS_RAD, table2_cells};
+use crate::analysis::optimize::{Corner, Evaluation, Search, evaluate_at, optimize};
+use crate::error::InputError;
+use crate::model::compile_generated;
+use crate::run::run_model;
+use crate::sim::contact::ContactKind;
+use crate::spec::angle::Angle;
+use crate::spec::corridor::{CorridorSpec, Ends, SegmentSpec};
+use crate::spec::scene::{
+    ControlKind, ControlSpec, GroundKind, Integrator, MeasureSpec, PhaseSpec, Ramp, RobotSpec, SceneSpec, SimSpec,
+};
+
+/// Bound on the steady radius (relative).
+pub const RADIUS_REL: f64 = 1e-3;
+/// Bound on the energies (relative).
+pub const ENERGY_REL: f64 = 1e-2;
+/// Bound on the time of first contact (s).
+pub const CONTACT_TIME_S: f64 = 0.010;
+/// Bound on the place of first contact (m).
+pub const CONTACT_PLACE_M: f64 = 0.005;
+/// Bound on the final position (m).
+pub const POSE_M: f64 = 0.005;
+/// Bound on the final heading (rad).
+pub const HEADING_RAD: f64 = 0.005;
+
+/// Table 2 widths of the widened table (m).
+pub const CELL_WIDTHS_M: [f64; 3] = [0.40, 0.60, 0.75];
+
+/// The simulation settings of one row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setup {
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Time step (s).
+    pub dt_s: f64,
+    /// rapier substeps.
+    pub substeps: usize,
+    /// PGS iterations (`None`: the integrator's default).
+    pub pgs: Option<usize>,
+}
+
+/// The reference: the explicit integrator at 0.25 ms with 4 substeps.
+pub const REFERENCE: Setup = Setup {
+    integrator: Integrator::Explicit,
+    dt_s: 0.00025,
+    substeps: 4,
+    pgs: None,
+};
+
+impl Setup {
+    fn sim(&self) -> SimSpec {
+        SimSpec {
+            integrator: Some(self.integrator),
+            dt_s: Some(self.dt_s),
+            solver_iterations: Some(self.substeps as i64),
+            pgs_iterations: self.pgs.map(|p| p as i64),
+            ..SimSpec::default()
+        }
+    }
+
+    fn apply(&self, spec: &mut SceneSpec) {
+        let s = self.sim();
+        spec.sim.integrator = s.integrator;
+        spec.sim.dt_s = s.dt_s;
+        spec.sim.solver_iterations = s.solver_iterations;
+        spec.sim.pgs_iterations = s.pgs_iterations;
+        spec.sim.record_every = Some(((0.01 / self.dt_s).round() as i64).max(1));
+    }
+}
+
+/// What one setup measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measures {
+    /// Steady radius at each Fig. 7 beta (m).
+    pub radii_m: Vec<f64>,
+    /// Fold-turn-unfold: final `(x, y, heading)` and motor energy (J).
+    pub fold_pose: (f64, f64, f64),
+    /// Fold-turn-unfold motor energy (eq. 25) (J).
+    pub fold_energy_j: f64,
+    /// First wall contact of the corridor manoeuvre: time (s) and point (m).
+    pub contact: Option<(f64, [f64; 2])>,
+    /// The 12 Table 2 cells: the reference winner's energy (J), `None` where it is not
+    /// safe (where the reference has no winner: the search's optimum, if any).
+    pub cells_j: Vec<Option<f64>>,
+    /// Wall time of the whole measurement (s).
+    pub wall_s: f64,
+}
+
+fn fault(what: &str, e: impl std::fmt::Display) -> InputError {
+    InputError::Cli {
+        flag: "accuracy".into(),
+        message: format!("{what}: {e}"),
+    }
+}
+
+/// The fold-turn-unfold schedule of `scenes/prototype-fold-turn-unfold.toml`, typed.
+pub fn fold_turn_unfold_scene() -> SceneSpec {
+    let phase = |name: &str, duration_s: f64, beta: Option<f64>, v: Option<f64>, ramp: Option<Ramp>| PhaseSpec {
+        name: Some(name.into()),
+        duration_s,
+        beta: beta.map(Angle::from_rad),
+        v_t_m_s: v,
+        v1t_m_s: None,
+        v2t_m_s: None,
+        ramp,
+    };
+    let control = ControlSpec {
+        phase: vec![
+            phase("straight", 1.5, Some(PI), Some(1.0), None),
+            phase("fold", 1.0, Some(0.6 * PI), None, Some(Ramp::Linear)),
+            phase("turn", 2.0, None, None, None),
+            phase("unfold", 1.0, Some(PI), None, Some(Ramp::Linear)),
+            phase("straight", 1.5, None, None, None),
+        ],
+        ..ControlSpec::empty(ControlKind::Schedule)
+    };
+    SceneSpec {
+        name: Some("fold-turn-unfold".into()),
+        sim: SimSpec {
+            duration_s: Some(7.0),
+            ..SimSpec::default()
+        },
+        measure: MeasureSpec {
+            fit_from_s: Some(2.6),
+            fit_to_s: Some(4.4),
+        },
+        ..SceneSpec::new(RobotSpec::preset("prototype"), control)
+    }
+}
+
+/// The corridor manoeuvre into a wall: the fold-turn-unfold schedule in a straight
+/// corridor 1.4 m wide (closed behind the robot, which starts 1 m in): the turn's circle
+/// (0.70 m radius) meets the right wall at an angle, module 2's track first, at 2.76 s;
+/// the run stops there. (A grazing contact, as in `scenes/regression/`, would leave its
+/// time or its place along the wall ill-conditioned, whatever the integrator.)
+pub fn contact_scene() -> SceneSpec {
+    let mut s = fold_turn_unfold_scene();
+    s.name = Some("fold-turn-into-wall".into());
+    s.initial.x_m = Some(1.0);
+    s.sim.stop_at_contact = Some(true);
+    s.corridor = Some(CorridorSpec {
+        ends: Some(Ends::ClosedStart),
+        segment: vec![SegmentSpec {
+            turn: None,
+            length_m: 6.0,
+            width_m: 1.4,
+        }],
+        ..CorridorSpec::default()
+    });
+    s
+}
+
+fn contact_of(setup: &Setup) -> Result<Option<(f64, [f64; 2])>, InputError> {
+    let mut spec = contact_scene();
+    setup.apply(&mut spec);
+    let o = run_model(compile_generated("fold-turn-into-wall.toml", &spec, &[])?);
+    if let Some(f) = o.fault {
+        return Err(fault("the corridor manoeuvre", f));
+    }
+    Ok(o.summary
+        .collisions
+        .iter()
+        .find(|c| c.kind == ContactKind::Start)
+        .map(|c| (c.time_s, c.point_m)))
+}
+
+/// The Table 2 cells of the widened table: `(B, alpha index)`.
+pub fn cells() -> Vec<(f64, usize)> {
+    CELL_WIDTHS_M
+        .iter()
+        .flat_map(|b| (0..TABLE2_ALPHAS_RAD.len()).map(move |k| (*b, k)))
+        .collect()
+}
+
+/// The corner of one cell, simulated with `setup`.
+fn cell_corner(b_m: f64, k: usize, setup: &Setup) -> Corner {
+    Corner {
+        robot: "prototype".into(),
+        ground: GroundKind::Patch,
+        b1_m: b_m,
+        b2_m: b_m,
+        alpha_rad: TABLE2_ALPHAS_RAD[k],
+        v_t_m_s: 1.0,
+        tuning: None,
+        sim: Some(setup.sim()),
+    }
+}
+
+/// The reference's winners: the optimiser (default search) at the reference settings, per
+/// cell; `None` where no turn is safe.
+pub fn winners() -> Result<Vec<Option<Evaluation>>, InputError> {
+    let sim = REFERENCE.sim();
+    let table = table2_cells("prototype", GroundKind::Patch, 1.0, None, Some(&sim), &Search::default(), &cells())?;
+    Ok(table.into_iter().map(|c| c.optimum.best).collect())
+}
+
+/// Each cell with `setup`: the reference winner re-simulated (its energy, `None` if it is
+/// no longer safe); where the reference found no safe turn, the whole search (`None`
+/// if it finds none either).
+fn cells_of(setup: &Setup, winners: &[Option<Evaluation>]) -> Result<Vec<Option<f64>>, InputError> {
+    let robot = crate::analysis::scenes::robot_of("prototype", &[])?;
+    cells()
+        .par_iter()
+        .zip(winners)
+        .map(|(&(b, k), w)| {
+            let corner = cell_corner(b, k, setup);
+            Ok(match w {
+                Some(w) => {
+                    let e = evaluate_at(&robot, &corner, w.fold, w.beta_rad, w.d1_m, w.d2_m, None);
+                    e.safe.then_some(e.total_j)
+                }
+                None => optimize(&corner, &Search::default())?.best.map(|b| b.total_j),
+            })
+        })
+        .collect()
+}
+
+/// Measures every row of the widened table for one setup (the parts in parallel), the
+/// Table 2 cells at the reference's `winners`.
+pub fn measure(setup: &Setup, winners: &[Option<Evaluation>]) -> Result<Measures, InputError> {
+    let t = std::time::Instant::now();
+    let radii: Vec<Result<f64, InputError>> = fig7_betas()
+        .par_iter()
+        .map(|b| {
+            let mut spec = crate::analysis::accuracy::scene(*b, None, GroundKind::Patch);
+            setup.apply(&mut spec);
+            let o = run_model(compile_generated("fig7-point.toml", &spec, &[])?);
+            if let Some(f) = o.fault {
+                return Err(fault(&format!("Fig. 7 at beta = {b}"), f));
+            }
+            Ok(o.summary.turn.and_then(|t| t.metrics.radius_m).unwrap_or(f64::NAN))
+        })
+        .collect();
+    let radii_m = radii.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let mut fold = fold_turn_unfold_scene();
+    setup.apply(&mut fold);
+    let o = run_model(compile_generated("fold-turn-unfold.toml", &fold, &[])?);
+    if let Some(f) = o.fault {
+        return Err(fault("fold-turn-unfold", f));
+    }
+    let f = &o.summary.final_pose;
+    let fold_pose = (f.x_m, f.y_m, f.heading_rad);
+    let fold_energy_j = o.summary.energy.electrical_j;
+    let contact = contact_of(setup)?;
+    let cells_j = cells_of(setup, winners)?;
+    Ok(Measures {
+        radii_m,
+        fold_pose,
+        fold_energy_j,
+        contact,
+        cells_j,
+        wall_s: t.elapsed().as_secs_f64(),
+    })
+}
+
+/// One row: a setup's errors against the reference, and whether each is within bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// The setup.
+    pub setup: Setup,
+    /// Largest relative radius error over the Fig. 7 points.
+    pub radius_rel: f64,
+    /// Final position error of the fold-turn-unfold (m).
+    pub pose_m: f64,
+    /// Final heading error (rad).
+    pub heading_rad: f64,
+    /// Relative motor energy error of the fold-turn-unfold.
+    pub fold_energy_rel: f64,
+    /// First contact: time (s) and place (m) errors; `None` when one side has no contact.
+    pub contact: Option<(f64, f64)>,
+    /// Largest relative energy error over the cells feasible on both sides.
+    pub cells_energy_rel: f64,
+    /// Cells whose feasibility matches the reference (of 12).
+    pub cells_same: usize,
+    /// Cells.
+    pub cells: usize,
+    /// Wall time of the setup's measurement (s).
+    pub wall_s: f64,
+    /// The measures beyond their bounds, by name (empty: within).
+    pub beyond: Vec<&'static str>,
+}
+
+impl Row {
+    /// Every measure within its bound.
+    pub fn within(&self) -> bool {
+        self.beyond.is_empty()
+    }
+}
+
+/// Compares `m` (measured with `setup`) with the reference measures.
+pub fn compare(setup: Setup, reference: &Measures, m: &Measures) -> Row {
+    let radius_rel = m
+        .radii_m
+        .iter()
+        .zip(&reference.radii_m)
+        .map(|(r, q)| (r / q - 1.0).abs())
+        .fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) });
+    let (x, y, h) = m.fold_pose;
+    let (rx, ry, rh) = reference.fold_pose;
+    let pose_m = (x - rx).hypot(y - ry);
+    let heading_rad = (h - rh).abs();
+    let fold_energy_rel = (m.fold_energy_j / reference.fold_energy_j - 1.0).abs();
+    let contact = match (m.contact, reference.contact) {
+        (Some((t, p)), Some((rt, rp))) => Some(((t - rt).abs(), (p[0] - rp[0]).hypot(p[1] - rp[1]))),
+        _ => None,
+    };
+    let mut cells_same = 0;
+    let mut cells_energy_rel = 0.0f64;
+    for (a, b) in m.cells_j.iter().zip(&reference.cells_j) {
+        if a.is_some() == b.is_some() {
+            cells_same += 1;
+        }
+        if let (Some(a), Some(b)) = (a, b) {
+            cells_energy_rel = cells_energy_rel.max((a / b - 1.0).abs());
+        }
+    }
+    let cells = reference.cells_j.len();
+    let mut beyond = Vec::new();
+    for (ok, name) in [
+        (radius_rel <= RADIUS_REL, "radius"),
+        (pose_m <= POSE_M, "final position"),
+        (heading_rad <= HEADING_RAD, "final heading"),
+        (fold_energy_rel <= ENERGY_REL, "fold energy"),
+        (contact.is_some_and(|(dt, _)| dt <= CONTACT_TIME_S), "contact time"),
+        (contact.is_some_and(|(_, dx)| dx <= CONTACT_PLACE_M), "contact place"),
+        (cells_same == cells, "cell feasibility"),
+        (cells_energy_rel <= ENERGY_REL, "cell energy"),
+    ] {
+        if !ok {
+            beyond.push(name);
+        }
+    }
+    Row {
+        setup,
+        radius_rel,
+        pose_m,
+        heading_rad,
+        fold_energy_rel,
+        contact,
+        cells_energy_rel,
+        cells_same,
+        cells,
+        wall_s: m.wall_s,
+        beyond,
+    }
+}
+
+/// The largest step of `integrator`, among rows on a 0.5 ms grid, whose row and every
+/// smaller step's row are within bounds (s); `None` if the smallest is not.
+pub fn default_step(rows: &[Row], integrator: Integrator) -> Option<f64> {
+    let mut steps: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.setup.integrator == integrator && r.setup.substeps == 1 && r.setup.pgs.is_none())
+        .filter(|r| ((r.setup.dt_s / 0.0005).round() * 0.0005 - r.setup.dt_s).abs() < 1e-9)
+        .collect();
+    steps.sort_by(|a, b| a.setup.dt_s.total_cmp(&b.setup.dt_s));
+    let mut best = None;
+    for r in steps {
+        if !r.within() {
+            break;
+        }
+        best = Some(r.setup.dt_s);
+    }
+    best
+}
+
+/// The table as Markdown, the chosen default marked.
+pub fn markdown(rows: &[Row], default: Option<(Integrator, f64)>) -> String {
+    let mut s = String::from(
+        "| integrator | dt (ms) | substeps | PGS | radius | final position | final heading | fold energy | \
+         first contact time / place | cell energy | cell feasibility | verdict | |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let st = r.setup;
+        let mark = match default {
+            Some((i, dt)) if i == st.integrator && (dt - st.dt_s).abs() < 1e-12 && st.substeps == 1 => "default",
+            _ => "",
+        };
+        let contact = r.contact.map_or("no contact".to_owned(), |(dt, dx)| {
+            format!("{:.1} ms / {:.1} mm", dt * 1e3, dx * 1e3)
+        });
+        let verdict = if r.within() {
+            "within".to_owned()
+        } else {
+            format!("beyond: {}", r.beyond.join(", "))
+        };
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {:.3}% | {:.2} mm | {:.2} mrad | {:.2}% | {contact} | {:.2}% | {}/{} | {verdict} | {mark} |\n",
+            st.integrator.name(),
+            st.dt_s * 1e3,
+            st.substeps,
+            st.pgs.map_or("default".to_owned(), |p| p.to_string()),
+            100.0 * r.radius_rel,
+            1e3 * r.pose_m,
+            1e3 * r.heading_rad,
+            100.0 * r.fold_energy_rel,
+            100.0 * r.cells_energy_rel,
+            r.cells_same,
+            r.cells,
+        ));
+    }
+    s
+}
