@@ -97,9 +97,10 @@ pub struct Measures {
     pub fold_energy_j: f64,
     /// First wall contact of the corridor manoeuvre: time (s) and point (m).
     pub contact: Option<(f64, [f64; 2])>,
-    /// The 12 Table 2 cells: the reference winner's energy (J), `None` where it is not
-    /// safe (where the reference has no winner: the search's optimum, if any).
-    pub cells_j: Vec<Option<f64>>,
+    /// The 12 Table 2 cells: the reference winner's eq. 30 energy and its run's motor
+    /// energy (J), `None` where it is not safe (where the reference has no winner: the
+    /// search's optimum, if any).
+    pub cells_j: Vec<Option<(f64, f64)>>,
     /// Wall time of the whole measurement (s).
     pub wall_s: f64,
 }
@@ -208,14 +209,22 @@ fn cell_corner(b_m: f64, k: usize, setup: &Setup) -> Corner {
 /// cell; `None` where no turn is safe.
 pub fn winners() -> Result<Vec<Option<Evaluation>>, InputError> {
     let sim = REFERENCE.sim();
-    let table = table2_cells("prototype", GroundKind::Patch, 1.0, None, Some(&sim), &Search::default(), &cells())?;
+    let table = table2_cells(
+        "prototype",
+        GroundKind::Patch,
+        1.0,
+        None,
+        Some(&sim),
+        &Search::default(),
+        &cells(),
+    )?;
     Ok(table.into_iter().map(|c| c.optimum.best).collect())
 }
 
 /// Each cell with `setup`: the reference winner re-simulated (its energy, `None` if it is
 /// no longer safe); where the reference found no safe turn, the whole search (`None`
 /// if it finds none either).
-fn cells_of(setup: &Setup, winners: &[Option<Evaluation>]) -> Result<Vec<Option<f64>>, InputError> {
+fn cells_of(setup: &Setup, winners: &[Option<Evaluation>]) -> Result<Vec<Option<(f64, f64)>>, InputError> {
     let robot = crate::analysis::scenes::robot_of("prototype", &[])?;
     cells()
         .par_iter()
@@ -225,9 +234,11 @@ fn cells_of(setup: &Setup, winners: &[Option<Evaluation>]) -> Result<Vec<Option<
             Ok(match w {
                 Some(w) => {
                     let e = evaluate_at(&robot, &corner, w.fold, w.beta_rad, w.d1_m, w.d2_m, None);
-                    e.safe.then_some(e.total_j)
+                    e.safe.then_some((e.total_j, e.run_motor_j))
                 }
-                None => optimize(&corner, &Search::default())?.best.map(|b| b.total_j),
+                None => optimize(&corner, &Search::default())?
+                    .best
+                    .map(|b| (b.total_j, b.run_motor_j)),
             })
         })
         .collect()
@@ -286,8 +297,12 @@ pub struct Row {
     pub fold_energy_rel: f64,
     /// First contact: time (s) and place (m) errors; `None` when one side has no contact.
     pub contact: Option<(f64, f64)>,
-    /// Largest relative energy error over the cells feasible on both sides.
+    /// Largest relative error of the winners' run motor energy over the cells feasible on
+    /// both sides.
     pub cells_energy_rel: f64,
+    /// The same for their eq. 30 energy (fold to end of unfold): shown, not bounded; it
+    /// moves with the step through the controller's settle detection.
+    pub cells_objective_rel: f64,
     /// Cells whose feasibility matches the reference (of 12).
     pub cells_same: usize,
     /// Cells.
@@ -324,12 +339,14 @@ pub fn compare(setup: Setup, reference: &Measures, m: &Measures) -> Row {
     };
     let mut cells_same = 0;
     let mut cells_energy_rel = 0.0f64;
+    let mut cells_objective_rel = 0.0f64;
     for (a, b) in m.cells_j.iter().zip(&reference.cells_j) {
         if a.is_some() == b.is_some() {
             cells_same += 1;
         }
         if let (Some(a), Some(b)) = (a, b) {
-            cells_energy_rel = cells_energy_rel.max((a / b - 1.0).abs());
+            cells_objective_rel = cells_objective_rel.max((a.0 / b.0 - 1.0).abs());
+            cells_energy_rel = cells_energy_rel.max((a.1 / b.1 - 1.0).abs());
         }
     }
     let cells = reference.cells_j.len();
@@ -356,6 +373,7 @@ pub fn compare(setup: Setup, reference: &Measures, m: &Measures) -> Row {
         fold_energy_rel,
         contact,
         cells_energy_rel,
+        cells_objective_rel,
         cells_same,
         cells,
         wall_s: m.wall_s,
@@ -365,7 +383,7 @@ pub fn compare(setup: Setup, reference: &Measures, m: &Measures) -> Row {
 
 /// The largest step of `integrator`, among rows on a 0.5 ms grid, whose row and every
 /// smaller step's row are within bounds (s); `None` if the smallest is not.
-pub fn default_step(rows: &[Row], integrator: Integrator) -> Option<f64> {
+pub fn largest_within(rows: &[Row], integrator: Integrator) -> Option<f64> {
     let mut steps: Vec<&Row> = rows
         .iter()
         .filter(|r| r.setup.integrator == integrator && r.setup.substeps == 1 && r.setup.pgs.is_none())
@@ -382,12 +400,35 @@ pub fn default_step(rows: &[Row], integrator: Integrator) -> Option<f64> {
     best
 }
 
+/// Whether `dt_s` divides 100 ms: scene times written to 0.1 s (phase lengths, fit
+/// windows, durations, golden samples, 50 Hz recording frames) then land on steps.
+pub fn divides_a_tenth(dt_s: f64) -> bool {
+    let n = 0.1 / dt_s;
+    (n - n.round()).abs() < 1e-9
+}
+
+/// The default step: the largest step at or below [`largest_within`] that
+/// [`divides_a_tenth`] (s). A step that does not would move every phase switch, fit
+/// window and sample of a scene off its written time by up to half a step.
+pub fn default_step(rows: &[Row], integrator: Integrator) -> Option<f64> {
+    let top = largest_within(rows, integrator)?;
+    let mut k = (top / 0.0005 + 1e-9).floor() as i64;
+    while k > 0 {
+        let dt = k as f64 * 0.0005;
+        if divides_a_tenth(dt) {
+            return Some(dt);
+        }
+        k -= 1;
+    }
+    None
+}
+
 /// The table as Markdown, the chosen default marked.
 pub fn markdown(rows: &[Row], default: Option<(Integrator, f64)>) -> String {
     let mut s = String::from(
         "| integrator | dt (ms) | substeps | PGS | radius | final position | final heading | fold energy | \
-         first contact time / place | cell energy | cell feasibility | verdict | |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         first contact time / place | cell energy | cell feasibility | verdict | (eq. 30 energy) | |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let st = r.setup;
@@ -404,9 +445,9 @@ pub fn markdown(rows: &[Row], default: Option<(Integrator, f64)>) -> String {
             format!("beyond: {}", r.beyond.join(", "))
         };
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {:.3}% | {:.2} mm | {:.2} mrad | {:.2}% | {contact} | {:.2}% | {}/{} | {verdict} | {mark} |\n",
+            "| {} | {} | {} | {} | {:.3}% | {:.2} mm | {:.2} mrad | {:.2}% | {contact} | {:.2}% | {}/{} | {verdict} | ({:.1}%) | {mark} |\n",
             st.integrator.name(),
-            st.dt_s * 1e3,
+            crate::analysis::scenes::round_to(st.dt_s * 1e3, 3),
             st.substeps,
             st.pgs.map_or("default".to_owned(), |p| p.to_string()),
             100.0 * r.radius_rel,
@@ -416,7 +457,90 @@ pub fn markdown(rows: &[Row], default: Option<(Integrator, f64)>) -> String {
             100.0 * r.cells_energy_rel,
             r.cells_same,
             r.cells,
+            100.0 * r.cells_objective_rel,
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reference() -> Measures {
+        Measures {
+            radii_m: vec![0.34, 0.38, 0.43],
+            fold_pose: (-0.018, -0.0085, -3.914),
+            fold_energy_j: 116.19,
+            contact: Some((2.76375, [3.1085, -0.6992])),
+            cells_j: vec![Some((21.2, 79.6)), None, Some((38.3, 90.1))],
+            wall_s: 1.0,
+        }
+    }
+
+    fn setup(dt_s: f64) -> Setup {
+        Setup {
+            integrator: Integrator::Implicit,
+            dt_s,
+            substeps: 1,
+            pgs: None,
+        }
+    }
+
+    #[test]
+    fn each_bound_flips_the_verdict_on_doctored_measures() {
+        let r = reference();
+        let same = compare(setup(0.005), &r, &r);
+        assert!(same.within(), "{:?}", same.beyond);
+        let doctor = |f: &dyn Fn(&mut Measures)| {
+            let mut m = reference();
+            f(&mut m);
+            compare(setup(0.005), &r, &m).beyond
+        };
+        // Just inside each bound: still within.
+        assert!(doctor(&|m| m.radii_m[1] *= 1.0 + 0.99 * RADIUS_REL).is_empty());
+        assert!(doctor(&|m| m.contact = Some((2.76375 + 0.0099, [3.1085, -0.6992]))).is_empty());
+        assert!(doctor(&|m| m.cells_j[2] = Some((45.0, 90.1 * 1.0099))).is_empty());
+        // Just outside: the named measure flips.
+        assert_eq!(doctor(&|m| m.radii_m[1] *= 1.0 + 1.01 * RADIUS_REL), ["radius"]);
+        assert_eq!(doctor(&|m| m.fold_pose.0 += 0.0051), ["final position"]);
+        assert_eq!(doctor(&|m| m.fold_pose.2 -= 0.0051), ["final heading"]);
+        assert_eq!(doctor(&|m| m.fold_energy_j *= 1.011), ["fold energy"]);
+        assert_eq!(
+            doctor(&|m| m.contact = Some((2.76375 + 0.0101, [3.1085, -0.6992]))),
+            ["contact time"]
+        );
+        assert_eq!(
+            doctor(&|m| m.contact = Some((2.76375, [3.1085 + 0.0051, -0.6992]))),
+            ["contact place"]
+        );
+        assert_eq!(doctor(&|m| m.contact = None), ["contact time", "contact place"]);
+        assert_eq!(doctor(&|m| m.cells_j[1] = Some((30.0, 80.0))), ["cell feasibility"]);
+        assert_eq!(doctor(&|m| m.cells_j[0] = Some((21.2, 79.6 * 1.011))), ["cell energy"]);
+        // The eq. 30 energy is shown, not bounded.
+        assert!(doctor(&|m| m.cells_j[0] = Some((25.0, 79.6))).is_empty());
+        assert_eq!(doctor(&|m| m.radii_m[0] = f64::NAN), ["radius"]);
+    }
+
+    #[test]
+    fn the_default_is_the_largest_step_before_the_first_one_beyond_that_divides_a_tenth() {
+        let r = reference();
+        let mut far = reference();
+        far.radii_m[0] *= 1.01;
+        let rows: Vec<Row> = [(0.001, &r), (0.0015, &r), (0.002, &far), (0.0025, &r), (0.0033, &r)]
+            .iter()
+            .map(|(dt, m)| compare(setup(*dt), &r, m))
+            .collect();
+        assert_eq!(largest_within(&rows, Integrator::Implicit), Some(0.0015));
+        // 1.5 ms does not divide 0.1 s; 1 ms does.
+        assert_eq!(default_step(&rows, Integrator::Implicit), Some(0.001));
+        assert_eq!(default_step(&rows, Integrator::Explicit), None);
+        let all_within: Vec<Row> = [0.001, 0.0015, 0.0025, 0.0085]
+            .iter()
+            .map(|dt| compare(setup(*dt), &r, &r))
+            .collect();
+        assert_eq!(largest_within(&all_within, Integrator::Implicit), Some(0.0085));
+        assert_eq!(default_step(&all_within, Integrator::Implicit), Some(0.005));
+        assert!(divides_a_tenth(0.0025) && divides_a_tenth(0.005) && !divides_a_tenth(0.0085));
+    }
 }

@@ -75,7 +75,9 @@ pub(crate) fn cmd_accuracy(args: &AccuracyArgs) -> Result<ExitCode, Error> {
 }
 
 fn cmd_widened(args: &AccuracyArgs) -> Result<ExitCode, Error> {
-    use crate::analysis::widened::{REFERENCE, Row, Setup, compare, default_step, markdown, measure, winners};
+    use crate::analysis::widened::{
+        REFERENCE, Row, Setup, compare, default_step, largest_within, markdown, measure, winners,
+    };
     use crate::spec::scene::Integrator;
     let mut integrators = Vec::new();
     for name in args.integrators.split(',').map(str::trim) {
@@ -109,9 +111,7 @@ fn cmd_widened(args: &AccuracyArgs) -> Result<ExitCode, Error> {
                 pgs: None,
             };
             match measure(&setup, &winners) {
-                Ok(m) => {
-                    rows.push(compare(setup, &reference, &m))
-                }
+                Ok(m) => rows.push(compare(setup, &reference, &m)),
                 Err(e) => rejected.push(format!("{} at {dt_ms} ms: {e}", integrator.name())),
             }
         }
@@ -127,7 +127,11 @@ fn cmd_widened(args: &AccuracyArgs) -> Result<ExitCode, Error> {
     }
     for (i, d) in chosen {
         match d {
-            Some(d) => println!("{}: largest step within every bound (0.5 ms grid): {} ms", i.name(), d * 1e3),
+            Some(d) => println!(
+                "{}: largest step within every bound (0.5 ms grid): {} ms",
+                i.name(),
+                d * 1e3
+            ),
             None => println!("{}: no step on the grid is within every bound", i.name()),
         }
     }

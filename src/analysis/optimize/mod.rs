@@ -79,6 +79,10 @@ pub struct Evaluation {
     pub turn_j: f64,
     /// Their sum, the objective (J).
     pub total_j: f64,
+    /// Motor energy of the whole simulated run (eq. 25, approach and departure included)
+    /// (J): unlike the objective it does not depend on when the controller's phases
+    /// switch (see docs/PERFORMANCE.md, "The implicit integrator").
+    pub run_motor_j: f64,
     /// Time from fold to end of unfold (s).
     pub time_s: f64,
     /// Time of the turn phase (s).
@@ -189,6 +193,7 @@ pub fn evaluate_at(
         transform_j: f64::NAN,
         turn_j: f64::NAN,
         total_j: f64::INFINITY,
+        run_motor_j: f64::NAN,
         time_s: f64::NAN,
         turn_time_s: f64::NAN,
         min_clearance_m: f64::NAN,
@@ -222,6 +227,7 @@ pub fn evaluate_at(
     // A fold while driving can turn the corner before it reaches beta: that is the
     // manoeuvre of a shallower beta, not this one.
     let cut_short = deepest < (PI - beta).abs() - BETA_REACHED_TOL_RAD;
+    e.run_motor_j = o.summary.energy.electrical_j;
     if let Some(m) = &o.summary.energy.manoeuvre {
         e.transform_j = m.transform_j;
         e.turn_j = m.turn_j;

@@ -386,6 +386,7 @@ mod tests {
                     transform_j: 10.0,
                     turn_j: 20.0,
                     total_j: 30.0,
+                    run_motor_j: 40.0,
                     time_s: 5.0,
                     turn_time_s: 2.0,
                     min_clearance_m: 0.01,
