@@ -126,14 +126,17 @@ fn cmd_widened(args: &AccuracyArgs) -> Result<ExitCode, Error> {
         println!("rejected: {r}");
     }
     for (i, d) in chosen {
-        match d {
-            Some(d) => println!(
-                "{}: largest step within every bound (0.5 ms grid): {} ms",
+        match (largest_within(&rows, i), d) {
+            (Some(top), Some(d)) => println!(
+                "{}: largest step within every bound (0.5 ms grid): {} ms; the largest at or below it that divides \
+                 0.1 s: {} ms",
                 i.name(),
-                d * 1e3
+                crate::analysis::scenes::round_to(top * 1e3, 3),
+                crate::analysis::scenes::round_to(d * 1e3, 3)
             ),
-            None => println!("{}: no step on the grid is within every bound", i.name()),
+            _ => println!("{}: no step on the grid is within every bound", i.name()),
         }
     }
+
     Ok(ExitCode::SUCCESS)
 }
