@@ -146,6 +146,44 @@ fn add_point(
     jac[(2, 2)] += r;
 }
 
+/// `exp(x)` for `x <= 0` in plain arithmetic, so that a loop of them vectorises (libm's
+/// `exp` is a call): `2^n exp(r)` with `n` the nearest integer to `x / ln 2` (by the
+/// 1.5 2^52 rounding trick, whose bits then hold `n`), `r = x - n ln 2` in two parts
+/// (Cody-Waite), and `exp(r)` by its Taylor polynomial to degree 12 (`|r| <= ln2 / 2`:
+/// truncation below 2e-16). Within 3 ulp of libm's over [-700, 0] (tested); below -700
+/// it returns exp(-700) (1e-304), which `1 - e` cannot tell from zero.
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    const MAGIC: f64 = 6755399441055744.0; // 1.5 * 2^52
+    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    let x = x.max(-700.0);
+    let t = x * std::f64::consts::LOG2_E + MAGIC;
+    let n = t - MAGIC;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let mut p = 1.0 / 479_001_600.0;
+    for c in [
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + c;
+    }
+    // n is the low bits of t (t - MAGIC exactly, |n| < 2^51): 2^n by the exponent field.
+    let bits_n = t.to_bits().wrapping_sub(MAGIC.to_bits());
+    let scale = f64::from_bits(bits_n.wrapping_add(1023) << 52);
+    p * scale
+}
+
 /// `-c tanh(v / eps)` and its slope.
 fn tanh_law(c: f64, v: f64, eps: f64) -> (f64, f64) {
     let t = (v / eps).tanh();
@@ -343,56 +381,60 @@ impl GroundModel for PatchModel {
         let pda = p.mu_d * self.drive_load_n / self.elements.len() as f64;
         let k_vref = p.k / v_t_m_s.abs().max(p.v_floor_m_s);
         let mut w = LinearWrench::default();
-        // In passes per chunk, as `patch_sum_body`: slips, the `exp` calls alone, then each
-        // element's force and Jacobian `[[a, b], [b, c]]` (`slip_law`, with `1 - exp`),
-        // then the sums; the loops without calls vectorise.
+        // In passes per chunk, as `patch_sum_body`: slips, `exp`, then each element's
+        // force and Jacobian (`slip_law` rearranged: with `G = -p g_s` and `q = -p (g' -
+        // g_s) / s^2`, `f = G s_vec`, `[[a, b], [b, c]] = G I + q s_vec s_vec^T`; the
+        // zero-slip limit by a select), then the sums in element order. No branch and no
+        // call in the loops, over slices of the chunk's length: they vectorise.
         const CHUNK: usize = 16;
-        let (mut sx, mut sy, mut e, mut speed) = ([0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+        let (mut sx, mut sy, mut e, mut gg, mut qq) =
+            ([0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
         let base_x = u.x - v_t_m_s;
-        let (mut jxx, mut jxy, mut jyy, mut jxw, mut jyw, mut jww) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let (mut fx, mut fy, mut tau) = (0.0, 0.0, 0.0);
+        let (mut jxx, mut jxy, mut jyy, mut jxw, mut jyw, mut jww) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         for (xs, ys) in self.xs_m.chunks(CHUNK).zip(self.ys_m.chunks(CHUNK)) {
             let m = xs.len();
+            let (sx, sy, e, gg, qq) = (&mut sx[..m], &mut sy[..m], &mut e[..m], &mut gg[..m], &mut qq[..m]);
+            let ys = &ys[..m];
             for i in 0..m {
                 sx[i] = base_x - u.z * ys[i];
                 sy[i] = u.y + u.z * xs[i];
-                let s = (sx[i] * sx[i] + sy[i] * sy[i]).sqrt();
-                speed[i] = s;
-                e[i] = -k_vref * s;
+                e[i] = -k_vref * (sx[i] * sx[i] + sy[i] * sy[i]).sqrt();
             }
-            for v in e[..m].iter_mut() {
-                *v = v.exp();
+            for v in e.iter_mut() {
+                *v = exp_nonpositive(*v);
             }
             for i in 0..m {
-                let s = speed[i];
-                let (x, y) = (xs[i], ys[i]);
-                let (f_x, f_y, a, b, c);
-                if k_vref * s < 1e-12 {
-                    let d = -pda * k_vref;
-                    (f_x, f_y, a, b, c) = (d * sx[i], d * sy[i], d, 0.0, d);
+                let s = (sx[i] * sx[i] + sy[i] * sy[i]).sqrt();
+                let r = 1.0 / s.max(1e-150);
+                let x = k_vref * s;
+                let g_s = if x < 1e-9 {
+                    k_vref * (1.0 - 0.5 * x)
                 } else {
-                    let r = 1.0 / s;
-                    let one_minus_e = 1.0 - e[i];
-                    let g_s = one_minus_e * r;
-                    let g_prime = k_vref * e[i];
-                    let (ux, uy) = (sx[i] * r, sy[i] * r);
-                    f_x = -pda * g_s * sx[i];
-                    f_y = -pda * g_s * sy[i];
-                    a = -pda * (g_s * (1.0 - ux * ux) + g_prime * ux * ux);
-                    b = -pda * (g_prime - g_s) * ux * uy;
-                    c = -pda * (g_s * (1.0 - uy * uy) + g_prime * uy * uy);
-                }
+                    (1.0 - e[i]) * r
+                };
+                let g_prime = k_vref * e[i];
+                gg[i] = -pda * g_s;
+                qq[i] = -pda * (g_prime - g_s) * r * r;
+            }
+            for i in 0..m {
+                let (x, y) = (xs[i], ys[i]);
+                let (g, q) = (gg[i], qq[i]);
+                let (f_x, f_y) = (g * sx[i], g * sy[i]);
+                let a = g + q * sx[i] * sx[i];
+                let b = q * sx[i] * sy[i];
+                let c = g + q * sy[i] * sy[i];
+                let p = -y * a + x * b;
+                let pq = -y * b + x * c;
                 fx += f_x;
                 fy += f_y;
                 tau += x * f_y - y * f_x;
-                let pp = -y * a + x * b;
-                let qq = -y * b + x * c;
                 jxx += a;
                 jxy += b;
                 jyy += c;
-                jxw += pp;
-                jyw += qq;
-                jww += -y * pp + x * qq;
+                jxw += p;
+                jyw += pq;
+                jww += -y * p + x * pq;
             }
         }
         w.traction = Vector3::new(fx, fy, tau);
@@ -726,5 +768,24 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_arithmetic_exp_is_within_3_ulp_of_libm() {
+        let mut worst = 0.0f64;
+        let mut x = 0.0;
+        let mut k = 0u64;
+        while x > -700.0 {
+            let (a, b) = (exp_nonpositive(x), x.exp());
+            let ulp = (b.to_bits() as i64 - a.to_bits() as i64).abs() as f64;
+            worst = worst.max(ulp);
+            assert!(ulp <= 3.0, "x = {x}: {a} vs libm {b} ({ulp} ulp)");
+            // Irregular steps, dense near zero where the slip law lives.
+            k += 1;
+            x -= 1e-6 * (1.0 + (k % 7) as f64) * (1.0 + x.abs());
+        }
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert!(exp_nonpositive(-800.0) < 1e-300);
+        assert!(worst <= 3.0);
     }
 }

@@ -184,58 +184,60 @@ pub fn solve(
         g[row] = c.x;
         g[row + 1] = c.y;
     }
-    let mut a0 = SMatrix::<f64, 9, 9>::zeros();
-    let mut f0 = SVector::<f64, 9>::zeros();
+    // Per body: B = M - dt J, its force f0 and its particular velocity change g; the
+    // reduced system sums T_i^T B_i T_i (block by block: the bodies couple only through
+    // T and the actuators).
+    let tb: [SMatrix<f64, 3, 5>; 3] = std::array::from_fn(|i| t.fixed_view::<3, 5>(3 * i, 0).into_owned());
+    let gb: [Vector3<f64>; 3] = std::array::from_fn(|i| Vector3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]));
+    let mut reduced0 = SMatrix::<f64, 5, 5>::zeros();
+    let mut rhs0 = SVector::<f64, 5>::zeros();
     for i in 0..3 {
         let (m, inertia) = masses[i];
-        let o = 3 * i;
-        a0[(o, o)] = m;
-        a0[(o + 1, o + 1)] = m;
-        a0[(o + 2, o + 2)] = inertia;
+        let mut b = Matrix3::from_diagonal(&Vector3::new(m, m, inertia));
+        let mut f = Vector3::zeros();
         for part in &parts[i] {
-            for r in 0..3 {
-                f0[o + r] += part.f0[r];
-                for c in 0..3 {
-                    a0[(o + r, o + c)] -= dt_s * part.j[(r, c)];
-                }
-            }
+            b -= dt_s * part.j;
+            f += part.f0;
         }
+        let tt = tb[i].transpose();
+        let bt = b * tb[i];
+        reduced0 += tt * bt;
+        rhs0 += tt * (dt_s * f - b * gb[i]);
     }
 
-    // Actuators: free until a solve drives one past its limit, then a constant torque.
+    // Actuators: free until a solve drives one past its limit, then a constant torque. In
+    // reduced coordinates the link's and module i's yaw rates are q[2] and q[3 + i], and g
+    // has no yaw part, so an actuator adds c (e_{3+i} - e_2)(e_{3+i} - e_2)^T and its
+    // torque +-tau to rows 3 + i and 2.
     let mut saturated = actuators.map(|a| a.tau0_nm.abs() >= a.max_nm);
     let mut dq = SVector::<f64, 5>::zeros();
     let mut tau = [0.0; 2];
     for _ in 0..3 {
-        let mut a = a0;
-        let mut f = f0;
+        let mut a = reduced0;
+        let mut rhs = rhs0;
         for (i, act) in actuators.iter().enumerate() {
-            let (wi, wl) = (3 * i + 2, 8);
-            if saturated[i] {
-                let t = act.tau0_nm.clamp(-act.max_nm, act.max_nm);
-                f[wi] += t;
-                f[wl] -= t;
+            let (wi, wl) = (3 + i, 2);
+            let t0 = if saturated[i] {
+                act.tau0_nm.clamp(-act.max_nm, act.max_nm)
             } else {
                 // tau = tau0 - c (domega_i - domega_link), on module i; -tau on the link.
-                f[wi] += act.tau0_nm;
-                f[wl] -= act.tau0_nm;
                 let c = dt_s * act.c_nm_s_rad;
                 a[(wi, wi)] += c;
                 a[(wi, wl)] -= c;
                 a[(wl, wi)] -= c;
                 a[(wl, wl)] += c;
-            }
+                act.tau0_nm
+            };
+            rhs[wi] += dt_s * t0;
+            rhs[wl] -= dt_s * t0;
         }
-        let reduced = t.transpose() * a * t;
-        let rhs = t.transpose() * (dt_s * f - a * g);
-        dq = reduced.lu().solve(&rhs).unwrap_or_else(SVector::zeros);
-        let dv = t * dq + g;
+        dq = a.lu().solve(&rhs).unwrap_or_else(SVector::zeros);
         let mut crossed = false;
         for (i, act) in actuators.iter().enumerate() {
             tau[i] = if saturated[i] {
                 act.tau0_nm.clamp(-act.max_nm, act.max_nm)
             } else {
-                act.tau0_nm - act.c_nm_s_rad * (dv[3 * i + 2] - dv[8])
+                act.tau0_nm - act.c_nm_s_rad * (dq[3 + i] - dq[2])
             };
             if !saturated[i] && tau[i].abs() > act.max_nm {
                 saturated[i] = true;
@@ -246,8 +248,7 @@ pub fn solve(
             break;
         }
     }
-    let dv9 = t * dq + g;
-    let dv: [Vector3<f64>; 3] = std::array::from_fn(|i| Vector3::new(dv9[3 * i], dv9[3 * i + 1], dv9[3 * i + 2]));
+    let dv: [Vector3<f64>; 3] = std::array::from_fn(|i| tb[i] * dq + gb[i]);
     let tau = std::array::from_fn(|i| {
         let a = &actuators[i];
         tau[i].clamp(-a.max_nm, a.max_nm)
