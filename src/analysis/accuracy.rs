@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::analysis::scenes::constant;
 use crate::error::InputError;
 use crate::model::compile_generated;
-use crate::spec::scene::{GroundKind, GroundSpec, MeasureSpec, RobotSpec, SceneSpec, SimSpec};
+use crate::spec::scene::{GroundKind, GroundSpec, Integrator, MeasureSpec, RobotSpec, SceneSpec, SimSpec};
 
 /// The Fig. 7 steady-turn scene at one beta: the paper-sim robot, both belts at 1 m/s,
 /// 16 s fitted over 6-16 s, the solver settings `s` if given (else the defaults), on
@@ -37,6 +37,9 @@ pub fn scene(beta_rad: f64, s: Option<&Settings>, ground: GroundKind) -> SceneSp
         ..SceneSpec::new(RobotSpec::preset("paper-sim"), constant(beta_rad, 1.0))
     };
     if let Some(s) = s {
+        // This table is the explicit integrator's (the widened one, analysis::widened,
+        // compares both).
+        spec.sim.integrator = Some(Integrator::Explicit);
         spec.sim.dt_s = Some(s.dt_s);
         spec.sim.solver_iterations = Some(s.substeps as i64);
         spec.sim.pgs_iterations = Some(s.pgs as i64);
@@ -185,10 +188,11 @@ pub fn markdown(rows: &[Row], defaults: Settings) -> String {
     s
 }
 
-/// The settings a scene gets when it sets none.
+/// The settings a scene with the explicit integrator gets when it sets no others.
 pub fn defaults() -> Settings {
-    let m = compile_generated("fig7-point.toml", &scene(0.0, None, GroundKind::Patch), &[])
-        .expect("the accuracy scene compiles");
+    let mut spec = scene(0.0, None, GroundKind::Patch);
+    spec.sim.integrator = Some(Integrator::Explicit);
+    let m = compile_generated("fig7-point.toml", &spec, &[]).expect("the accuracy scene compiles");
     Settings {
         dt_s: m.sim.dt_s,
         substeps: m.sim.solver_iterations,

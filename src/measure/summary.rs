@@ -15,6 +15,8 @@ pub struct SimFacts {
     pub duration_s: f64,
     /// Time step (s).
     pub dt_s: f64,
+    /// `implicit` or `explicit`.
+    pub integrator: &'static str,
     /// True when the run ended early on an error.
     pub partial: bool,
     /// The error that ended the run early.
@@ -354,6 +356,7 @@ impl Summary {
                 steps: run.steps,
                 duration_s: run.duration_s,
                 dt_s: model.sim.dt_s,
+                integrator: model.sim.integrator.name(),
                 partial,
                 error: error.map(|e| e.to_string()),
                 stopped: run.stopped,

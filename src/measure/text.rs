@@ -15,9 +15,10 @@ impl Summary {
         );
         let _ = writeln!(
             o,
-            "sim     {} steps of {} ms = {:.3} s{}",
+            "sim     {} steps of {} ms ({}) = {:.3} s{}",
             self.sim.steps,
             self.sim.dt_s * 1e3,
+            self.sim.integrator,
             self.sim.duration_s,
             if self.sim.partial {
                 " (PARTIAL: stopped on an error)"

@@ -255,7 +255,15 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
     let (control, initial_beta, default_pose) = compile_control(&cx, spec, &robot, corridor.as_ref(), scene_dir)?;
 
     let s = &spec.sim;
-    let dt = cx.range("sim.dt_s", s.dt_s.unwrap_or(0.001), 0.0, 0.01, true, " s")?;
+    let integrator = s.integrator.unwrap_or_default();
+    let dt = cx.range(
+        "sim.dt_s",
+        s.dt_s.unwrap_or(integrator.default_dt_s()),
+        0.0,
+        0.01,
+        true,
+        " s",
+    )?;
     let duration = cx.positive("sim.duration_s", s.duration_s.unwrap_or(10.0), 1e5, " s")?;
     let steps = (duration / dt).round() as u64;
     if steps == 0 {
@@ -265,7 +273,6 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
         ));
     }
     let solver_iterations = cx.count("sim.solver_iterations", s.solver_iterations.unwrap_or(1), 1, 64)?;
-    let integrator = s.integrator.unwrap_or_default();
     // The implicit solve assumes rapier's joint solve converged (src/sim/implicit.rs):
     // four PGS iterations do, one does not (docs/PERFORMANCE.md).
     let default_pgs = match integrator {

@@ -128,17 +128,28 @@ pub enum GroundKind {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
-    /// Today's scheme: ground forces and actuator torques computed from the velocities at
-    /// the start of the step and held over it (stable only below the compile step's
-    /// `dt_s` limits).
-    #[default]
+    /// The scheme of the published figures before issue 17: ground forces and actuator
+    /// torques computed from the velocities at the start of the step and held over it
+    /// (stable only below the compile step's `dt_s` limits; default step 1 ms).
     Explicit,
     /// Linearised backward Euler on the ground forces and the joint actuators, solved with
-    /// the joints' coupling (src/sim/implicit.rs; docs/PERFORMANCE.md).
+    /// the joints' coupling (src/sim/implicit.rs; docs/PERFORMANCE.md); default step 5 ms,
+    /// chosen by `ameoba accuracy --widened`.
+    #[default]
     Implicit,
 }
 
 impl Integrator {
+    /// The step a scene gets when it sets none (s): the explicit integrator's 1 ms, and for
+    /// the implicit one the largest step on a 0.5 ms grid within every bound of `ameoba
+    /// accuracy --widened` that divides 0.1 s (docs/PERFORMANCE.md).
+    pub fn default_dt_s(self) -> f64 {
+        match self {
+            Integrator::Explicit => 0.001,
+            Integrator::Implicit => 0.005,
+        }
+    }
+
     /// The scene-file name.
     pub fn name(self) -> &'static str {
         match self {
@@ -398,9 +409,9 @@ pub struct PhaseSpec {
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimSpec {
-    /// `implicit` or `explicit` (default explicit).
+    /// `implicit` (default) or `explicit`.
     pub integrator: Option<Integrator>,
-    /// Time step (s, default 0.001).
+    /// Time step (s, default 0.005 implicit, 0.001 explicit).
     pub dt_s: Option<f64>,
     /// Simulated time (s, default 10).
     #[schemars(range(max = 1e5), extend("exclusiveMinimum" = 0))]

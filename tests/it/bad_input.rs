@@ -102,13 +102,26 @@ fn bad_angle_text_is_rejected() {
 
 #[test]
 fn time_step_too_large_for_the_patch() {
+    // The explicit integrator's stability limit; the implicit one has none there.
     let text = format!("{BASE}\n[ground]\nv_floor_m_s = 0.005\n");
     rejects(
         "dt",
         &text,
-        &[],
+        &["--set", "sim.integrator=explicit"],
         &["sim.dt_s", "ground.v_floor_m_s", "explicit stability"],
     );
+    let dir = temp_dir("dt-implicit");
+    let path = dir.join("dt.toml");
+    std::fs::write(&path, &text).unwrap();
+    let out = ameoba(&[
+        "run",
+        path.to_str().unwrap(),
+        "--set",
+        "sim.duration_s=1",
+        "--set",
+        "measure.fit_from_s=0.5",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let text = BASE.replace("dt_s = 0.001", "dt_s = 0.05");
     rejects("dt-range", &text, &[], &["sim.dt_s", "(0, 0.01]"]);
 }

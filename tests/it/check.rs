@@ -66,7 +66,7 @@ fn junit_report_of_a_failing_collision_regression_is_valid_jenkins_junit() {
             .contains("<failure type=\"expectation\" message=\"expect.collision: measured 3.00000, expected &lt;= 0\"")
     );
     assert!(
-        report.contains("decided at: t = 2.4070 s"),
+        report.contains("decided at: t = 2.4050 s"),
         "decided at the first contact"
     );
     assert!(report.contains("<error type=\"bad input\"") && report.contains("robot.preset"));
@@ -160,7 +160,7 @@ fn a_failing_scene_is_rerun_with_a_recording_that_logs_the_failed_expectation() 
         .find(|(_, t)| t.starts_with("expect.collision FAILED: measured 3.00000, expected <= 0"))
         .unwrap_or_else(|| panic!("the failed verdict is an event in the recording: {events:?}"));
     assert!(
-        (failed.0 - 2.407).abs() < 1e-9,
+        (failed.0 - 2.405).abs() < 1e-9,
         "logged at the first contact, t = {} s",
         failed.0
     );
@@ -500,10 +500,10 @@ fn bless_sets_the_measured_values_in_place_and_prints_the_diff() {
     let changed: Vec<(&str, &str)> = turn.lines().zip(after.lines()).filter(|(a, b)| a != b).collect();
     assert_eq!(turn.lines().count(), after.lines().count());
     assert_eq!(changed.len(), 1, "{changed:?}");
-    assert_eq!(changed[0].1, "radius_m = { value = 0.565429, rel_tol = 0.001 }");
+    assert_eq!(changed[0].1, "radius_m = { value = 0.565361, rel_tol = 0.001 }");
     assert!(
         text.contains(
-            "-radius_m = { value = 0.55, rel_tol = 0.001 }\n+radius_m = { value = 0.565429, rel_tol = 0.001 }"
+            "-radius_m = { value = 0.55, rel_tol = 0.001 }\n+radius_m = { value = 0.565361, rel_tol = 0.001 }"
         ),
         "{text}"
     );
@@ -527,7 +527,7 @@ fn bless_sets_the_measured_values_in_place_and_prints_the_diff() {
 fn bless_failing_touches_only_the_failing_entries() {
     let d = temp_dir("bless-failing");
     // The radius passes (kept at the solver's 0.565341 although the run measures
-    // 0.565429); the speed fails.
+    // 0.565361); the speed fails.
     let scene = std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
         .unwrap()
         .replace(
@@ -543,7 +543,7 @@ fn bless_failing_touches_only_the_failing_entries() {
         "{after}"
     );
     assert!(
-        after.contains("speed_m_s = { value = 0.935068, abs_tol = 0.01 }"),
+        after.contains("speed_m_s = { value = 0.934978, abs_tol = 0.01 }"),
         "{after}"
     );
 }

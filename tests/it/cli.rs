@@ -28,7 +28,9 @@ fn json_summary_has_the_documented_fields() {
     ] {
         assert!(v.pointer(path).is_some_and(|x| !x.is_null()), "missing {path} in {v}");
     }
-    assert_eq!(v.pointer("/sim/steps").unwrap().as_u64(), Some(6000));
+    // 6 s at the implicit integrator's default 5 ms.
+    assert_eq!(v.pointer("/sim/steps").unwrap().as_u64(), Some(1200));
+    assert_eq!(v.pointer("/sim/integrator").and_then(|x| x.as_str()), Some("implicit"));
     assert_eq!(
         v.pointer("/turn/center_m").unwrap().as_array().map(|a| a.len()),
         Some(2)
@@ -52,9 +54,9 @@ fn out_dir_gets_complete_files_and_no_temporaries() {
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header[0], "time_s");
     assert!(header.contains(&"link_x_m") && header.contains(&"module2_omega_rad_s") && header.contains(&"v1t_m_s"));
-    // 5 s at 1 ms, a sample every 10 steps, plus the initial state.
+    // 5 s at the default 5 ms, a sample every 10 steps, plus the initial state.
     let rows: Vec<&str> = lines.collect();
-    assert_eq!(rows.len(), 501);
+    assert_eq!(rows.len(), 101);
     assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();

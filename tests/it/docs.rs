@@ -251,11 +251,11 @@ fn the_table2_discussion_quotes_the_generated_table_and_a_fresh_run() {
         (ours, paper)
     };
     let (a, _) = cell("0.30", 1.0 / 6.0);
-    let (b, _) = cell("0.35", 1.0 / 3.0);
+    let (b, paper_b) = cell("0.40", 1.0 / 3.0);
     let (c, paper_c) = cell("0.45", 0.5);
     for sentence in [
-        format!("B = 0.30 m, alpha = pi/6 ({a}) and 0.35 m, pi/3 ({b})"),
-        format!("(B = 0.45 m, pi/2: {c} vs {paper_c})"),
+        format!("B = 0.30 m, alpha = pi/6 ({a})"),
+        format!("(B = 0.40 m, pi/3: {b} vs {paper_b}; B = 0.45 m, pi/2: {c} vs {paper_c})"),
     ] {
         assert!(flat.contains(&sentence), "README lacks `{sentence}` (from table2.csv)");
     }

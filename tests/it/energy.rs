@@ -98,7 +98,13 @@ fn identity_closes_to_roundoff_for_an_exact_integration() {
 /// and the summary of what ran is marked partial.
 #[test]
 fn divergence_is_caught_by_the_guard() {
-    let mut m = crate::common::model(&["control.beta=0.6pi", "initial.beta=pi", "sim.duration_s=2"]);
+    // The explicit integrator: an absurd gain is what makes it diverge.
+    let mut m = crate::common::model(&[
+        "control.beta=0.6pi",
+        "initial.beta=pi",
+        "sim.duration_s=2",
+        "sim.integrator=explicit",
+    ]);
     m.robot.joint.kp_nm_rad = 1e8;
     m.robot.joint.max_torque_nm = 1e6;
     let o = ameoba::run::run_model(m);
@@ -229,7 +235,12 @@ fn joint_constraint_work_is_the_position_correction_and_falls_with_the_step() {
     // Ideal joints do no work: what rapier's joint impulses do is its position correction,
     // first order in the step (prototype spin: -0.046 J at 1 ms, -0.023 J at 0.5 ms).
     let work = |dt: &str| {
-        let o = run(&["control.beta=0", &format!("sim.dt_s={dt}"), "sim.duration_s=6"]);
+        let o = run(&[
+            "control.beta=0",
+            &format!("sim.dt_s={dt}"),
+            "sim.duration_s=6",
+            "sim.integrator=explicit",
+        ]);
         o.summary.energy.joint_constraint_work_j
     };
     let (w1, w2, w4) = (work("0.001"), work("0.0005"), work("0.00025"));

@@ -1,6 +1,8 @@
 //! Guards in the step: three provoked faults (a runaway spin, a joint pulled apart, a
 //! wall driven through), each stopped with an error naming the step, the time, the body
-//! and the value, the summary marked partial and the recording finished as partial.
+//! and the value, the summary marked partial and the recording finished as partial. The
+//! faults are provoked in the explicit integrator, whose instabilities they are; the
+//! implicit one stops the same tug of war and wall push on the speed bound instead.
 
 use std::path::Path;
 
@@ -66,7 +68,12 @@ fn provoke(tag: &str, m: Model) -> (SimError, ameoba::run::Outcome) {
 fn a_runaway_spin_is_stopped_at_its_physical_bound() {
     // A joint damping gain far beyond what a 1 ms step integrates (the compile step would
     // refuse it): the light link spins up within a few steps.
-    let mut m = crate::common::model(&["control.beta=0.6pi", "initial.beta=pi", "sim.duration_s=3"]);
+    let mut m = crate::common::model(&[
+        "control.beta=0.6pi",
+        "initial.beta=pi",
+        "sim.duration_s=3",
+        "sim.integrator=explicit",
+    ]);
     m.robot.joint.kd_nm_s_rad = 50.0;
     m.robot.joint.max_torque_nm = 1e9;
     let (f, _) = provoke("runaway", m);
@@ -84,6 +91,7 @@ fn a_joint_pulled_apart_is_stopped() {
         "control.v1t_m_s=1",
         "control.v2t_m_s=-1",
         "sim.duration_s=3",
+        "sim.integrator=explicit",
     ]);
     m.ground.mu_d = 2000.0;
     let (f, _) = provoke("tug", m);
@@ -98,7 +106,11 @@ fn a_wall_driven_through_is_stopped() {
     // tracks push the robot into the wall harder than the contact solver can resist.
     let mut m = ameoba::model::load(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/corridor-file-straight.toml"),
-        &["sim.duration_s=8".into(), "control.v_t_m_s=3".into()],
+        &[
+            "sim.duration_s=8".into(),
+            "control.v_t_m_s=3".into(),
+            "sim.integrator=explicit".into(),
+        ],
     )
     .unwrap();
     m.ground.mu_d = 500.0;

@@ -33,6 +33,7 @@ fn at_a_5_ms_step_implicit_steady_turns_agree_with_the_solver_where_explicit_can
     let err = explicit.expect_err("the explicit integrator at 5 ms").to_string();
     assert!(err.contains("sim.dt_s") && err.contains("explicit stability"), "{err}");
     let results = par_map(&points, |p| {
+        // The points pin the explicit integrator at 1 ms; later overrides win.
         let mut set: Vec<&str> = p.set.iter().map(String::as_str).collect();
         set.extend(["sim.integrator=implicit", "sim.dt_s=0.005"]);
         compare(&model(&set)).unwrap_or_else(|e| panic!("{}: {e}", p.label))

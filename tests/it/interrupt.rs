@@ -80,7 +80,7 @@ fn an_interrupted_run_keeps_a_partial_summary_and_recording() {
     let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let last_t: f64 = traj.lines().last().unwrap().split(',').next().unwrap().parse().unwrap();
     assert!(
-        (last_t - steps as f64 * 1e-3).abs() < 1e-6,
+        (last_t - steps as f64 * 5e-3).abs() < 1e-6,
         "last sample {last_t} s, {steps} steps"
     );
     // The recording is there under its name, decodes, and is marked partial; no

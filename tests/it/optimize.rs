@@ -289,8 +289,11 @@ fn a_sample_of_the_table2_winners_replays_without_contact() {
         assert_eq!(o.summary.phases.last().unwrap().1, "done", "{cell}");
         let beta = r[col("beta_pi")].parse::<f64>().unwrap() * PI;
         let deepest = o.run.samples.iter().map(|s| s.beta_rad).fold(PI, f64::min);
+        // Reached as the optimiser counts it: not cut short by more than 0.05 rad. A fold
+        // while driving overshoots under load (B = 0.55 m, alpha = pi/2: 0.051 rad in the
+        // explicit 0.25 ms reference too), by at most 0.1 rad.
         assert!(
-            (deepest - beta).abs() < 0.05,
+            deepest <= beta + 0.05 && deepest >= beta - 0.1,
             "{cell}: fold reached {deepest}, planned {beta}"
         );
         let total = o.summary.energy.manoeuvre.as_ref().unwrap().total_j;

@@ -10,7 +10,10 @@ pub(crate) struct Point {
 }
 
 fn point(label: String, set: &[String]) -> Point {
+    // The explicit integrator at 1 ms, as issue 15 pinned it (tests/it/implicit.rs holds
+    // the implicit one to the same solver at 5 ms).
     let mut all = vec![
+        "sim.integrator=explicit".to_owned(),
         "sim.dt_s=0.001".to_owned(),
         "sim.solver_iterations=1".to_owned(),
         "sim.duration_s=16".to_owned(),

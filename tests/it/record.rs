@@ -154,6 +154,7 @@ duration_s = 2.0
 beta = "pi"
 [sim]
 duration_s = 3.0
+integrator = "explicit"
 "#;
     let mut m = ameoba::model::from_str("abort.toml", text, &[]).unwrap();
     m.robot.joint.kd_nm_s_rad = 11.0;
@@ -258,7 +259,8 @@ fn the_recorded_path_is_the_simulated_trajectory() {
     // at every frame, as the simulation's own samples (taken at the same steps) have it.
     let mut m = ameoba::model::load(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/prototype-turn-half-pi.toml"),
-        &["sim.duration_s=25".into(), "sim.record_every=20".into()],
+        // 50 Hz samples at the default 5 ms step.
+        &["sim.duration_s=25".into(), "sim.record_every=4".into()],
     )
     .unwrap();
     m.sim.stop_when_done = false;

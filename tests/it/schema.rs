@@ -126,7 +126,7 @@ fn what_the_parser_rejects_for_its_structure_the_schema_rejects() {
         ("an unknown top-level key", format!("wheels = 4\n{base}")),
         (
             "an unknown key in [sim]",
-            base.replace("dt_s = 0.001", "dt_s = 0.001\nsubsteps = 2"),
+            base.replace("duration_s = 10.0", "duration_s = 10.0\nsubsteps = 2"),
         ),
         (
             "an unknown key in [robot]",
@@ -148,7 +148,7 @@ fn what_the_parser_rejects_for_its_structure_the_schema_rejects() {
         ),
         (
             "substeps beyond the static range",
-            base.replace("dt_s = 0.001", "dt_s = 0.001\nsolver_iterations = 65"),
+            base.replace("duration_s = 10.0", "duration_s = 10.0\nsolver_iterations = 65"),
         ),
         (
             "a duration beyond the static range",

@@ -74,7 +74,7 @@ fn sweep_csv_is_the_same_with_one_and_two_threads() {
         &scene,
         "name = \"point\"\n[robot]\npreset = \"prototype\"\n[ground]\nmodel = \"lumped\"\n\
          [control]\ntype = \"constant\"\nbeta = \"2pi/3\"\nv_t_m_s = 1.0\n\
-         [sim]\ndt_s = 0.001\nduration_s = 3.0\nrecord_every = 50\n[measure]\nfit_from_s = 1.5\n",
+         [sim]\nduration_s = 3.0\nrecord_every = 10\n[measure]\nfit_from_s = 1.5\n",
     )
     .unwrap();
     let json = run_ok(&["run", scene.to_str().unwrap(), "--json"]);
