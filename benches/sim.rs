@@ -1,10 +1,10 @@
 //! Benchmarks of the simulation step. Run alone with `cargo bench --bench sim`.
 //!
 //! - `steady_turn_1s`: one simulated second of the prototype's steady turn at beta =
-//!   pi/2 (1 ms step, model A with a 20 x 4 patch per track): 1000 steps, including
-//!   building the world.
-//! - `steady_turn_1s_{patch,lumped}_implicit_5ms`: the same with the implicit
-//!   integrator at a 5 ms step (200 steps).
+//!   pi/2 (the default integrator, implicit at 5 ms; model A with a 20 x 4 patch per
+//!   track): 200 steps, including building the world.
+//! - `steady_turn_1s_{patch,lumped}_explicit_1ms`: the same with the explicit
+//!   integrator at 1 ms (1000 steps), the default before issue 17.
 //! - `steady_turn_1s_corridor`: the same inside a 3 m wide corridor ring of walls (contact
 //!   monitoring and clearance queries every step).
 //! - `ground_patch_eval_20x4` / `ground_lumped_eval`: one evaluation of a track's ground
@@ -30,8 +30,8 @@ fn steady_turn(c: &mut Criterion) {
     for (ground, integrator) in [
         ("patch", None),
         ("lumped", None),
-        ("patch", Some("implicit_5ms")),
-        ("lumped", Some("implicit_5ms")),
+        ("patch", Some("explicit_1ms")),
+        ("lumped", Some("explicit_1ms")),
     ] {
         let mut set = vec![
             "sim.duration_s=1".into(),
@@ -40,7 +40,7 @@ fn steady_turn(c: &mut Criterion) {
             "measure.fit_from_s=0.5".into(),
         ];
         if integrator.is_some() {
-            set.extend(["sim.integrator=implicit".into(), "sim.dt_s=0.005".into()]);
+            set.extend(["sim.integrator=explicit".into(), "sim.dt_s=0.001".into()]);
         }
         let model = from_str("prototype-turn-half-pi.toml", SCENE, &set).expect("bench scene compiles");
         let name = match integrator {

@@ -27,13 +27,32 @@
 //!   number we book exactly (`tau` times the trapezoid joint rate, as before), and the
 //!   actuator and ground stiffness are solved in one system (a module's yaw feels both).
 //! - **Joint coupling.** The velocity update is solved in the joints' reduced
-//!   coordinates `q = (v_link, omega_link, omega_1, omega_2)` (the modules' velocities
-//!   follow from the joint anchors at the start poses): `T^T (M - dt J) T dq = dt T^T
-//!   F0`, 5 x 5. So a module's ground force responds to the velocity change its joint
-//!   lets it have, not to the one it would have alone. rapier's solver then computes the
-//!   joint impulses as always; the bodies' velocity change equals `T dq` up to its
-//!   position correction. The one force not in the solve is a wall contact: its impulse
-//!   changes the velocities after the ground force was fixed.
+//!   coordinates `q = (v_link, omega_link, omega_1, omega_2)`: `dv = T dq + g`, where `T`
+//!   maps `q` to the bodies' velocities at the start poses and `g` is what rapier's
+//!   biased joint solve adds beyond range(T) (the joint's gap over dt and the anchors'
+//!   relative velocity at the start poses, which a turn's rotating lever arms create):
+//!   `T^T (M - dt J) T dq = T^T (dt F0 - (M - dt J) g)`, 5 x 5. So a module's ground force
+//!   responds to the velocity change its joint lets it have. rapier then solves the
+//!   joints as always; with 4 PGS iterations (the implicit default) its solve converges
+//!   and the bodies' velocity change is `dv` to round-off. The one force not in the solve
+//!   is a wall contact: its impulse changes the velocities after the ground force was
+//!   fixed.
+//!
+//!   What the coupling is worth, on the prototype's spin in place at 5 ms (yaw rate
+//!   against the explicit 0.25 ms, 4-substep reference, -2.9738 rad/s; measured while
+//!   this was built): each body alone (block-diagonal `M - dt J`) -2.9379 (1.2% off);
+//!   coupled without `g` the run settles in another state (0.981 m/s against 0.918);
+//!   coupled with `g` but rapier's joints at 1 PGS iteration -2.9643; as built -2.9731
+//!   (2.4e-4), and -2.9725 at 10 ms.
+//! - **rapier's unbiased pass is off** (`num_internal_stabilization_iterations = 0`):
+//!   rapier integrates positions with the biased velocity and then, by default, solves
+//!   again without bias, so the velocity it keeps is not the one that moved the bodies.
+//!   Kept, that pass cost the spin 0.6% of its yaw rate at 5 ms; off, the stored velocity
+//!   is the one the solve predicted, and the ledger's trapezoid is exact for it.
+//! - **Energy ledger.** The wrench booked is the one applied (`f0 + J dv`), traction and
+//!   resistance apart; its dissipation at the start velocity and at the end velocity
+//!   (`Wrench::dissipation_at`) make the ledger's trapezoid the applied force's work, so
+//!   track work minus slip and resistance is the kinetic energy change to round-off.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
