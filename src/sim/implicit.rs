@@ -136,20 +136,17 @@ fn body_map(b: &BodyState, dt_s: f64) -> (Vector3<f64>, Matrix3<f64>) {
     (c, l)
 }
 
-fn to_world(angle_rad: f64, f: Vector3<f64>) -> Vector3<f64> {
-    let r = rot(angle_rad);
+/// `f` (body frame) in the world frame of a body whose heading rotation is `r`.
+fn to_world(r: &nalgebra::Matrix2<f64>, f: Vector3<f64>) -> Vector3<f64> {
     let xy = r * Vector2::new(f.x, f.y);
     Vector3::new(xy.x, xy.y, f.z)
 }
 
-fn affine(b: &BodyState, map: &(Vector3<f64>, Matrix3<f64>), f: Vector3<f64>, k: &Matrix3<f64>) -> Affine {
+fn affine(r: &nalgebra::Matrix2<f64>, map: &(Vector3<f64>, Matrix3<f64>), f: Vector3<f64>, k: &Matrix3<f64>) -> Affine {
     let (c, l) = map;
-    let p = {
-        let r = rot(b.angle_rad);
-        Matrix3::new(r[(0, 0)], r[(0, 1)], 0.0, r[(1, 0)], r[(1, 1)], 0.0, 0.0, 0.0, 1.0)
-    };
+    let p = Matrix3::new(r[(0, 0)], r[(0, 1)], 0.0, r[(1, 0)], r[(1, 1)], 0.0, 0.0, 0.0, 1.0);
     Affine {
-        f0: to_world(b.angle_rad, f + k * c),
+        f0: to_world(r, f + k * c),
         j: p * k * l,
     }
 }
@@ -167,10 +164,11 @@ pub fn solve(
     joints: &Joints,
 ) -> Applied {
     let maps: [_; 3] = std::array::from_fn(|i| body_map(&pre[i], dt_s));
+    let rn: [nalgebra::Matrix2<f64>; 3] = std::array::from_fn(|i| rot(pre[i].angle_rad));
     let parts: [[Affine; 2]; 3] = std::array::from_fn(|i| {
         [
-            affine(&pre[i], &maps[i], lin[i].traction, &lin[i].d_traction),
-            affine(&pre[i], &maps[i], lin[i].resistance, &lin[i].d_resistance),
+            affine(&rn[i], &maps[i], lin[i].traction, &lin[i].d_traction),
+            affine(&rn[i], &maps[i], lin[i].resistance, &lin[i].d_resistance),
         ]
     });
 
@@ -182,8 +180,8 @@ pub fn solve(
         t[(6 + k, k)] = 1.0;
     }
     for i in 0..2 {
-        let r_link = rot(pre[2].angle_rad) * Vector2::new(joints.link_m[i], 0.0);
-        let r_mod = rot(pre[i].angle_rad) * Vector2::new(joints.module_m[i], 0.0);
+        let r_link = rn[2] * Vector2::new(joints.link_m[i], 0.0);
+        let r_mod = rn[i] * Vector2::new(joints.module_m[i], 0.0);
         let row = 3 * i;
         t[(row, 0)] = 1.0;
         t[(row + 1, 1)] = 1.0;
@@ -277,7 +275,7 @@ pub fn solve(
         let b = &pre[i];
         let tr = parts[i][0].f0 + parts[i][0].j * dv[i];
         let res = parts[i][1].f0 + parts[i][1].j * dv[i];
-        let h = b.heading();
+        let h = Vector2::new(rn[i][(0, 0)], rn[i][(1, 0)]);
         let v_t = if i < 2 { v_t_m_s[i] } else { 0.0 };
         let mut w = Wrench {
             traction_n: Vector2::new(tr.x, tr.y),

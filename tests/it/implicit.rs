@@ -182,3 +182,86 @@ fn profiling_a_run_changes_none_of_its_numbers_and_accounts_for_its_time() {
         assert!(p.solver_contacts > 0, "{integrator}: the scene hits a wall");
     }
 }
+
+#[test]
+fn the_widened_tables_verdicts_and_the_default_step_follow_from_its_numbers() {
+    // docs/PERFORMANCE.md holds `ameoba accuracy --widened`'s table. Each row's verdict is
+    // recomputed from the row's own numbers with the bounds of analysis::widened, and the
+    // default step from the verdicts: the largest implicit step within, with every smaller
+    // one, then the largest at or below it dividing 0.1 s. That must be the step a scene
+    // gets (`Integrator::default_dt_s`) and the row marked `default`. (The rows themselves
+    // come from a 70 s command, not rerun here.)
+    use ameoba::analysis::widened::{
+        CONTACT_PLACE_M, CONTACT_TIME_S, ENERGY_REL, HEADING_RAD, POSE_M, RADIUS_REL, divides_a_tenth,
+    };
+    use ameoba::spec::scene::Integrator;
+    let doc = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
+    let num = |cell: &str, unit: &str| -> f64 {
+        cell.trim()
+            .trim_end_matches(unit)
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("`{cell}`"))
+    };
+    let mut implicit: Vec<(f64, bool)> = Vec::new();
+    let mut marked = Vec::new();
+    let mut rows = 0;
+    for line in doc
+        .lines()
+        .filter(|l| l.starts_with("| implicit |") || l.starts_with("| explicit |"))
+    {
+        let c: Vec<&str> = line.split('|').map(str::trim).collect();
+        // ["", integrator, dt, substeps, pgs, radius, position, heading, fold energy,
+        //  contact, cell energy, feasibility, verdict, (eq. 30), mark, ""]
+        assert_eq!(c.len(), 16, "{line}");
+        rows += 1;
+        let dt_s = num(c[2], "") * 1e-3;
+        let (t_ms, place_mm) = c[9].split_once('/').unwrap();
+        let (same, cells) = c[11].split_once('/').unwrap();
+        let mut beyond = Vec::new();
+        for (ok, name) in [
+            (num(c[5], "%") / 100.0 <= RADIUS_REL, "radius"),
+            (num(c[6], "mm") / 1e3 <= POSE_M, "final position"),
+            (num(c[7], "mrad") / 1e3 <= HEADING_RAD, "final heading"),
+            (num(c[8], "%") / 100.0 <= ENERGY_REL, "fold energy"),
+            (num(t_ms, "ms") / 1e3 <= CONTACT_TIME_S, "contact time"),
+            (num(place_mm, "mm") / 1e3 <= CONTACT_PLACE_M, "contact place"),
+            (same == cells, "cell feasibility"),
+            (num(c[10], "%") / 100.0 <= ENERGY_REL, "cell energy"),
+        ] {
+            if !ok {
+                beyond.push(name);
+            }
+        }
+        let verdict = if beyond.is_empty() {
+            "within".to_owned()
+        } else {
+            format!("beyond: {}", beyond.join(", "))
+        };
+        assert_eq!(c[12], verdict, "{line}");
+        if c[1] == "implicit" {
+            implicit.push((dt_s, beyond.is_empty()));
+        }
+        if c[14] == "default" {
+            marked.push((c[1].to_owned(), dt_s));
+        }
+    }
+    assert!(rows >= 20, "the widened table has {rows} rows");
+    implicit.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let top = implicit
+        .iter()
+        .take_while(|(_, within)| *within)
+        .last()
+        .map(|(dt, _)| *dt)
+        .unwrap();
+    let mut k = (top / 0.0005 + 1e-9).floor() as i64;
+    while !divides_a_tenth(k as f64 * 0.0005) {
+        k -= 1;
+    }
+    let default = k as f64 * 0.0005;
+    eprintln!("largest within {top} s, default {default} s");
+    assert!((default - Integrator::Implicit.default_dt_s()).abs() < 1e-12);
+    assert_eq!(marked.len(), 1, "{marked:?}");
+    assert_eq!(marked[0].0, "implicit");
+    assert!((marked[0].1 - default).abs() < 1e-12);
+}
