@@ -155,8 +155,10 @@ fn add_point(
 #[inline(always)]
 pub fn exp_nonpositive(x: f64) -> f64 {
     const MAGIC: f64 = 6755399441055744.0; // 1.5 * 2^52
-    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    // ln 2 split as fdlibm does: the high part has its low 32 bits zero, so n LN2_HI is
+    // exact for |n| < 2^20.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     let x = x.max(-700.0);
     let t = x * std::f64::consts::LOG2_E + MAGIC;
     let n = t - MAGIC;
