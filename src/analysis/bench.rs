@@ -3,8 +3,8 @@
 //!
 //! Timed passes run the bare simulation (no observer, no profile) and the fastest one
 //! gives the rates; one further pass runs with [`Simulation::enable_profile`] for the split
-//! between rapier's stages (its counters), the ground model, the controller, contact
-//! monitoring and the ledger; and one with a Rerun recording to a temporary file times the
+//! between rapier's step, the ground model, the controller, contact monitoring and the
+//! ledger, and, in a build with the `profile` feature, rapier's own stages (its counters); and one with a Rerun recording to a temporary file times the
 //! recording. Wall times vary by a third on a shared machine: the criterion benchmarks
 //! (`benches/sim.rs`) and their callgrind counts are the figures to compare.
 
@@ -206,13 +206,20 @@ pub fn text(b: &Bench) -> String {
     row(&mut s, "controller + actuators", p.controller);
     row(&mut s, "ground model", p.ground);
     row(&mut s, "rapier step", p.rapier);
-    let inside = p.rapier_collision + p.rapier_islands + p.rapier_solver + p.rapier_ccd + p.rapier_update;
-    row(&mut s, "  collision detection", p.rapier_collision);
-    row(&mut s, "  islands", p.rapier_islands);
-    row(&mut s, "  solver", p.rapier_solver);
-    row(&mut s, "  ccd", p.rapier_ccd);
-    row(&mut s, "  update", p.rapier_update);
-    row(&mut s, "  other", p.rapier.saturating_sub(inside));
+    if cfg!(feature = "profile") {
+        let inside = p.rapier_collision + p.rapier_islands + p.rapier_solver + p.rapier_ccd + p.rapier_update;
+        row(&mut s, "  collision detection", p.rapier_collision);
+        row(&mut s, "  islands", p.rapier_islands);
+        row(&mut s, "  solver", p.rapier_solver);
+        row(&mut s, "  ccd", p.rapier_ccd);
+        row(&mut s, "  update", p.rapier_update);
+        row(&mut s, "  other", p.rapier.saturating_sub(inside));
+    } else {
+        let _ = writeln!(
+            s,
+            "    (rapier's own stages: build with `--features profile`, whose clock reads cost every step)"
+        );
+    }
     row(&mut s, "contact monitor + guards", p.contacts);
     row(&mut s, "ledger + impulse readback", p.ledger);
     if let Some((per_step, frames, whole)) = b.recording {

@@ -1,6 +1,7 @@
 //! Where a simulation's time goes, stage by stage (`ameoba bench`): our own stages timed
-//! with the clock, rapier's from its counters (its `profiler` feature), accumulated over
-//! the steps since [`crate::sim::Simulation::enable_profile`].
+//! with the clock, rapier's from its counters (zero unless built with the `profile`
+//! feature, which turns on rapier's `profiler`), accumulated over the steps since
+//! [`crate::sim::Simulation::enable_profile`].
 
 use std::time::Duration;
 
