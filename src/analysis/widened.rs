@@ -77,11 +77,7 @@ impl Setup {
     }
 
     fn apply(&self, spec: &mut SceneSpec) {
-        let s = self.sim();
-        spec.sim.integrator = s.integrator;
-        spec.sim.dt_s = s.dt_s;
-        spec.sim.solver_iterations = s.solver_iterations;
-        spec.sim.pgs_iterations = s.pgs_iterations;
+        spec.sim.take_solver_settings(&self.sim());
         spec.sim.record_every = Some(((0.01 / self.dt_s).round() as i64).max(1));
     }
 }

@@ -174,22 +174,22 @@ pub fn solve(
 
     // Reduced coordinates q = (v_link x, v_link y, omega_link, omega_1, omega_2): module
     // i's velocity is v_link + omega_link perp(r_link_i) - omega_i perp(r_module_i).
-    let mut t = SMatrix::<f64, 9, 5>::zeros();
-    let mut g = SVector::<f64, 9>::zeros();
+    // Per body, its 3 x 5 block of T and its part of g.
+    let mut tb = [SMatrix::<f64, 3, 5>::zeros(); 3];
+    let mut gb = [Vector3::zeros(); 3];
     for k in 0..3 {
-        t[(6 + k, k)] = 1.0;
+        tb[2][(k, k)] = 1.0;
     }
     for i in 0..2 {
         let r_link = rn[2] * Vector2::new(joints.link_m[i], 0.0);
         let r_mod = rn[i] * Vector2::new(joints.module_m[i], 0.0);
-        let row = 3 * i;
-        t[(row, 0)] = 1.0;
-        t[(row + 1, 1)] = 1.0;
-        t[(row, 2)] = -r_link.y;
-        t[(row + 1, 2)] = r_link.x;
-        t[(row, 3 + i)] = r_mod.y;
-        t[(row + 1, 3 + i)] = -r_mod.x;
-        t[(row + 2, 3 + i)] = 1.0;
+        tb[i][(0, 0)] = 1.0;
+        tb[i][(1, 1)] = 1.0;
+        tb[i][(0, 2)] = -r_link.y;
+        tb[i][(1, 2)] = r_link.x;
+        tb[i][(0, 3 + i)] = r_mod.y;
+        tb[i][(1, 3 + i)] = -r_mod.x;
+        tb[i][(2, 3 + i)] = 1.0;
         // rapier's biased solve (converged: see `pgs_iterations` in world.rs) makes the
         // anchors' relative velocity after the step close the joint's present gap in one
         // step. What that asks beyond range(T), the gap over dt and the anchors' relative
@@ -198,14 +198,12 @@ pub fn solve(
         let p = |b: &BodyState, r: Vector2<f64>| b.vel + b.omega_rad_s * Vector2::new(-r.y, r.x);
         let gap = (pre[2].pos + r_link) - (pre[i].pos + r_mod);
         let c = p(&pre[2], r_link) - p(&pre[i], r_mod) + gap / dt_s;
-        g[row] = c.x;
-        g[row + 1] = c.y;
+        gb[i].x = c.x;
+        gb[i].y = c.y;
     }
     // Per body: B = M - dt J, its force f0 and its particular velocity change g; the
     // reduced system sums T_i^T B_i T_i (block by block: the bodies couple only through
     // T and the actuators).
-    let tb: [SMatrix<f64, 3, 5>; 3] = std::array::from_fn(|i| t.fixed_view::<3, 5>(3 * i, 0).into_owned());
-    let gb: [Vector3<f64>; 3] = std::array::from_fn(|i| Vector3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]));
     let mut reduced0 = SMatrix::<f64, 5, 5>::zeros();
     let mut rhs0 = SVector::<f64, 5>::zeros();
     for i in 0..3 {

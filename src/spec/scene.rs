@@ -432,6 +432,17 @@ pub struct SimSpec {
     pub record_every: Option<i64>,
 }
 
+impl SimSpec {
+    /// Takes `from`'s integrator, step, substeps and PGS iterations where it sets them
+    /// (the solver settings a generated scene is run with).
+    pub fn take_solver_settings(&mut self, from: &SimSpec) {
+        self.integrator = from.integrator.or(self.integrator);
+        self.dt_s = from.dt_s.or(self.dt_s);
+        self.solver_iterations = from.solver_iterations.or(self.solver_iterations);
+        self.pgs_iterations = from.pgs_iterations.or(self.pgs_iterations);
+    }
+}
+
 /// Initial pose of the link module and initial configuration.
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]

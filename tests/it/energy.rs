@@ -120,7 +120,7 @@ fn divergence_is_caught_by_the_guard() {
 }
 
 /// Every bundled scene (`scenes/` and `scenes/regression/`), in name order.
-pub(crate) fn bundled_scenes() -> Vec<std::path::PathBuf> {
+fn bundled_scenes() -> Vec<std::path::PathBuf> {
     let mut out = Vec::new();
     for dir in ["scenes", "scenes/regression"] {
         for entry in std::fs::read_dir(dir).unwrap() {
@@ -134,23 +134,22 @@ pub(crate) fn bundled_scenes() -> Vec<std::path::PathBuf> {
     out
 }
 
-#[test]
-fn identity_closes_to_1e5_in_every_bundled_scene_with_the_constraint_terms_booked() {
-    // The ledger books rapier's joint constraint impulses and the wall contacts' normal
-    // and friction impulses; with them the identity closes to f32 round-off (about 1e-7).
-    // Without them it did not: the last column is the residual the ledger had before.
-    // The booked impulses are also held to what each body's momentum change implies.
+/// Runs every bundled scene with the overrides `set`, prints its ledger row and holds the
+/// identity and the booked impulses to 1e-5; returns each scene's energy summary.
+pub(crate) fn bundled_ledgers(set: &[&str]) -> Vec<(std::path::PathBuf, ameoba::measure::summary::EnergyFacts)> {
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
     let scenes = bundled_scenes();
     assert!(scenes.len() >= 12, "{scenes:?}");
     eprintln!(
         "{:<34} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}",
         "scene", "joint c (J)", "normal (J)", "friction(J)", "residual", "mismatch", "unbooked"
     );
-    let mut with_contacts = 0;
-    for path in &scenes {
-        let o = ameoba::run::run_model(ameoba::model::load(path, &[]).unwrap());
+    let mut out = Vec::new();
+    for path in scenes {
+        let model = ameoba::model::load(&path, &set).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let o = ameoba::run::run_model(model);
         assert!(o.fault.is_none(), "{}: {:?}", path.display(), o.fault);
-        let e = &o.summary.energy;
+        let e = o.summary.energy;
         eprintln!(
             "{:<34} {:>11.3e} {:>11.3e} {:>11.3e} {:>10.2e} {:>10.2e} {:>10.2e}",
             path.file_stem().unwrap().to_string_lossy(),
@@ -173,6 +172,21 @@ fn identity_closes_to_1e5_in_every_bundled_scene_with_the_constraint_terms_booke
             path.display(),
             e.max_impulse_mismatch_n_s
         );
+        out.push((path, e));
+    }
+    out
+}
+
+#[test]
+fn identity_closes_to_1e5_in_every_bundled_scene_with_the_constraint_terms_booked() {
+    // The ledger books rapier's joint constraint impulses and the wall contacts' normal
+    // and friction impulses; with them the identity closes to f32 round-off (about 1e-7).
+    // Without them it did not: the last column is the residual the ledger had before.
+    // The booked impulses are also held to what each body's momentum change implies.
+    // The explicit integrator at 1 ms, as issue 15 measured it (tests/it/implicit.rs runs
+    // the same with the implicit default).
+    let mut with_contacts = 0;
+    for (path, e) in bundled_ledgers(&["sim.integrator=explicit", "sim.dt_s=0.001"]) {
         if e.contact_normal_work_j != 0.0 {
             with_contacts += 1;
             // Where walls were hit, the contact and constraint terms are what closes it.

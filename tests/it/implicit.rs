@@ -80,34 +80,7 @@ fn the_ledger_closes_under_the_implicit_integrator_in_every_bundled_scene_at_5_m
     // step's start), its slip and resistance parts from that wrench's own work; rapier
     // keeps the velocity that moved the bodies, so the trapezoid is exact again and the
     // identity closes to round-off, walls included.
-    let scenes = crate::energy::bundled_scenes();
-    for path in &scenes {
-        let set = ["sim.integrator=implicit".to_owned(), "sim.dt_s=0.005".to_owned()];
-        let model = ameoba::model::load(path, &set).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let o = ameoba::run::run_model(model);
-        assert!(o.fault.is_none(), "{}: {:?}", path.display(), o.fault);
-        let e = &o.summary.energy;
-        eprintln!(
-            "{:<34} residual {:>10.2e} mismatch {:>10.2e} joint c {:>11.3e} normal {:>11.3e}",
-            path.file_stem().unwrap().to_string_lossy(),
-            e.identity_residual,
-            e.max_impulse_mismatch_n_s,
-            e.joint_constraint_work_j,
-            e.contact_normal_work_j
-        );
-        assert!(
-            e.identity_residual <= 1e-5,
-            "{}: residual {:.3e}",
-            path.display(),
-            e.identity_residual
-        );
-        assert!(
-            e.max_impulse_mismatch_n_s <= 1e-5,
-            "{}: mismatch {:.3e} N s",
-            path.display(),
-            e.max_impulse_mismatch_n_s
-        );
-    }
+    crate::energy::bundled_ledgers(&["sim.integrator=implicit", "sim.dt_s=0.005"]);
 }
 
 #[test]

@@ -144,11 +144,7 @@ pub fn manoeuvre_scene(c: &Corner, case: &TurnCase, fold: FoldMode, turn_v2t_rat
     let mut s = crate::analysis::scenes::manoeuvre_scene(&c.robot, c.ground, c.v_t_m_s, case, fold, turn_v2t_ratio);
     s.control.tuning = c.tuning.clone();
     if let Some(sim) = &c.sim {
-        let t = &mut s.sim;
-        t.integrator = sim.integrator.or(t.integrator);
-        t.dt_s = sim.dt_s.or(t.dt_s);
-        t.solver_iterations = sim.solver_iterations.or(t.solver_iterations);
-        t.pgs_iterations = sim.pgs_iterations.or(t.pgs_iterations);
+        s.sim.take_solver_settings(sim);
     }
     s
 }

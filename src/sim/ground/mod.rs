@@ -94,7 +94,6 @@ pub struct LinearWrench {
     pub d_resistance: Matrix3<f64>,
 }
 
-
 /// `exp(x)` for `x <= 0` in plain arithmetic, so that a loop of them vectorises (libm's
 /// `exp` is a call): `2^n exp(r)` with `n` the nearest integer to `x / ln 2` (by the
 /// 1.5 2^52 rounding trick, whose bits then hold `n`), `r = x - n ln 2` in two parts
