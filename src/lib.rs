@@ -18,7 +18,7 @@
 //! 11. [`analysis`]: safe-turn geometry, validation, the optimiser, accuracy, the report;
 //! 12. [`cli`]: one file per command, flags to library calls and printing.
 //!
-//! Frames and signs follow `MODEL.md` section 2 (see [`data::robot`]).
+//! Frames and signs follow `docs/MODEL.md` section 2 (see [`data::robot`]).
 
 #![warn(missing_docs)]
 

@@ -1,10 +1,10 @@
-"""The peer: Ameoba-II in MuJoCo, its track forces in Python, written from MODEL.md.
+"""The peer: Ameoba-II in MuJoCo, its track forces in Python, written from docs/MODEL.md.
 
-Three bodies in the plane (gravity off: it only sets the normal loads, MODEL.md section
-5): the link on a planar base (slide x, slide y, hinge z), each drive module on a hinge
+Three bodies in the plane (gravity off: it only sets the normal loads, docs/MODEL.md
+section 4.3): the link on a planar base (slide x, slide y, hinge z), each drive module on a hinge
 at its joint. The joints are MuJoCo position actuators (kp, kd, torque-limited; the
 integral term of the PID in Python). Every step Python computes model A's ground forces
-(MODEL.md section 5: a 20 x 4 patch of slip-law elements per track, the track's rolling
+(docs/MODEL.md section 5: a 20 x 4 patch of slip-law elements per track, the track's rolling
 resistance, the link's lateral resistance) and hands them to MuJoCo as `xfrc_applied`.
 1 ms step, `implicitfast`.
 
@@ -18,7 +18,7 @@ import math
 import mujoco
 import numpy as np
 
-# Prototype (MODEL.md section 4; ameoba's `prototype` preset).
+# Prototype (docs/MODEL.md section 4; ameoba's `prototype` preset).
 L, B_TRACK, P, D = 0.352, 0.146, 0.141, 0.163
 M_DRIVE, M_LINK = 3.5, 3.0
 I_DRIVE, I_LINK = M_DRIVE * L * L / 12.0, M_LINK * D * D / 12.0
@@ -31,7 +31,7 @@ A = L / 2 + P  # joint to track centre
 
 def model_xml(dt_s=0.001):
     # Module i's frame: origin at its joint, x along its heading at q = 0 (the link's x);
-    # its centre at (-a, 0) for module 1 and (+a, 0) for module 2 (MODEL.md section 2).
+    # its centre at (-a, 0) for module 1 and (+a, 0) for module 2 (docs/MODEL.md section 2).
     # The x/y inertias are unused (no motion out of the plane); equal to z's so that the
     # triangle inequality MuJoCo checks holds.
     return f"""
@@ -63,7 +63,7 @@ def model_xml(dt_s=0.001):
 """
 
 
-# Patch element centres in a module's frame (x along the track), MODEL.md section 5.
+# Patch element centres in a module's frame (x along the track), docs/MODEL.md section 5.
 EX = np.array([-L / 2 + (i + 0.5) * L / N_L for i in range(N_L) for _ in range(N_B)])
 EY = np.array([-B_TRACK / 2 + (j + 0.5) * B_TRACK / N_B for _ in range(N_L) for j in range(N_B)])
 G_DRIVE, G_LINK = M_DRIVE * G, M_LINK * G

@@ -11,7 +11,7 @@
 //! - `swept`: the footprint rotated about O in 0.25 degree steps through alpha, each pose
 //!   checked against every wall segment: the clearance of an ideal rigid rotation.
 //!
-//! Geometry as in MODEL.md section 7: segment 1 of width B1, a corner turning by alpha,
+//! Geometry as in docs/MODEL.md section 7: segment 1 of width B1, a corner turning by alpha,
 //! segment 2 of width B2; the link centre `d1`, `d2` from the inner wall before and after;
 //! O lies `r - d1` beyond inner wall 1 and `r - d2` beyond inner wall 2. The analysis is
 //! for a right turn; a left turn is its mirror.
@@ -407,7 +407,7 @@ mod tests {
                 a.paper.r1_m,
                 a.exact.r1_m
             );
-            // Eq. 21 bounds r2 from above (MODEL.md section 7).
+            // Eq. 21 bounds r2 from above (docs/MODEL.md section 7).
             assert!(a.paper.r2_m >= a.exact.r2_m - 1e-9);
         }
     }

@@ -1,4 +1,4 @@
-//! An independent steady-state solution of the rigid V (MODEL.md sections 2 and 5),
+//! An independent steady-state solution of the rigid V (docs/MODEL.md sections 2 and 5),
 //! to hold the simulation to.
 //!
 //! In a steady turn the robot is one rigid body turning at a constant yaw rate: in the
@@ -16,7 +16,7 @@
 //! is rigid at the commanded beta). Newton's method with a central-difference Jacobian
 //! and a backtracking line search solves them from the no-slip guess.
 //!
-//! The ground forces are written here again, in the link frame, from MODEL.md: the same
+//! The ground forces are written here again, in the link frame, from docs/MODEL.md: the same
 //! discretised model the simulation uses (the `n_l x n_b` patch elements, the tanh and
 //! `v_floor` regularisations, model B's lumped terms), but none of its code. Where the
 //! two disagree by more than the step's integration error, one of them is wrong.
@@ -459,7 +459,7 @@ mod tests {
                     },
                 )
                 .unwrap();
-                // The mirror V reflects each module across the link's axis (MODEL.md 2).
+                // The mirror V reflects each module across the link's axis (docs/MODEL.md section 2).
                 let b = solve(
                     &robot,
                     &g,

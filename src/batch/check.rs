@@ -287,13 +287,7 @@ pub fn record_case(path: &Path, dir: &Path, timeout_s: Option<f64>) -> Result<Ca
     let (mut case, fault) = judge(path, Ok(model), timeout_s, &mut rec);
     for e in &case.expectations {
         let r = &e.result;
-        let text = format!(
-            "expect.{} {}: measured {}, expected {}",
-            r.field(),
-            if r.ok { "met" } else { "FAILED" },
-            r.measured.as_deref().unwrap_or("not measurable"),
-            r.expected
-        );
+        let text = format!("{} expect.{}", if r.ok { "met:" } else { "FAILED:" }, r.describe());
         rec.verdict(e.decided_at_s, (e.decided_at_s / dt).round() as u64, r.ok, text);
     }
     let written = rec.finish(fault.as_ref())?;
@@ -416,10 +410,8 @@ pub fn text(report: &Report) -> String {
         for e in c.expectations.iter().filter(|e| !e.result.ok) {
             let _ = writeln!(
                 o,
-                "        expect.{} = {}, expected {} (decided at t = {:.3} s)",
-                e.result.field(),
-                e.result.measured.as_deref().unwrap_or("not measurable"),
-                e.result.expected,
+                "        expect.{} (decided at t = {:.3} s)",
+                e.result.describe(),
                 e.decided_at_s
             );
         }
@@ -508,14 +500,10 @@ pub fn junit_xml(report: &Report) -> String {
             }
             Status::Failed => {
                 for e in c.expectations.iter().filter(|e| !e.result.ok) {
-                    let measured = e.result.measured.as_deref().unwrap_or("not measurable");
-                    let message = format!(
-                        "expect.{}: measured {measured}, expected {}",
-                        e.result.field(),
-                        e.result.expected
-                    );
+                    let measured = e.result.measured.as_deref().unwrap_or("nothing measurable");
+                    let message = format!("expect.{}", e.result.describe());
                     let detail = format!(
-                        "measured: {measured}\nexpected: {}\ndecided at: t = {:.4} s (simulated)\n",
+                        "expected: {}\ngot: {measured}\ndecided at: t = {:.4} s (simulated)\n",
                         e.result.expected, e.decided_at_s
                     );
                     let _ = writeln!(

@@ -25,9 +25,12 @@ mod steady;
 mod sweep;
 mod validate;
 
+/// `ameoba --version`: the package version and the commit it was built from (build.rs).
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (", env!("AMEOBA_COMMIT"), ")");
+
 /// Ameoba-II steering simulator.
 #[derive(Debug, Parser)]
-#[command(name = "ameoba", version, about, propagate_version = true)]
+#[command(name = "ameoba", version = VERSION, about, propagate_version = true)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]

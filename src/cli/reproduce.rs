@@ -14,7 +14,7 @@ pub struct ReproduceArgs {
     /// Directory of the bundled sweeps.
     #[arg(long, value_name = "DIR", default_value = "scenes/sweeps")]
     pub sweeps: PathBuf,
-    /// Leave out Table 2 (the optimiser over 48 cells, minutes).
+    /// Leave out Table 2 (the optimiser over 48 cells; about 5 s on 2 cores).
     #[arg(long)]
     pub skip_table2: bool,
 }

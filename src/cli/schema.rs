@@ -16,9 +16,17 @@ pub struct SchemaArgs {
     /// Write all three, as DIR/{scene,robot,sweep}.schema.json, instead.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Print the field reference of all three formats as Markdown tables (type, unit,
+    /// range, default, meaning), the tables of docs/SCENES.md.
+    #[arg(long, conflicts_with = "out")]
+    pub reference: bool,
 }
 
 pub(crate) fn cmd_schema(args: &SchemaArgs) -> Result<ExitCode, Error> {
+    if args.reference {
+        let _ = std::io::stdout().lock().write_all(crate::spec::reference::markdown().as_bytes());
+        return Ok(ExitCode::SUCCESS);
+    }
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).map_err(|e| InputError::Io {
             path: dir.clone(),

@@ -1,5 +1,5 @@
 //! The robot's footprint in the plane and the radii it sweeps about a turn centre
-//! (the safe-turn geometry of MODEL.md section 7).
+//! (the safe-turn geometry of docs/MODEL.md section 7).
 
 use nalgebra::Vector2;
 

@@ -1,4 +1,4 @@
-//! The ground's coefficients and loads (MODEL.md section 5), as the compile step
+//! The ground's coefficients and loads (docs/MODEL.md section 5), as the compile step
 //! validated them; the force models that use them are in [`crate::sim::ground`].
 
 /// Coefficients and loads of the ground, validated by the compile step.

@@ -1,6 +1,6 @@
 //! The data of a compiled scene, low enough for every layer to use: robot geometry and
 //! footprints, corridor shapes, ground parameters, controller plans and body states.
-//! Plain values and the geometry formulas of MODEL.md; no rapier world, no controller.
+//! Plain values and the geometry formulas of docs/MODEL.md; no rapier world, no controller.
 //!
 //! Layer 3 of docs/ARCHITECTURE.md: imports only `spec` (and `error`).
 

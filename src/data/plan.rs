@@ -134,7 +134,7 @@ impl ControlProgram {
 /// How the turn's radius is predicted for planning.
 #[derive(Clone, Debug, PartialEq)]
 pub enum RadiusModel {
-    /// The kinematic (no-slip) r0(beta), MODEL.md section 3.
+    /// The kinematic (no-slip) r0(beta), docs/MODEL.md section 3.
     Kinematic,
     /// A table `(beta, radius)` measured by simulation, sorted by beta; linear
     /// interpolation.

@@ -1,5 +1,5 @@
 //! The compiled robot: geometry, masses and joint actuators, plus its kinematics in the
-//! frames of MODEL.md section 2.
+//! frames of docs/MODEL.md section 2.
 //!
 //! Link frame: origin at module 3's centre, x along J1 -> J2, joints at `(-d/2, 0)` and
 //! `(+d/2, 0)`. With `s = sin(beta/2)`, `c = cos(beta/2)`, `a = l/2 + p`:
@@ -124,7 +124,7 @@ impl Robot {
         }
     }
 
-    /// Kinematic (no-slip) turning radius of the link centre, MODEL.md section 3:
+    /// Kinematic (no-slip) turning radius of the link centre, docs/MODEL.md section 3:
     /// `r0 = (a + (d/2) sin(beta/2)) / cos(beta/2)`; infinite at beta = pi.
     /// For beta in (pi, 2 pi) (the mirror V) the same radius, turning the other way.
     pub fn kinematic_radius_m(&self, beta_rad: f64) -> f64 {
@@ -180,7 +180,7 @@ mod tests {
 
     #[test]
     fn kinematic_radii_match_model_md() {
-        // MODEL.md section 4: 0.317, 0.530 and 2.54 m at beta = 0, pi/2, 9pi/10.
+        // docs/MODEL.md section 4: 0.317, 0.530 and 2.54 m at beta = 0, pi/2, 9pi/10.
         let r = prototype();
         for (beta, want) in [(0.0, 0.317), (0.5 * PI, 0.530), (0.9 * PI, 2.54)] {
             let got = r.kinematic_radius_m(beta);

@@ -4,6 +4,20 @@
 use crate::measure::summary::{ExpectResult, Summary};
 use crate::model::Quantity;
 
+/// A measured number as the check prints it: 6 significant digits, in exponent form when
+/// that would hide them (a residual of 7.6e-8 is not `0.00000`).
+fn significant(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.5e}")
+    }
+}
+
 impl Summary {
     pub(super) fn check(
         &self,
@@ -38,6 +52,28 @@ impl Summary {
         }
         let value = self.measure(e.quantity);
         let (expected, measured, ok) = match &e.criterion {
+            Criterion::Flag(want) => {
+                // Collisions: the count of contact starts, said as whether any happened
+                // and, if so, how many and the first.
+                let starts: Vec<_> = self
+                    .collisions
+                    .iter()
+                    .filter(|c| c.kind == crate::sim::contact::ContactKind::Start)
+                    .collect();
+                let got = !starts.is_empty();
+                let measured = match starts.first() {
+                    None => "false: no contact".to_string(),
+                    Some(c) => format!(
+                        "true: {} contact{}, the first at t = {:.3} s, {} on {}",
+                        starts.len(),
+                        if starts.len() == 1 { "" } else { "s" },
+                        c.time_s,
+                        if c.body == c.part { c.body.to_string() } else { format!("{} {}", c.body, c.part) },
+                        if c.wall.contains("wall") { c.wall.clone() } else { format!("wall {}", c.wall) }
+                    ),
+                };
+                (want.to_string(), Some(measured), got == *want)
+            }
             Criterion::Is(name) => {
                 let first = self
                     .collisions
@@ -53,7 +89,7 @@ impl Summary {
                     Criterion::AtMost(b) => m <= *b,
                     Criterion::AtLeast(b) => m >= *b,
                     Criterion::Within(lo, hi) => m >= *lo && m <= *hi,
-                    Criterion::Is(_) | Criterion::Golden(_) => false,
+                    Criterion::Is(_) | Criterion::Flag(_) | Criterion::Golden(_) => false,
                 });
                 let expected = match c {
                     Criterion::Near { value, tol } => format!("{value} +- {tol:.4}"),
@@ -61,9 +97,10 @@ impl Summary {
                     Criterion::AtLeast(b) => format!(">= {b}"),
                     Criterion::Within(lo, hi) => format!("in [{lo}, {hi}]"),
                     Criterion::Is(n) => n.clone(),
+                    Criterion::Flag(b) => b.to_string(),
                     Criterion::Golden(_) => String::new(),
                 };
-                (expected, value.map(|m| format!("{m:.5}")), ok)
+                (expected, value.map(significant), ok)
             }
         };
         ExpectResult {

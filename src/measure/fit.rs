@@ -114,7 +114,8 @@ pub struct TurnMetrics {
     /// RMS residual of the circle fit (m), reported for every path a circle can be fitted to.
     pub fit_residual_m: Option<f64>,
     /// Distance between the centres fitted to the window's first and second halves (m):
-    /// zero for a closed circle, large for a spiral.
+    /// zero for a closed circle, large for a spiral; `None` unless each half turns by at
+    /// least [`MIN_DRIFT_TURN_RAD`].
     pub center_drift_m: Option<f64>,
     /// Yaw rate of the link, least-squares slope of its unwrapped heading (rad/s;
     /// negative = clockwise).
@@ -128,6 +129,10 @@ pub struct TurnMetrics {
     /// Mean measured configuration angle over the window (rad).
     pub beta_rad: f64,
 }
+
+/// The heading change each half of the fit window needs for the centre drift to be
+/// measured (rad, about 3 degrees).
+pub const MIN_DRIFT_TURN_RAD: f64 = 0.05;
 
 /// Steady-turn metrics of the samples with `from <= t <= to`. `None` when fewer than 3
 /// samples fall in the window.
@@ -151,7 +156,11 @@ pub fn turn_metrics(samples: &[Sample], from_s: f64, to_s: f64) -> Option<TurnMe
     // radius is reported only for a path that turns.
     let fit = fit_circle(&pts);
     let half = pts.len() / 2;
-    let drift = if half < 3 {
+    // A centre is only a centre where the path turns: each half must turn by at least
+    // MIN_DRIFT_TURN_RAD, or the drift means nothing (a near-straight path's fitted centres
+    // lie kilometres away) and is not reported.
+    let turns = |h: &[f64]| (h[h.len() - 1] - h[0]).abs() >= MIN_DRIFT_TURN_RAD;
+    let drift = if half < 3 || !turns(&heading[..half]) || !turns(&heading[half..]) {
         None
     } else {
         match (fit_circle(&pts[..half]), fit_circle(&pts[half..])) {

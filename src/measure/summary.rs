@@ -143,6 +143,18 @@ impl ExpectResult {
     pub fn field(&self) -> &'static str {
         self.quantity.name()
     }
+
+    /// What was expected and what happened, in the scene's terms: `collision: expected
+    /// false, got true: 2 contacts, the first at t = 5.615 s, module2 track on wall upper`,
+    /// `radius_m: expected 0.565341 +- 0.0006, got 0.56536`.
+    pub fn describe(&self) -> String {
+        format!(
+            "{}: expected {}, got {}",
+            self.field(),
+            self.expected,
+            self.measured.as_deref().unwrap_or("nothing measurable")
+        )
+    }
 }
 
 /// One checked expectation.
@@ -200,7 +212,7 @@ pub struct TurnOut {
     /// Measured metrics.
     #[serde(flatten)]
     pub metrics: TurnMetrics,
-    /// Kinematic radius r0 at the measured mean beta (m), MODEL.md section 3; `None`
+    /// Kinematic radius r0 at the measured mean beta (m), docs/MODEL.md section 3; `None`
     /// without a steady turn.
     pub kinematic_r0_m: Option<f64>,
     /// Why the run has no steady turn in its fit window, when it has none: the commands

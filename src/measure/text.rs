@@ -133,14 +133,7 @@ impl Summary {
             }
         }
         for x in &self.expectations {
-            let _ = writeln!(
-                o,
-                "expect  {} = {}, expected {}: {}",
-                x.field(),
-                x.measured.as_deref().unwrap_or("n/a"),
-                x.expected,
-                if x.ok { "ok" } else { "FAILED" }
-            );
+            let _ = writeln!(o, "expect  {}: {}", x.describe(), if x.ok { "ok" } else { "FAILED" });
         }
         o
     }

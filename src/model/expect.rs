@@ -61,14 +61,9 @@ pub(super) fn compile_expect(
     };
     if let Some(c) = e.collision {
         walls_needed("expect.collision")?;
-        let criterion = if c {
-            Criterion::AtLeast(1.0)
-        } else {
-            Criterion::AtMost(0.0)
-        };
         out.push(Expectation {
             quantity: Quantity::Collisions,
-            criterion,
+            criterion: Criterion::Flag(c),
         });
     }
     if let Some(b) = &e.first_contact {

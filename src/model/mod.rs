@@ -141,6 +141,8 @@ pub enum Criterion {
     Within(f64, f64),
     /// The measured name equals this.
     Is(String),
+    /// A yes-or-no quantity (did the robot touch a wall) is this.
+    Flag(bool),
     /// The whole path within the golden trajectory's tolerances at its times.
     Golden(Box<crate::data::golden::Golden>),
 }

@@ -8,4 +8,5 @@
 pub mod files;
 pub mod plot;
 pub mod record;
+pub mod rr;
 pub mod rrd_file;

@@ -1,8 +1,8 @@
-//! The energy ledger (MODEL.md section 8): work booked every step from the forces
+//! The energy ledger (docs/MODEL.md section 8): work booked every step from the forces
 //! actually applied, against the kinetic energy, so that the identity's residual shows
 //! what is not accounted for.
 
-/// Running totals of the energy ledger (MODEL.md section 8), all in joules.
+/// Running totals of the energy ledger (docs/MODEL.md section 8), all in joules.
 ///
 /// Identity: `track + joint + constraint + contact = (kinetic_now - kinetic_start) + slip +
 /// resistance + link`. Each power term is integrated with the trapezoid rule between the

@@ -8,6 +8,7 @@
 pub mod angle;
 pub mod corridor;
 pub mod scene;
+pub mod reference;
 pub mod schema;
 pub mod source;
 pub mod sweep;

@@ -56,25 +56,37 @@ pub struct RobotSpec {
     pub file: Option<String>,
     /// Human name of the robot.
     pub name: Option<String>,
-    /// Track contact length l (m).
+    /// Track contact length l (m; default: the preset's, required without a preset).
+    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub track_length_m: Option<f64>,
-    /// Track width b (m).
+    /// Track width b (m; default: the preset's, required without a preset).
+    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub track_width_m: Option<f64>,
-    /// Effective pitch arm length p, joint to track end (m).
+    /// Effective pitch arm length p, joint to track end (m; default: the preset's, required
+    /// without a preset).
+    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub pitch_length_m: Option<f64>,
-    /// Distance d between the two joints on the link module (m).
+    /// Distance d between the two joints on the link module (m; default: the preset's,
+    /// required without a preset).
+    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub joint_spacing_m: Option<f64>,
     /// Width of the link module's footprint (m; default: the track width).
+    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub link_width_m: Option<f64>,
     /// Width of the pitch arm's footprint (m; default 0.05).
+    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub arm_width_m: Option<f64>,
-    /// Mass of each drive module m1 = m2 (kg).
+    /// Mass of each drive module m1 = m2 (kg; default: the preset's, required without a preset).
+    #[schemars(range(max = 1000), extend("exclusiveMinimum" = 0))]
     pub drive_mass_kg: Option<f64>,
-    /// Mass of the link module m3 (kg).
+    /// Mass of the link module m3 (kg; default: the preset's, required without a preset).
+    #[schemars(range(max = 1000), extend("exclusiveMinimum" = 0))]
     pub link_mass_kg: Option<f64>,
     /// Inertia of a drive module about its centre (kg m^2; default m l^2 / 12, eq. 19).
+    #[schemars(range(max = 1e4), extend("exclusiveMinimum" = 0))]
     pub drive_inertia_kg_m2: Option<f64>,
     /// Inertia of the link module about its centre (kg m^2; default m3 d^2 / 12, eq. 19).
+    #[schemars(range(max = 1e4), extend("exclusiveMinimum" = 0))]
     pub link_inertia_kg_m2: Option<f64>,
     /// Joint actuators.
     pub joint: Option<JointSpec>,
@@ -87,10 +99,13 @@ pub struct RobotSpec {
 #[serde(deny_unknown_fields)]
 pub struct DriveSpec {
     /// Transmission efficiency eta in (0, 1] (default 1).
+    #[schemars(range(max = 1), extend("exclusiveMinimum" = 0))]
     pub efficiency: Option<f64>,
     /// Internal friction torque tau_ci of a track drive (N m, default 0).
+    #[schemars(range(min = 0, max = 100))]
     pub internal_loss_torque_nm: Option<f64>,
     /// Drive sprocket radius (m, default 0.04).
+    #[schemars(range(max = 1), extend("exclusiveMinimum" = 0))]
     pub sprocket_radius_m: Option<f64>,
 }
 
@@ -98,18 +113,23 @@ pub struct DriveSpec {
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JointSpec {
-    /// Proportional gain (N m / rad).
+    /// Proportional gain (N m/rad; default 400).
+    #[schemars(range(max = 1e7), extend("exclusiveMinimum" = 0))]
     pub kp_nm_rad: Option<f64>,
-    /// Derivative gain (N m s / rad).
+    /// Derivative gain (N m s/rad; default 4).
+    #[schemars(range(min = 0, max = 1e6))]
     pub kd_nm_s_rad: Option<f64>,
-    /// Integral gain (N m / (rad s)), with anti-windup at the torque limit.
+    /// Integral gain (N m/(rad s); default 2000), with anti-windup at the torque limit.
+    #[schemars(range(min = 0, max = 1e8))]
     pub ki_nm_rad_s: Option<f64>,
-    /// Actuator torque limit (N m).
+    /// Actuator torque limit (N m; default 30).
+    #[schemars(range(max = 1e5), extend("exclusiveMinimum" = 0))]
     pub max_torque_nm: Option<f64>,
-    /// Joint limit |q| <= limit (rad or pi multiple).
+    /// Joint limit |q| <= limit, in (0, pi] (rad; default 0.55pi).
     pub limit: Option<Angle>,
     /// Fold speed limit of the target: the commanded beta moves at most this fast
-    /// (rad/s; 0 = jump).
+    /// (rad/s; default 0: no limit, the target jumps).
+    #[schemars(range(min = 0, max = 100))]
     pub max_fold_rate_rad_s: Option<f64>,
 }
 
@@ -128,13 +148,14 @@ pub enum GroundKind {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
-    /// The scheme of the published figures before issue 17: ground forces and actuator
-    /// torques computed from the velocities at the start of the step and held over it
-    /// (stable only below the compile step's `dt_s` limits; default step 1 ms).
+    /// Ground forces and actuator torques computed from the velocities at the start of the
+    /// step and held over it (stable only below the compile step's `dt_s` limits; default
+    /// step 1 ms). The scheme of the figures published before the implicit integrator
+    /// became the default (docs/MODEL.md section 10.1).
     Explicit,
     /// Linearised backward Euler on the ground forces and the joint actuators, solved with
-    /// the joints' coupling (src/sim/implicit.rs; docs/PERFORMANCE.md); default step 5 ms,
-    /// chosen by `ameoba accuracy --widened`.
+    /// the joints' coupling (docs/MODEL.md section 10.2); default step 5 ms, chosen by
+    /// `ameoba accuracy --widened` (docs/PERFORMANCE.md).
     #[default]
     Implicit,
 }
@@ -159,25 +180,32 @@ impl Integrator {
     }
 }
 
-/// Ground model and coefficients (MODEL.md section 5).
+/// Ground model and coefficients (docs/MODEL.md section 5).
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GroundSpec {
     /// `patch` (model A, default) or `lumped` (model B).
     pub model: Option<GroundKind>,
     /// Longitudinal track resistance coefficient (default 0.2).
+    #[schemars(range(min = 0, max = 5))]
     pub mu_x: Option<f64>,
     /// Lateral resistance coefficient (default 0.25).
+    #[schemars(range(min = 0, max = 5))]
     pub mu_y: Option<f64>,
     /// Adhesion coefficient (default 0.5).
+    #[schemars(range(max = 5), extend("exclusiveMinimum" = 0))]
     pub mu_d: Option<f64>,
     /// Slip exponent k (default 3.5).
+    #[schemars(range(max = 100), extend("exclusiveMinimum" = 0))]
     pub k: Option<f64>,
     /// Friction coefficient of the turning moment, eq. 3, model B (default: mu_y).
+    #[schemars(range(min = 0, max = 5))]
     pub mu_r: Option<f64>,
     /// Lateral resistance coefficient of the link module's wheels (default: mu_y).
+    #[schemars(range(min = 0, max = 5))]
     pub link_mu_y: Option<f64>,
     /// Gravity setting the normal loads (m/s^2, default 9.81).
+    #[schemars(range(max = 100), extend("exclusiveMinimum" = 0))]
     pub g_m_s2: Option<f64>,
     /// Patch elements along the track (default 20).
     #[schemars(range(min = 1, max = 1000))]
@@ -186,8 +214,10 @@ pub struct GroundSpec {
     #[schemars(range(min = 1, max = 100))]
     pub n_b: Option<i64>,
     /// Floor of the slip-ratio denominator (m/s, default 0.05).
+    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub v_floor_m_s: Option<f64>,
     /// Regularisation speed of the Coulomb sign terms, `tanh(v / v_eps)` (m/s, default 0.01).
+    #[schemars(range(max = 1), extend("exclusiveMinimum" = 0))]
     pub v_eps_m_s: Option<f64>,
 }
 
@@ -236,10 +266,12 @@ pub struct ControlSpec {
     pub radius_model: Option<String>,
     /// Turn: calibration file for `radius_model = "calibrated"`, relative to the scene.
     pub calibration: Option<String>,
-    /// Turn: `stopped` (default: fold and unfold with the tracks stopped) or `driving`.
+    /// Turn: `stopped` (fold and unfold with the tracks stopped; the default) or `driving`
+    /// (fold while the tracks run).
     pub fold: Option<String>,
     /// Turn: track 2's belt speed as a fraction of track 1's during the turn (default 1;
     /// in [-1, 1]), the differential steering of Fig. 9.
+    #[schemars(range(min = -1, max = 1))]
     pub turn_v2t_ratio: Option<f64>,
     /// Drive: one plan per corner driven through.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -251,40 +283,56 @@ pub struct ControlSpec {
 }
 
 /// `[control.tuning]`: the turn controller's constants, each defaulting to the value
-/// every published result was made with (see the README, "The turn controller").
+/// every published result was made with (docs/SCENES.md, "The turn controller").
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TuningSpec {
     /// Path-holding gain on the lateral error (1/m^2, default 6).
+    #[schemars(range(min = 0, max = 1000))]
     pub path_gain_y_per_m2: Option<f64>,
     /// Path-holding gain on the heading error (1/m, default 4).
+    #[schemars(range(min = 0, max = 1000))]
     pub path_gain_psi_per_m: Option<f64>,
     /// Limit of the path-holding correction of beta (rad, default 0.15).
+    #[schemars(range(min = 0, max = 1.5707963267948966))]
     pub max_steer_rad: Option<f64>,
     /// Distance before a stop over which the belts slow down (m, default 0.3).
+    #[schemars(range(max = 100), extend("exclusiveMinimum" = 0))]
     pub slow_down_m: Option<f64>,
     /// Heading before the end of a stopped-fold turn over which it slows down (rad,
     /// default 0.3).
+    #[schemars(range(max = 3.141592653589793), extend("exclusiveMinimum" = 0))]
     pub slow_down_rad: Option<f64>,
     /// Slowest belt speed of a slow-down, a fraction of the belt speed (default 0.08; 1 =
     /// no slow-down).
+    #[schemars(range(max = 1), extend("exclusiveMinimum" = 0))]
     pub crawl_fraction: Option<f64>,
     /// Distance within which a target point counts as reached (m, default 0.002).
+    #[schemars(range(max = 1), extend("exclusiveMinimum" = 0))]
     pub stop_tolerance_m: Option<f64>,
     /// Heading within which the turn counts as done (rad, default 0.002).
+    #[schemars(range(max = 0.5), extend("exclusiveMinimum" = 0))]
     pub stop_tolerance_rad: Option<f64>,
-    /// A fold is settled within this of its target (rad, default 0.01) ...
+    /// A fold counts as settled within this of its target (rad; default 0.01), moving
+    /// slower than `settle_rate_rad_s`, for `settle_time_s`.
+    #[schemars(range(max = 0.5), extend("exclusiveMinimum" = 0))]
     pub settle_tolerance_rad: Option<f64>,
-    /// ... moving slower than this (rad/s, default 0.05) ...
+    /// A fold counts as settled when it moves slower than this (rad/s; default 0.05).
+    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub settle_rate_rad_s: Option<f64>,
-    /// ... for this long with the tracks stopped (s, default 0.1).
+    /// How long a stopped fold must stay settled before the manoeuvre moves on (s;
+    /// default 0.1).
+    #[schemars(range(min = 0, max = 100))]
     pub settle_time_s: Option<f64>,
     /// A fold not settled after this long moves on anyway (s, default 10).
+    #[schemars(range(max = 1e4), extend("exclusiveMinimum" = 0))]
     pub fold_timeout_s: Option<f64>,
     /// Where the run stops before the end of the last segment (m, default 0.6).
+    #[schemars(range(min = 0, max = 100))]
     pub stop_margin_m: Option<f64>,
     /// Fold rate for timing a driving fold when the robot's joints have no fold rate
     /// limit (rad/s, default 2).
+    #[schemars(range(max = 100), extend("exclusiveMinimum" = 0))]
     pub fallback_fold_rate_rad_s: Option<f64>,
 }
 
@@ -412,6 +460,7 @@ pub struct SimSpec {
     /// `implicit` (default) or `explicit`.
     pub integrator: Option<Integrator>,
     /// Time step (s, default 0.005 implicit, 0.001 explicit).
+    #[schemars(range(max = 0.01), extend("exclusiveMinimum" = 0))]
     pub dt_s: Option<f64>,
     /// Simulated time (s, default 10).
     #[schemars(range(max = 1e5), extend("exclusiveMinimum" = 0))]
@@ -448,8 +497,10 @@ impl SimSpec {
 #[serde(deny_unknown_fields)]
 pub struct InitialSpec {
     /// Link centre x (m, default 0).
+    #[schemars(range(min = -1e4, max = 1e4))]
     pub x_m: Option<f64>,
     /// Link centre y (m, default 0).
+    #[schemars(range(min = -1e4, max = 1e4))]
     pub y_m: Option<f64>,
     /// Heading of the link's +x axis (rad or pi multiple, default 0).
     pub heading: Option<Angle>,

@@ -31,7 +31,8 @@ fn xmllint_validates(xml: &Path) -> Result<(), String> {
         .args(["--noout", "--schema", "tests/data/junit/jenkins-junit.xsd"])
         .arg(xml)
         .output()
-        .map_err(|e| format!("xmllint not found ({e}): install Debian's libxml2-utils (.ci/run does)"))?;
+        .map_err(|e| format!("xmllint not found ({e}): install Debian's libxml2-utils (.ci/run does)"))
+        .unwrap();
     if out.status.success() {
         Ok(())
     } else {
@@ -40,7 +41,14 @@ fn xmllint_validates(xml: &Path) -> Result<(), String> {
 }
 
 #[test]
-fn junit_report_of_a_failing_collision_regression_is_valid_jenkins_junit() {
+fn junit_report_of_a_failing_collision_regression_says_what_failed() {
+    junit_of_a_failing_collision_regression(false);
+}
+
+/// The JUnit report of a suite with a failing collision regression, a passing scene and a
+/// bad one; with `xsd`, validated against the Jenkins schema with xmllint, and a doctored
+/// report shown to fail it.
+fn junit_of_a_failing_collision_regression(xsd: bool) {
     let d = suite("junit", true);
     let (xml, json) = (d.join("report.xml"), d.join("report.json"));
     let out = ameoba(&[
@@ -56,28 +64,32 @@ fn junit_report_of_a_failing_collision_regression_is_valid_jenkins_junit() {
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stdout));
     let report = std::fs::read_to_string(&xml).unwrap();
     eprintln!("{report}");
-    xmllint_validates(&xml).unwrap();
+    if xsd {
+        xmllint_validates(&xml).unwrap();
+    }
     // One testcase per scene; the flipped collision is a failure with what was measured,
     // what was expected and when; the bad scene an error naming its field.
     assert_eq!(report.matches("<testcase ").count(), 3);
     assert!(report.contains("<testsuite name=\"ameoba check\" tests=\"3\" failures=\"1\" errors=\"1\""));
     assert!(
         report
-            .contains("<failure type=\"expectation\" message=\"expect.collision: measured 3.00000, expected &lt;= 0\"")
+            .contains("<failure type=\"expectation\" message=\"expect.collision: expected false, got true: 3 contacts, the first at t = 2.405 s, link on left wall\"")
     );
     assert!(
         report.contains("decided at: t = 2.4050 s"),
         "decided at the first contact"
     );
     assert!(report.contains("<error type=\"bad input\"") && report.contains("robot.preset"));
-    // The schema test can fail: a document breaking the Jenkins element order is refused.
-    let broken = report.replacen("<failure", "<system-out>x</system-out><failure", 1);
-    let b = d.join("broken.xml");
-    std::fs::write(&b, broken).unwrap();
-    assert!(
-        xmllint_validates(&b).is_err(),
-        "xmllint accepted a failure after system-out"
-    );
+    if xsd {
+        // The schema test can fail: a document breaking the Jenkins element order is refused.
+        let broken = report.replacen("<failure", "<system-out>x</system-out><failure", 1);
+        let b = d.join("broken.xml");
+        std::fs::write(&b, broken).unwrap();
+        assert!(
+            xmllint_validates(&b).is_err(),
+            "xmllint accepted a failure after system-out"
+        );
+    }
     // JSON: the same verdicts, machine-readable.
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let statuses: Vec<&str> = v["cases"]
@@ -157,7 +169,9 @@ fn a_failing_scene_is_rerun_with_a_recording_that_logs_the_failed_expectation() 
     eprintln!("{events:#?}");
     let failed = events
         .iter()
-        .find(|(_, t)| t.starts_with("expect.collision FAILED: measured 3.00000, expected <= 0"))
+        .find(|(_, t)| {
+            t.starts_with("FAILED: expect.collision: expected false, got true: 3 contacts, the first at t = 2.405 s")
+        })
         .unwrap_or_else(|| panic!("the failed verdict is an event in the recording: {events:?}"));
     assert!(
         (failed.0 - 2.405).abs() < 1e-9,
@@ -165,7 +179,7 @@ fn a_failing_scene_is_rerun_with_a_recording_that_logs_the_failed_expectation() 
         failed.0
     );
     assert!(
-        events.iter().any(|(_, t)| t.starts_with("expect.min_clearance_m met")),
+        events.iter().any(|(_, t)| t.starts_with("met: expect.min_clearance_m")),
         "{events:?}"
     );
     // --rrd-all records the passing scene too.
@@ -184,31 +198,24 @@ fn a_failing_scene_is_rerun_with_a_recording_that_logs_the_failed_expectation() 
 
 /// The `events` text log of a recording: (sim_time in s, text) per row.
 fn events(path: &Path) -> Vec<(f64, String)> {
-    let mut f = std::fs::File::open(path).unwrap();
-    let stores = rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::DEFAULT, &mut f).unwrap();
-    let component = rerun::TextLog::descriptor_text().component;
+    let component = ameoba::output::rr::TextLog::descriptor_text().component;
     let mut out = Vec::new();
-    for (id, store) in &stores {
-        if id.kind() != rerun::external::re_log_types::StoreKind::Recording {
+    for chunk in crate::common::recording_chunks(path) {
+        if chunk.entity_path().to_string() != "/events" {
             continue;
         }
-        for chunk in store.iter_physical_chunks() {
-            if chunk.entity_path().to_string() != "/events" {
-                continue;
-            }
-            let times: Vec<i64> = chunk
-                .timelines()
-                .iter()
-                .find(|(name, _)| name.as_str() == "sim_time")
-                .map(|(_, col)| col.times_raw().to_vec())
-                .unwrap_or_default();
-            for (k, batch) in chunk.iter_component::<rerun::components::Text>(component).enumerate() {
-                for t in batch.iter() {
-                    out.push((
-                        times.get(k).map_or(f64::NAN, |ns| *ns as f64 * 1e-9),
-                        t.0.as_str().to_owned(),
-                    ));
-                }
+        let times: Vec<i64> = chunk
+            .timelines()
+            .iter()
+            .find(|(name, _)| name.as_str() == "sim_time")
+            .map(|(_, col)| col.times_raw().to_vec())
+            .unwrap_or_default();
+        for (k, batch) in chunk.iter_component::<ameoba::output::rr::components::Text>(component).enumerate() {
+            for t in batch.iter() {
+                out.push((
+                    times.get(k).map_or(f64::NAN, |ns| *ns as f64 * 1e-9),
+                    t.0.as_str().to_owned(),
+                ));
             }
         }
     }
@@ -438,6 +445,10 @@ fn limits_fifo_dev_zero_threads_and_a_signal_during_set_up() {
 
 #[test]
 fn docs_ci_commands_run_as_written() {
+    docs_ci_commands(false);
+}
+
+fn docs_ci_commands(xsd: bool) {
     // Every `ameoba check` line of docs/CI.md (the job, the GitHub and GitLab recipes),
     // run here from an empty directory on this repository's scenes/regression.
     let doc = std::fs::read_to_string("docs/CI.md").unwrap();
@@ -467,7 +478,10 @@ fn docs_ci_commands_run_as_written() {
             "{line}\n{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        xmllint_validates(&d.join("report.xml")).unwrap();
+        assert!(d.join("report.xml").is_file(), "{line}");
+        if xsd {
+            xmllint_validates(&d.join("report.xml")).unwrap();
+        }
         assert!(d.join("report.json").is_file(), "{line}");
         ran += 1;
     }
@@ -583,6 +597,10 @@ fn golden_scene(tag: &str, edit: impl Fn(f64, f64) -> f64) -> (PathBuf, PathBuf)
 
 #[test]
 fn a_golden_trajectory_pins_the_whole_path_and_reports_the_largest_deviation() {
+    golden_trajectory_check(false);
+}
+
+fn golden_trajectory_check(xsd: bool) {
     // The run's own trajectory: passes, to round-off.
     let (scene, _) = golden_scene("golden-ok", |_, y| y);
     let json = scene.with_extension("json");
@@ -621,11 +639,28 @@ fn a_golden_trajectory_pins_the_whole_path_and_reports_the_largest_deviation() {
     let report = std::fs::read_to_string(&xml).unwrap();
     eprintln!("{report}");
     assert!(
-        report.contains("expect.trajectory: measured max 0.00800 m at t = 3.000 s (link)"),
+        report.contains("expect.trajectory: expected within 0.005 m and 0.01 rad of"),
+        "{report}"
+    );
+    assert!(
+        report.contains("got max 0.00800 m at t = 3.000 s (link)"),
         "{report}"
     );
     assert!(report.contains("decided at: t = 3.0000 s"), "{report}");
-    xmllint_validates(&xml).unwrap();
+    if xsd {
+        xmllint_validates(&xml).unwrap();
+    }
+}
+
+#[test]
+#[ignore = "needs xmllint (Debian: libxml2-utils), which a fresh machine lacks; CI runs it \
+            (cargo test --release -- --include-ignored)"]
+fn junit_reports_validate_against_the_jenkins_schema_with_xmllint() {
+    // No pure-Rust validator reads this XSD on the toolchain the project supports, so the
+    // reports of the three tests above are made again and held to the schema by xmllint.
+    junit_of_a_failing_collision_regression(true);
+    docs_ci_commands(true);
+    golden_trajectory_check(true);
 }
 
 #[test]

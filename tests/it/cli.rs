@@ -130,12 +130,12 @@ fn steady_prints_the_solver_beside_the_simulation_and_refuses_unsteady_scenes() 
         text.contains("solver") && text.contains("simulation") && text.contains("sim/solver-1"),
         "{text}"
     );
-    // README quotes the first five lines of this output.
-    let readme = std::fs::read_to_string("README.md").unwrap();
+    // docs/CLI.md quotes the first five lines of this output.
+    let doc = std::fs::read_to_string("docs/CLI.md").unwrap();
     let quoted: String = text.lines().take(5).map(|l| format!("{l}\n")).collect();
     assert!(
-        readme.contains(&quoted),
-        "README.md does not quote `ameoba steady`'s output:\n{quoted}"
+        doc.contains(&quoted),
+        "docs/CLI.md does not quote `ameoba steady`'s output:\n{quoted}"
     );
     // A schedule that folds inside the fit window has no steady state: exit 2, named.
     let out = ameoba(&[

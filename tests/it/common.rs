@@ -56,3 +56,26 @@ pub fn ameoba(args: &[&str]) -> Output {
         .output()
         .expect("cannot start the ameoba binary")
 }
+
+/// The chunks of a recording's data store, in file order (the layout store left out),
+/// decoded with the SDK's own decoder: what the viewer reads.
+pub fn recording_chunks(path: &std::path::Path) -> Vec<ameoba::output::rr::log::Chunk> {
+    use ameoba::output::rr::external::re_log_encoding::DecoderApp;
+    use ameoba::output::rr::external::re_log_types::{LogMsg, StoreKind};
+    let f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let decoder = DecoderApp::decode_eager(std::io::BufReader::new(f))
+        .unwrap_or_else(|e| panic!("{} does not decode: {e}", path.display()));
+    let mut out = Vec::new();
+    for msg in decoder {
+        let msg = msg.unwrap_or_else(|e| panic!("{}: a message does not decode: {e}", path.display()));
+        if let LogMsg::ArrowMsg(store, arrow) = msg {
+            if store.kind() == StoreKind::Recording {
+                out.push(
+                    ameoba::output::rr::log::Chunk::from_arrow_msg(&arrow)
+                        .unwrap_or_else(|e| panic!("{}: a chunk does not decode: {e}", path.display())),
+                );
+            }
+        }
+    }
+    out
+}

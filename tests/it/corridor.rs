@@ -162,7 +162,7 @@ fn safety_command_prints_both_methods() {
     let out = ameoba(&["safety", "--b1", "0.75", "--alpha", "pi/2", "--beta", "0.5pi", "--json"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    // MODEL.md section 7: eq. 23's l + p/2 is too short. At beta = pi/2, centred in
+    // docs/MODEL.md section 7: eq. 23's l + p/2 is too short. At beta = pi/2, centred in
     // 0.75 m, the paper's fold test passes and the exact footprint's fails.
     assert_eq!(
         v.pointer("/paper/fold/margin_m").unwrap().as_f64().map(|m| m > 0.0),

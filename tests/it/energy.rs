@@ -1,4 +1,4 @@
-//! The energy identity of MODEL.md section 8:
+//! The energy identity of docs/MODEL.md section 8:
 //! `track work + joint work + constraint and contact work = delta KE + ground dissipation`,
 //! the constraint and contact terms read back from rapier's solver (sim::constraint).
 

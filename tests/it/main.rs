@@ -24,4 +24,5 @@ mod schedule;
 mod schema;
 mod signs;
 mod sweep;
+mod text;
 mod tuning;

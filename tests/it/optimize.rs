@@ -68,7 +68,7 @@ fn internal_losses_and_efficiency_follow_eqs_25_and_28() {
 
 #[test]
 fn folding_while_driving_costs_less_joint_work() {
-    // MODEL.md section 8: with the belts running a slow swing meets a nearly viscous
+    // docs/MODEL.md section 8: with the belts running a slow swing meets a nearly viscous
     // force instead of full Coulomb friction.
     let text = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml").unwrap();
     let stopped = ameoba::run::run_model(ameoba::model::from_str("w.toml", &text, &[]).unwrap());

@@ -103,16 +103,82 @@ impl Drop for TinyDisk {
     }
 }
 
+/// Runs `ameoba` in a child process whose files may not grow beyond `limit_bytes`
+/// (RLIMIT_FSIZE), with SIGXFSZ ignored: a write past the limit then fails with EFBIG
+/// ("File too large"), the same write-error path as a full disk, for any user.
+fn ameoba_with_file_size_limit(args: &[&str], limit_bytes: u64) -> std::process::Output {
+    use std::os::unix::process::CommandExt;
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ameoba"));
+    c.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+    // SAFETY: between fork and exec only async-signal-safe calls (setrlimit, signal).
+    unsafe {
+        c.pre_exec(move || {
+            let lim = libc::rlimit {
+                rlim_cur: limit_bytes as libc::rlim_t,
+                rlim_max: limit_bytes as libc::rlim_t,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &lim) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    c.output().expect("cannot start the ameoba binary")
+}
+
+fn fails_on_write(args: &[&str], path: &Path, limit_bytes: u64) -> String {
+    let o = ameoba_with_file_size_limit(args, limit_bytes);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(
+        err.contains(&path.display().to_string()),
+        "{args:?}: stderr does not name {}: {err}",
+        path.display()
+    );
+    assert!(err.contains("File too large"), "{args:?}: not the system's reason: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
 #[test]
+fn a_write_that_fails_midway_is_an_error_naming_the_path() {
+    // Any user: the child's files are limited to 64 KiB, so a 10 s trajectory (about
+    // 100 KiB) fails part way, as on a full disk. The error names the file and the
+    // system's reason; nothing is left under the final name or as a temporary.
+    let d = temp_dir("fsize");
+    let scene = "scenes/prototype-turn-half-pi.toml";
+    let limit = 64 * 1024;
+    let out = d.join("out");
+    fails_on_write(&["run", scene, "--out", out.to_str().unwrap()], &out.join("trajectory.csv"), limit);
+    assert!(files_in(&out).is_empty(), "{:?}", files_in(&out));
+    // A recording: its writes fail; the error names the file, nothing is left behind.
+    let rrd = d.join("x.rrd");
+    fails_on_write(&["run", scene, "--rrd", rrd.to_str().unwrap()], &rrd, limit);
+    assert!(!rrd.exists());
+    // A sweep whose journal cannot grow stops with the journal's path and writes no CSV.
+    let csv = d.join("s.csv");
+    let journal = d.join("s.csv.partial");
+    fails_on_write(
+        &["sweep", "scenes/sweeps/fig7.toml", "--quiet", "--out", csv.to_str().unwrap()],
+        &journal,
+        512,
+    );
+    assert!(!csv.exists());
+    assert_eq!(files_in(&d).iter().filter(|n| n.contains("tmp")).count(), 0, "{:?}", files_in(&d));
+    // The limit is what failed: the same run without it succeeds.
+    let ok = ameoba(&["run", scene, "--out", out.to_str().unwrap()]);
+    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(std::fs::metadata(out.join("trajectory.csv")).unwrap().len() > limit);
+}
+
+#[test]
+#[ignore = "mounts a 64 KiB tmpfs, which needs root: CI runs it (cargo test --release -- --include-ignored)"]
 fn a_full_disk_is_an_error_naming_the_path() {
-    // Never a silent pass: where no tmpfs can be mounted the test fails, saying how to
-    // leave it out on purpose (the unit test in src/output/files.rs covers the error path
-    // with a writer that fails with ENOSPC).
+    // The real thing, as root: a disk that fills up. Without root it fails, saying so
+    // (the test above covers the same write-error path for any user).
     let disk = TinyDisk::mount().unwrap_or_else(|| {
-        panic!(
-            "cannot mount a 64 KiB tmpfs here (it needs root); to leave this test out, run \
-             `cargo test --release -- --skip a_full_disk_is_an_error_naming_the_path`"
-        )
+        panic!("cannot mount a 64 KiB tmpfs here (it needs root); run the tests as root or leave this one ignored")
     });
     let d = &disk.0;
     let scene = "scenes/prototype-turn-half-pi.toml";

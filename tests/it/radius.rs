@@ -80,7 +80,7 @@ pub(crate) fn steady_points() -> Vec<Point> {
 #[test]
 fn simulated_steady_turns_agree_with_the_independent_steady_state_solver() {
     // The solver (analysis::steady) balances the rigid V's forces and moments, centripetal
-    // terms included, with the ground forces written again from MODEL.md; the simulation
+    // terms included, with the ground forces written again from docs/MODEL.md; the simulation
     // integrates three rapier bodies and two joints. At a 1 ms step their steady radius
     // and yaw rate agree to 1e-3 relative at every point; the kinematic r0 does not (it
     // is 3-15% off), so this test tells the dynamics from the formula.

@@ -15,25 +15,17 @@ pub struct Decoded {
 }
 
 pub fn decode(path: &Path) -> Decoded {
-    let mut f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let stores = rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::DEFAULT, &mut f)
-        .unwrap_or_else(|e| panic!("{} does not decode: {e:#}", path.display()));
     let mut rows = BTreeMap::new();
     let mut statics = Vec::new();
     let mut timelines = std::collections::BTreeSet::new();
-    for (id, store) in &stores {
-        if id.kind() != rerun::external::re_log_types::StoreKind::Recording {
-            continue;
-        }
-        for chunk in store.iter_physical_chunks() {
-            let path = chunk.entity_path().to_string();
-            if chunk.is_static() {
-                statics.push(path);
-            } else {
-                *rows.entry(path).or_insert(0) += chunk.num_rows();
-                for t in chunk.timelines().keys() {
-                    timelines.insert(t.to_string());
-                }
+    for chunk in crate::common::recording_chunks(path) {
+        let path = chunk.entity_path().to_string();
+        if chunk.is_static() {
+            statics.push(path);
+        } else {
+            *rows.entry(path).or_insert(0) += chunk.num_rows();
+            for t in chunk.timelines().keys() {
+                timelines.insert(t.to_string());
             }
         }
     }
@@ -223,29 +215,22 @@ fn connect_without_a_viewer_is_a_clear_error() {
 
 /// The latest strips of a path entity in the recording (all rows of one entity, last wins).
 fn last_strips(path: &Path, entity: &str) -> Vec<Vec<[f32; 2]>> {
-    let mut f = std::fs::File::open(path).unwrap();
-    let stores = rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::DEFAULT, &mut f).unwrap();
-    let component = rerun::LineStrips2D::descriptor_strips().component;
+    let component = ameoba::output::rr::LineStrips2D::descriptor_strips().component;
     let mut rows: Vec<(i64, Vec<Vec<[f32; 2]>>)> = Vec::new();
-    for (id, store) in &stores {
-        if id.kind() != rerun::external::re_log_types::StoreKind::Recording {
+    for chunk in crate::common::recording_chunks(path) {
+        if chunk.entity_path().to_string() != entity {
             continue;
         }
-        for chunk in store.iter_physical_chunks() {
-            if chunk.entity_path().to_string() != entity {
-                continue;
-            }
-            let steps: Vec<i64> = chunk.iter_indices(&"step".into()).map(|(t, _)| t.as_i64()).collect();
-            for (step, batch) in steps
-                .into_iter()
-                .zip(chunk.iter_component::<rerun::components::LineStrip2D>(component))
-            {
-                let strips = batch
-                    .iter()
-                    .map(|s| s.0.iter().map(|p| [p.x(), p.y()]).collect())
-                    .collect();
-                rows.push((step, strips));
-            }
+        let steps: Vec<i64> = chunk.iter_indices(&"step".into()).map(|(t, _)| t.as_i64()).collect();
+        for (step, batch) in steps
+            .into_iter()
+            .zip(chunk.iter_component::<ameoba::output::rr::components::LineStrip2D>(component))
+        {
+            let strips = batch
+                .iter()
+                .map(|s| s.0.iter().map(|p| [p.x(), p.y()]).collect())
+                .collect();
+            rows.push((step, strips));
         }
     }
     rows.sort_by_key(|r| r.0);
@@ -306,22 +291,17 @@ fn the_recorded_path_is_the_simulated_trajectory() {
 
 /// The text of the recording's static `meta/status` (`complete`, or `partial: ...`).
 pub fn status_text(path: &Path) -> String {
-    let mut f = std::fs::File::open(path).unwrap();
-    let stores = rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::DEFAULT, &mut f).unwrap();
-    let component = rerun::TextDocument::descriptor_text().component;
-    for (id, store) in &stores {
-        if id.kind() != rerun::external::re_log_types::StoreKind::Recording {
-            continue;
-        }
-        for chunk in store.iter_physical_chunks() {
-            if chunk.entity_path().to_string() == "/meta/status" {
-                if let Some(batch) = chunk.iter_component::<rerun::components::Text>(component).next() {
-                    return batch.iter().map(|t| t.0.as_str().to_owned()).collect();
-                }
+    // Static data: the last write wins, as in the viewer.
+    let component = ameoba::output::rr::TextDocument::descriptor_text().component;
+    let mut last = String::new();
+    for chunk in crate::common::recording_chunks(path) {
+        if chunk.entity_path().to_string() == "/meta/status" {
+            if let Some(batch) = chunk.iter_component::<ameoba::output::rr::components::Text>(component).last() {
+                last = batch.iter().map(|t| t.0.as_str().to_owned()).collect();
             }
         }
     }
-    String::new()
+    last
 }
 
 /// `--compress` changes only the encoding: the same entities, rows and timelines, in a

@@ -1,4 +1,4 @@
-//! Frames and signs of MODEL.md section 2, in the rapier simulation.
+//! Frames and signs of docs/MODEL.md section 2, in the rapier simulation.
 
 use std::f64::consts::PI;
 

@@ -1,6 +1,6 @@
-//! `[control.tuning]`: the turn controller's constants as scene fields. The README's
-//! table of defaults is the controller's behaviour (setting every field to the value the
-//! README gives changes nothing), a changed constant changes the manoeuvre the way it
+//! `[control.tuning]`: the turn controller's constants as scene fields. The table of
+//! defaults in docs/SCENES.md is the controller's behaviour (setting every field to the
+//! value the table gives changes nothing), a changed constant changes the manoeuvre the way it
 //! says, and bad values are errors naming the field.
 
 use ameoba::model::load;
@@ -10,10 +10,10 @@ use crate::common::ameoba;
 
 const SCENE: &str = "scenes/regression/wide-right-turn-clean.toml";
 
-/// `(field, value)` of the README's table under "The turn controller".
+/// `(field, value)` of docs/SCENES.md's table under "The turn controller".
 fn readme_defaults() -> Vec<(String, String)> {
-    let text = std::fs::read_to_string("README.md").unwrap();
-    let section = text.split("### The turn controller").nth(1).expect("README section");
+    let text = std::fs::read_to_string("docs/SCENES.md").unwrap();
+    let section = text.split("## The turn controller").nth(1).expect("docs/SCENES.md section");
     let mut out = Vec::new();
     for line in section.lines().take_while(|l| !l.starts_with("## ")) {
         // | `name` | value | | `name` (note) | value |
@@ -40,7 +40,7 @@ fn summary(overrides: &[String]) -> String {
 #[test]
 fn the_readme_defaults_are_the_controllers_behaviour() {
     let defaults = readme_defaults();
-    assert_eq!(defaults.len(), 14, "README table rows: {defaults:?}");
+    assert_eq!(defaults.len(), 14, "docs/SCENES.md table rows: {defaults:?}");
     let set: Vec<String> = defaults
         .iter()
         .map(|(n, v)| format!("control.tuning.{n}={v}"))
@@ -48,7 +48,7 @@ fn the_readme_defaults_are_the_controllers_behaviour() {
     assert_eq!(
         summary(&set),
         summary(&[]),
-        "the README's defaults differ from the code's"
+        "the documented defaults differ from the code's"
     );
     // And the check can fail: one default off by a little changes the run.
     let mut off = set.clone();

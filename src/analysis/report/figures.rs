@@ -80,7 +80,7 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
         "## Fig. 7: radius vs configuration angle\n\n\
          Paper: \"r rises with beta; on (0, pi/2) beta changes r little, on (pi/2, pi) it regulates r \
          strongly; at beta = 0 the robot skid-turns in place.\" (paper-sim robot, v_t = 1 m/s.) The paper \
-         gives the figure, not its numbers; the kinematic radius r0 (MODEL.md section 3) is the \
+         gives the figure, not its numbers; the kinematic radius r0 (docs/MODEL.md section 3) is the \
          paper's constraint r = r0 made explicit and is the reference here.\n\n\
          ![Fig. 7](fig7-radius-vs-beta.png)\n\n\
          | beta | r0 (m) | model A r (m) | A vs r0 | model B r (m) | B vs r0 |\n|---|---|---|---|---|---|"
@@ -380,7 +380,7 @@ pub(super) fn fig9(doc: &mut Doc, fig9: &Done, robot_sim: &Robot) -> Result<(), 
             md,
             "With track 2 reversed the radius grows again: model A's is {r_zero:.2} m at v2t = 0 and {r_rev:.1} m \
              at -0.9 m/s, and model B turns less than pi/4 in the fit window at {unsteady_b} of the {negative_b} negative speeds. Equal and opposite \
-             track thrusts give no torque about the link centre (MODEL.md section 2), so towards v2t = -v1t \
+             track thrusts give no torque about the link centre (docs/MODEL.md section 2), so towards v2t = -v1t \
              the V translates sideways instead of turning tighter. The paper does not give its sign of v2t.\n"
         );
     } else {

@@ -115,7 +115,7 @@ pub(super) fn default_blueprint() -> Blueprint {
     Blueprint::new(root).with_time_panel(
         TimePanel::new()
             .with_timeline("sim_time")
-            .with_play_state(rerun::blueprint::components::PlayState::Following),
+            .with_play_state(crate::output::rr::blueprint::components::PlayState::Following),
     )
 }
 

@@ -34,11 +34,11 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector2;
-use rerun::blueprint::{
+use crate::output::rr::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Tabs, TextDocumentView, TextLogView,
     TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::{
+use crate::output::rr::{
     Angle, Arrows2D, Boxes2D, Ellipses2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder,
     RotationAxisAngle, Scalars, SeriesLines, TextDocument, TextLog, TimeColumn, Transform3D,
 };
@@ -296,7 +296,7 @@ impl Recorder {
     /// simulated time and step at which it was decided: an error when it failed.
     pub fn verdict(&mut self, time_s: f64, step: u64, ok: bool, text: String) {
         let level = if ok {
-            rerun::TextLogLevel::INFO
+            crate::output::rr::TextLogLevel::INFO
         } else {
             TextLogLevel_ERROR
         };
@@ -396,7 +396,7 @@ impl Recorder {
 }
 
 #[allow(non_upper_case_globals)]
-const TextLogLevel_ERROR: &str = rerun::TextLogLevel::ERROR;
+const TextLogLevel_ERROR: &str = crate::output::rr::TextLogLevel::ERROR;
 
 impl Observer for Recorder {
     fn step(&mut self, sim: &Simulation, info: &StepInfo) {
@@ -412,7 +412,7 @@ impl Observer for Recorder {
                     crate::sim::contact::ContactKind::Start => format!("contact: {}", e.describe()),
                     crate::sim::contact::ContactKind::End => format!("contact ends: {}", e.describe()),
                 };
-                self.event(e.time_s, e.step, rerun::TextLogLevel::WARN, text);
+                self.event(e.time_s, e.step, crate::output::rr::TextLogLevel::WARN, text);
             }
         }
         let max_torque = self.model.robot.joint.max_torque_nm;
@@ -425,7 +425,7 @@ impl Observer for Recorder {
                 } else {
                     format!("joint {} actuator back within its torque limit", i + 1)
                 };
-                self.event(info.time_s, info.step, rerun::TextLogLevel::WARN, text);
+                self.event(info.time_s, info.step, crate::output::rr::TextLogLevel::WARN, text);
             }
         }
     }
@@ -436,6 +436,6 @@ impl Observer for Recorder {
 
     fn phase(&mut self, time_s: f64, name: &str) {
         let step = (time_s / self.model.sim.dt_s).round() as u64;
-        self.event(time_s, step, rerun::TextLogLevel::INFO, format!("phase: {name}"));
+        self.event(time_s, step, crate::output::rr::TextLogLevel::INFO, format!("phase: {name}"));
     }
 }

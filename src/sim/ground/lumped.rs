@@ -1,4 +1,4 @@
-//! Model B: the paper's lumped equations per module (MODEL.md section 5): traction from
+//! Model B: the paper's lumped equations per module (docs/MODEL.md section 5): traction from
 //! the module's mean slip, resistances `R_x`, `R_y` and the turning moment `M_g` of eq. 3.
 
 use nalgebra::{Matrix3, Vector2, Vector3};
@@ -30,7 +30,7 @@ fn slip_law(p: f64, k_vref: f64, sx: f64, sy: f64) -> (Vector2<f64>, (f64, f64, 
     (f, (a, b, c))
 }
 
-/// Model B: the paper's lumped equations (MODEL.md section 5).
+/// Model B: the paper's lumped equations (docs/MODEL.md section 5).
 #[derive(Clone, Debug)]
 pub struct LumpedModel {
     params: GroundParams,

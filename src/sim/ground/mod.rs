@@ -1,4 +1,4 @@
-//! Track-ground forces (MODEL.md section 5), evaluated every step before the rapier step.
+//! Track-ground forces (docs/MODEL.md section 5), evaluated every step before the rapier step.
 //!
 //! Gravity is not simulated in the plane; it sets the normal loads `G = m g`. Two models
 //! implement [`GroundModel`]:

@@ -1,5 +1,5 @@
 //! Model A: the contact patch split into `n_l x n_b` elements, each with the slip law of
-//! eqs. 15-17 at its own slip velocity, plus the track's rolling resistance (MODEL.md
+//! eqs. 15-17 at its own slip velocity, plus the track's rolling resistance (docs/MODEL.md
 //! section 5).
 
 use nalgebra::{Matrix3, Vector2, Vector3};
@@ -11,7 +11,7 @@ use super::{
 use crate::data::ground::GroundParams;
 use crate::data::state::BodyState;
 
-/// Model A: contact-patch elements (MODEL.md section 5).
+/// Model A: contact-patch elements (docs/MODEL.md section 5).
 #[derive(Clone, Debug)]
 pub struct PatchModel {
     params: GroundParams,

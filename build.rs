@@ -1,0 +1,34 @@
+//! Names the commit the binary is built from, for `ameoba --version`: the environment
+//! variable `AMEOBA_COMMIT` (the short hash, or `unknown commit` outside a git checkout or
+//! without git). Runs again only when HEAD moves, so builds stay incremental.
+
+use std::process::Command;
+
+fn git(args: &[&str]) -> Option<String> {
+    let out = Command::new("git").args(args).output().ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    let s = String::from_utf8(out.stdout).ok()?.trim().to_string();
+    (!s.is_empty()).then_some(s)
+}
+
+fn main() {
+    println!("cargo:rerun-if-changed=build.rs");
+    let commit = match git(&["rev-parse", "--short=12", "HEAD"]) {
+        Some(hash) => {
+            // HEAD, the branch it points to and packed refs decide which commit it is.
+            if let Some(dir) = git(&["rev-parse", "--absolute-git-dir"]) {
+                println!("cargo:rerun-if-changed={dir}/HEAD");
+                println!("cargo:rerun-if-changed={dir}/packed-refs");
+                if let Some(r) = git(&["symbolic-ref", "-q", "HEAD"]) {
+                    println!("cargo:rerun-if-changed={dir}/{r}");
+                }
+            }
+            let date = git(&["show", "-s", "--format=%cs", "HEAD"]).unwrap_or_default();
+            if date.is_empty() { format!("commit {hash}") } else { format!("commit {hash}, {date}") }
+        }
+        None => "unknown commit".to_string(),
+    };
+    println!("cargo:rustc-env=AMEOBA_COMMIT={commit}");
+}
