@@ -316,3 +316,115 @@ fn the_table2_discussion_quotes_the_generated_table_and_a_fresh_run() {
     }
     assert_eq!(checked, 6, "the README's B = 1.2 m table has six rows");
 }
+
+/// A CSV as rows of `column -> value`.
+fn csv_rows(path: &str) -> Vec<std::collections::HashMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<String> = lines.next().unwrap().split(',').map(str::to_owned).collect();
+    lines
+        .map(|l| {
+            // The last column (a reason) may hold commas; the others never do.
+            let mut cells: Vec<String> = l.splitn(header.len(), ',').map(str::to_owned).collect();
+            cells.resize(header.len(), String::new());
+            header.iter().cloned().zip(cells).collect()
+        })
+        .collect()
+}
+
+/// What the stopped-fold slow-down does to Table 2, from the CSVs of `docs/table2/` and
+/// `docs/table2/no-slow-down/`: the block docs/table2/README.md quotes.
+fn slow_down_block(with: &str, without: &str) -> String {
+    use std::collections::BTreeMap;
+    let cells = |dir: &str| -> BTreeMap<(String, String), std::collections::HashMap<String, String>> {
+        csv_rows(&format!("{dir}/table2.csv"))
+            .into_iter()
+            .map(|r| ((r["B_m"].clone(), r["alpha_rad"].clone()), r))
+            .collect()
+    };
+    // (energy, beta, turn, transform) of each cell's least-energy safe stopped fold.
+    let best_stopped = |dir: &str| -> BTreeMap<(String, String), (f64, f64, f64, f64)> {
+        let mut best: BTreeMap<(String, String), (f64, f64, f64, f64)> = BTreeMap::new();
+        for r in csv_rows(&format!("{dir}/table2-candidates.csv")) {
+            if r["fold"] != "stopped" || r["safe"] != "true" {
+                continue;
+            }
+            let k = (r["B_m"].clone(), r["alpha_rad"].clone());
+            let e: f64 = r["total_j"].parse().unwrap();
+            let v = (e, r["beta_pi"].parse().unwrap(), r["turn_j"].parse().unwrap(), r["transform_j"].parse().unwrap());
+            if best.get(&k).is_none_or(|b| e < b.0) {
+                best.insert(k, v);
+            }
+        }
+        best
+    };
+    let (a, b) = (cells(with), cells(without));
+    let feasible = |t: &BTreeMap<_, std::collections::HashMap<String, String>>| t.values().filter(|r| !r["beta_pi"].is_empty()).count();
+    let both: Vec<_> = a.keys().filter(|k| !a[*k]["beta_pi"].is_empty() && !b[*k]["beta_pi"].is_empty()).collect();
+    let moved = both
+        .iter()
+        .filter(|k| a[**k]["beta_pi"] != b[**k]["beta_pi"] || a[**k]["total_j"] != b[**k]["total_j"])
+        .count();
+    let folds: std::collections::BTreeSet<&str> = both.iter().map(|k| a[*k]["fold"].as_str()).collect();
+    let (sa, sb) = (best_stopped(with), best_stopped(without));
+    let common: Vec<_> = sa.keys().filter(|k| sb.contains_key(*k)).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let rel: Vec<f64> = common.iter().map(|k| sb[*k].0 / sa[*k].0 - 1.0).collect();
+    let dbeta: Vec<f64> = common.iter().map(|k| (sb[*k].1 - sa[*k].1).abs()).collect();
+    let dturn: Vec<f64> = common.iter().map(|k| sb[*k].2 - sa[*k].2).collect();
+    let dtransform: Vec<f64> = common.iter().map(|k| sb[*k].3 - sa[*k].3).collect();
+    let max = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+    format!(
+        "eq. 30 winners: {} cells feasible in both, {moved} with another beta or energy; winners' folds: {}\n\
+         feasible cells: {} with the slow-down, {} without\n\
+         best stopped-fold candidate: safe in {} cells with the slow-down, {} without, {} in both\n\
+         \x20 its energy without the slow-down: {:+.1}% on average ({:+.1}% to {:+.1}%)\n\
+         \x20 turn energy {:+.2} J, transformation {:+.2} J on average\n\
+         \x20 its beta changes in {} of {} cells, by up to {:.2}pi\n",
+        both.len(),
+        folds.into_iter().collect::<Vec<_>>().join(", "),
+        feasible(&a),
+        feasible(&b),
+        sa.len(),
+        sb.len(),
+        common.len(),
+        100.0 * mean(&rel),
+        100.0 * min(&rel),
+        100.0 * max(&rel),
+        mean(&dturn),
+        mean(&dtransform),
+        dbeta.iter().filter(|x| **x > 1e-9).count(),
+        common.len(),
+        max(&dbeta)
+    )
+}
+
+#[test]
+fn table2_slow_down_figures_are_the_csvs() {
+    // docs/table2/README.md's slow-down block, computed from the committed CSVs (which the
+    // test above holds to a fresh run for docs/table2/, and `ameoba optimize --table
+    // --tuning crawl_fraction=1` regenerates for no-slow-down/).
+    let block = slow_down_block("docs/table2", "docs/table2/no-slow-down");
+    println!("{block}");
+    let readme = std::fs::read_to_string("docs/table2/README.md").unwrap();
+    assert!(readme.contains(&block), "docs/table2/README.md's slow-down block is stale; now:\n{block}");
+    // The paper's feasibility with and without the slow-down, as the README says.
+    let paper = csv_rows("docs/table2/table2.csv");
+    let matches = |dir: &str| {
+        csv_rows(&format!("{dir}/table2.csv"))
+            .iter()
+            .zip(&paper)
+            .filter(|(r, p)| r["beta_pi"].is_empty() == p["paper_beta_pi"].is_empty())
+            .count()
+    };
+    let sentence = format!(
+        "{} of 48 cells then match its feasibility, against {}.",
+        matches("docs/table2/no-slow-down"),
+        matches("docs/table2")
+    );
+    let flat = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(flat.contains(&sentence), "docs/table2/README.md lacks `{sentence}`");
+    // A doctored figure is seen.
+    assert!(!readme.contains(&block.replace("29 with", "30 with")));
+}

@@ -19,6 +19,7 @@ mod outputs;
 mod patch;
 mod properties;
 mod radius;
+mod readme;
 mod record;
 mod schedule;
 mod schema;

@@ -1,0 +1,173 @@
+//! The README's front page against what the commands print now: the quick start block
+//! is a fresh run's output, the validation table `ameoba validate`'s counts, the Table 2
+//! verdict the generated report's, the speed figures docs/PERFORMANCE.md's; and the page
+//! stays a front page. Each comparison is shown to fail on a doctored figure.
+
+use crate::common::ameoba;
+
+fn readme() -> String {
+    std::fs::read_to_string("README.md").unwrap()
+}
+
+/// The fenced block that starts with `$ COMMAND`: `(command, output lines)`.
+fn quick_start(text: &str) -> (String, Vec<String>) {
+    let start = text.find("```sh\n$ ameoba ").expect("README has a `$ ameoba ...` block");
+    let body = &text[start + "```sh\n".len()..];
+    let body = &body[..body.find("```").unwrap()];
+    let mut lines = body.lines();
+    let cmd = lines.next().unwrap().trim_start_matches("$ ").to_string();
+    (cmd, lines.map(str::to_owned).collect())
+}
+
+/// Wall-clock content masked (none in a run's summary today; kept so that a timing added
+/// to the summary does not make this test fail).
+fn masked(line: &str) -> String {
+    let mut out = String::new();
+    let mut rest = line;
+    while let Some(k) = rest.find(" s on ") {
+        out.push_str(&rest[..k]);
+        out.push_str(" <T> s on ");
+        rest = &rest[k + " s on ".len()..];
+    }
+    out.push_str(rest);
+    out
+}
+
+fn quick_start_differences(quoted: &[String], fresh: &str) -> Vec<String> {
+    let fresh: Vec<String> = fresh.lines().map(masked).collect();
+    let quoted: Vec<String> = quoted.iter().map(|l| masked(l)).collect();
+    let mut diffs = Vec::new();
+    for k in 0..quoted.len().max(fresh.len()) {
+        let (a, b) = (quoted.get(k), fresh.get(k));
+        if a != b {
+            diffs.push(format!("line {}: README {a:?}, fresh {b:?}", k + 1));
+        }
+    }
+    diffs
+}
+
+#[test]
+fn the_quick_start_block_is_a_fresh_runs_output() {
+    let (cmd, quoted) = quick_start(&readme());
+    let args: Vec<&str> = cmd.split_whitespace().skip(1).collect();
+    let out = ameoba(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let fresh = String::from_utf8(out.stdout).unwrap();
+    let diffs = quick_start_differences(&quoted, &fresh);
+    assert!(diffs.is_empty(), "README's quick start is stale (`{cmd}`):\n{}", diffs.join("\n"));
+    // The comparison can fail: one digit changed.
+    let mut doctored = quoted.clone();
+    doctored[3] = doctored[3].replace("0.5654 m", "0.5655 m");
+    assert_eq!(quick_start_differences(&doctored, &fresh).len(), 1);
+}
+
+/// The rows of the README's validation table: `(method, [4 counts])`.
+fn validation_rows(text: &str) -> Vec<(String, [u32; 4])> {
+    let section = &text[text.find("| method | safe & sim safe").expect("validation table")..];
+    section
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            let c: Vec<&str> = l.split('|').map(str::trim).filter(|c| !c.is_empty()).collect();
+            let n: Vec<u32> = c[1..5].iter().map(|x| x.parse().unwrap()).collect();
+            (c[0].to_string(), [n[0], n[1], n[2], n[3]])
+        })
+        .collect()
+}
+
+/// `ameoba validate`'s confusion matrices: `(method, [safe&safe, safe&unsafe,
+/// unsafe&safe, unsafe&unsafe])`.
+fn validate_counts(stdout: &str) -> Vec<(String, [u32; 4])> {
+    let lines: Vec<&str> = stdout.lines().collect();
+    let mut out = Vec::new();
+    for (k, l) in lines.iter().enumerate() {
+        if l.contains("analytic safe:") && k + 1 < lines.len() {
+            let nums = |s: &str| -> Vec<u32> { s.split_whitespace().filter_map(|w| w.parse().ok()).collect() };
+            let (a, b) = (nums(l), nums(lines[k + 1]));
+            out.push((l.split_whitespace().next().unwrap().to_string(), [a[0], a[1], b[0], b[1]]));
+        }
+    }
+    out
+}
+
+fn validation_differences(readme: &[(String, [u32; 4])], fresh: &[(String, [u32; 4])]) -> Vec<String> {
+    let mut d = Vec::new();
+    if readme.len() != fresh.len() {
+        d.push(format!("{} rows in README, {} methods in validate", readme.len(), fresh.len()));
+    }
+    for ((name, a), (method, b)) in readme.iter().zip(fresh) {
+        if !name.starts_with(method.as_str()) || a != b {
+            d.push(format!("README `{name}` {a:?}, validate `{method}` {b:?}"));
+        }
+    }
+    d
+}
+
+#[test]
+fn the_validation_table_is_what_validate_counts_now() {
+    let out = ameoba(&["validate", "--show", "0"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let fresh = validate_counts(&String::from_utf8(out.stdout).unwrap());
+    let rows = validation_rows(&readme());
+    let d = validation_differences(&rows, &fresh);
+    assert!(d.is_empty(), "README's validation table is stale:\n{}", d.join("\n"));
+    let mut doctored = rows.clone();
+    doctored[0].1[1] += 1;
+    assert_eq!(validation_differences(&doctored, &fresh).len(), 1);
+}
+
+#[test]
+fn the_table2_verdict_is_the_reports_and_the_speed_figures_are_measured_ones() {
+    let text = readme();
+    // The quoted verdict is the generated report's sentence, word for word (the report
+    // itself is held to a fresh run by docs::committed_reproduction_and_table2_agree...).
+    let report = std::fs::read_to_string("docs/reproduction/REPORT.md").unwrap();
+    let quote = text
+        .lines()
+        .find(|l| l.starts_with("> Eq. 30 against the paper"))
+        .expect("README quotes the Table 2 verdict")
+        .trim_start_matches("> ");
+    assert!(report.contains(quote), "README's Table 2 verdict is not REPORT.md's:\n{quote}");
+    // The speed paragraph's figures all stand in docs/PERFORMANCE.md's summary.
+    let perf = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
+    let summary = &perf[perf.find("## Summary").unwrap()..];
+    let summary = &summary[..summary[3..].find("\n## ").map_or(summary.len(), |k| k + 3)];
+    let para = &text[text.find("Speed (docs/PERFORMANCE.md)").unwrap()..];
+    let para = &para[..para.find("\n\n").unwrap()];
+    let figures = |p: &str| -> Vec<String> {
+        p.split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .filter(|w| w.contains('.') && w.chars().next().is_some_and(|c| c.is_ascii_digit()))
+            .map(|w| w.trim_end_matches('.').to_string())
+            .collect()
+    };
+    let missing = |p: &str| -> Vec<String> { figures(p).into_iter().filter(|f| !summary.contains(f.as_str())).collect() };
+    assert!(figures(para).len() >= 3, "{para}");
+    assert!(missing(para).is_empty(), "README speed figures not in PERFORMANCE.md's summary: {:?}", missing(para));
+    assert_eq!(missing(&para.replace("0.908 ms", "0.808 ms")), ["0.808"]);
+}
+
+#[test]
+fn the_readme_is_a_front_page() {
+    let text = readme();
+    let lines = text.lines().count();
+    assert!(lines <= 160, "README.md has {lines} lines: the reference belongs in docs/");
+    for section in ["## Install", "## Quick start", "## Bundled scenes", "## Results", "## Documentation", "## Citing", "## Licence"] {
+        assert!(text.contains(section), "README lacks `{section}`");
+    }
+    // Every image and document it links exists.
+    for part in text.split("](").skip(1) {
+        let target = &part[..part.find(')').unwrap()];
+        if !target.starts_with("http") {
+            assert!(std::path::Path::new(target).exists(), "README links {target}, which is not there");
+        }
+    }
+    // Every bundled scene is in its table.
+    for e in std::fs::read_dir("scenes").unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let name = format!("`scenes/{}`", p.file_name().unwrap().to_string_lossy());
+            assert!(text.contains(&name), "README's scene table lacks {name}");
+        }
+    }
+}
