@@ -42,7 +42,7 @@ pub struct Cli {
 pub enum Command {
     /// Run a scene headless and print its summary.
     Run(run::RunArgs),
-    /// Run scenes and check their [expect] tables (exit 1 on any failure).
+    /// Run scenes and check their `[expect]` tables (exit 1 on any failure).
     Check(check::CheckArgs),
     /// Safe-turn analysis of a corner: the paper's eqs. 20-23 and the exact footprint.
     Safety(safety::SafetyArgs),

@@ -26,7 +26,7 @@
 //! A run that fails (its scene does not compile, or the simulation faults) is a row with
 //! status `error` and the message; a run with any wall contact is `collided`; otherwise
 //! `ok`. Runs go in parallel, rows come out in grid order, so the CSV does not depend on
-//! the thread count. `--shard I/N` runs the rows with `i % N == I`; [`merge`] joins the
+//! the thread count. `--shard I/N` runs the rows with `i % N == I`; `ameoba merge` joins the
 //! shards into the file an unsharded run writes.
 
 use std::collections::BTreeMap;
