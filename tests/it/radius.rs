@@ -227,7 +227,7 @@ fn prototype_radii_beside_the_measured_ones() {
 
 #[test]
 fn default_solver_settings_stay_within_half_a_percent_of_a_quarter_millisecond_run() {
-    // docs/PERFORMANCE.md: the defaults (1 ms, 1 substep) are chosen from the accuracy
+    // docs/PERFORMANCE.md: the explicit integrator's defaults (1 ms, 1 substep) come from its accuracy
     // table; at every Fig. 7 point their steady radius must stay within 0.5% of a run with
     // a 0.25 ms step and 4 substeps.
     use ameoba::analysis::accuracy::{REFERENCE, defaults, fig7_betas, radius_m};
