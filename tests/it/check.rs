@@ -62,6 +62,14 @@ fn junit_of_a_failing_collision_regression(xsd: bool) {
     ]);
     // Bad input outranks a failed expectation.
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stdout));
+    // The terminal says it in the scene's terms: a boolean expected, a boolean got.
+    let terminal = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        terminal.contains(
+            "expect.collision: expected false, got true: 3 contacts, the first at t = 2.405 s, link on left wall (decided at t = 2.405 s)"
+        ),
+        "{terminal}"
+    );
     let report = std::fs::read_to_string(&xml).unwrap();
     eprintln!("{report}");
     if xsd {

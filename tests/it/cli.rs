@@ -1,5 +1,7 @@
 //! `ameoba run`: outputs, JSON fields, exit codes.
 
+use std::process::Command;
+
 use crate::common::{ameoba, temp_dir};
 
 #[test]
@@ -150,4 +152,34 @@ fn steady_prints_the_solver_beside_the_simulation_and_refuses_unsteady_scenes() 
         err.contains("prototype-fold-turn-unfold.toml") && err.contains("not constant over the fit window"),
         "{err}"
     );
+}
+
+#[test]
+fn version_names_the_commit_it_was_built_from() {
+    let out = ameoba(&["--version"]);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(text.starts_with(&format!("ameoba {} (", env!("CARGO_PKG_VERSION"))), "{text}");
+    match Command::new("git").args(["rev-parse", "--short=12", "HEAD"]).output() {
+        Ok(o) if o.status.success() => {
+            let head = String::from_utf8_lossy(&o.stdout).trim().to_string();
+            assert!(text.contains(&format!("commit {head}")), "`{text}` does not name HEAD {head}");
+        }
+        _ => assert!(text.contains("unknown commit"), "{text}"),
+    }
+}
+
+#[test]
+fn a_run_that_does_not_turn_prints_no_centre_drift() {
+    // A straight run: a circle fitted to a near-line has its centre kilometres away, so
+    // the drift between the window's halves means nothing and is not reported.
+    let out = ameoba(&["run", "scenes/prototype-straight.toml"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("centre drift -)"), "{text}");
+    let out = ameoba(&["run", "scenes/prototype-straight.toml", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["turn"]["center_drift_m"].is_null(), "{}", v["turn"]);
+    // A steady turn still has it, and it is small.
+    let out = ameoba(&["run", "scenes/prototype-turn-half-pi.toml", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["turn"]["center_drift_m"].as_f64().unwrap() < 1e-3, "{}", v["turn"]);
 }
