@@ -26,7 +26,11 @@ fn main() {
                 }
             }
             let date = git(&["show", "-s", "--format=%cs", "HEAD"]).unwrap_or_default();
-            if date.is_empty() { format!("commit {hash}") } else { format!("commit {hash}, {date}") }
+            if date.is_empty() {
+                format!("commit {hash}")
+            } else {
+                format!("commit {hash}, {date}")
+            }
         }
         None => "unknown commit".to_string(),
     };

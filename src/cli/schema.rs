@@ -24,7 +24,9 @@ pub struct SchemaArgs {
 
 pub(crate) fn cmd_schema(args: &SchemaArgs) -> Result<ExitCode, Error> {
     if args.reference {
-        let _ = std::io::stdout().lock().write_all(crate::spec::reference::markdown().as_bytes());
+        let _ = std::io::stdout()
+            .lock()
+            .write_all(crate::spec::reference::markdown().as_bytes());
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(dir) = &args.out {

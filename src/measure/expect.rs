@@ -68,8 +68,16 @@ impl Summary {
                         starts.len(),
                         if starts.len() == 1 { "" } else { "s" },
                         c.time_s,
-                        if c.body == c.part { c.body.to_string() } else { format!("{} {}", c.body, c.part) },
-                        if c.wall.contains("wall") { c.wall.clone() } else { format!("wall {}", c.wall) }
+                        if c.body == c.part {
+                            c.body.to_string()
+                        } else {
+                            format!("{} {}", c.body, c.part)
+                        },
+                        if c.wall.contains("wall") {
+                            c.wall.clone()
+                        } else {
+                            format!("wall {}", c.wall)
+                        }
                     ),
                 };
                 (want.to_string(), Some(measured), got == *want)

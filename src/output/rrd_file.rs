@@ -14,10 +14,10 @@ use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
-use re_build_info::CrateVersion;
 use crate::output::rr::external::re_log_encoding::{Encoder, EncodingOptions};
 use crate::output::rr::log::LogMsg;
 use crate::output::rr::sink::{LogSink, SinkFlushError};
+use re_build_info::CrateVersion;
 
 struct State {
     encoder: Option<Encoder<BufWriter<File>>>,

@@ -7,8 +7,8 @@
 
 pub mod angle;
 pub mod corridor;
-pub mod scene;
 pub mod reference;
+pub mod scene;
 pub mod schema;
 pub mod source;
 pub mod sweep;

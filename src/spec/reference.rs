@@ -119,7 +119,12 @@ fn range_of(v: &Value) -> String {
         }
     }
     if let Some(e) = v.get("enum").and_then(Value::as_array) {
-        return e.iter().filter_map(Value::as_str).map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", ");
+        return e
+            .iter()
+            .filter_map(Value::as_str)
+            .map(|s| format!("`{s}`"))
+            .collect::<Vec<_>>()
+            .join(", ");
     }
     let lo = v
         .get("exclusiveMinimum")
@@ -136,8 +141,26 @@ fn range_of(v: &Value) -> String {
 
 /// Units a description may name in its first parenthesis.
 const UNITS: [&str; 20] = [
-    "m", "s", "kg", "kg m^2", "m/s", "m/s^2", "rad", "rad/s", "N m", "N m/rad", "N m s/rad", "N m/(rad s)",
-    "J", "Hz", "1/m", "1/m^2", "rad or pi multiple", "N", "W", "relative",
+    "m",
+    "s",
+    "kg",
+    "kg m^2",
+    "m/s",
+    "m/s^2",
+    "rad",
+    "rad/s",
+    "N m",
+    "N m/rad",
+    "N m s/rad",
+    "N m/(rad s)",
+    "J",
+    "Hz",
+    "1/m",
+    "1/m^2",
+    "rad or pi multiple",
+    "N",
+    "W",
+    "relative",
 ];
 
 /// The unit a field's name states (`width_m`, `speed_m_s`, `gain_per_m2`), or empty.
@@ -262,9 +285,17 @@ fn walk(root: &Value, def: &str, obj: &Value, header: &str, prefix: &str, out: &
         return;
     };
     for (name, raw) in props {
-        let path = if prefix.is_empty() { name.clone() } else { format!("{prefix}.{name}") };
+        let path = if prefix.is_empty() {
+            name.clone()
+        } else {
+            format!("{prefix}.{name}")
+        };
         let v = non_null(root, raw);
-        let desc = raw.get("description").or_else(|| v.get("description")).and_then(Value::as_str).unwrap_or("");
+        let desc = raw
+            .get("description")
+            .or_else(|| v.get("description"))
+            .and_then(Value::as_str)
+            .unwrap_or("");
         let (meaning, mut unit, mut default) = split_description(desc);
         if unit.is_empty() {
             unit = unit_from_name(name).to_string();
@@ -343,19 +374,31 @@ pub fn tables(kind: &str) -> Option<Vec<TableDoc>> {
     let root = schema(kind)?;
     let mut out = Vec::new();
     let prefix = if kind == "robot" { "robot" } else { "" };
-    let header = if kind == "robot" { "a robot file (or `[robot]`)" } else { "top level" };
+    let header = if kind == "robot" {
+        "a robot file (or `[robot]`)"
+    } else {
+        "top level"
+    };
     walk(&root, "(root)", &root, header, prefix, &mut out);
     Some(out)
 }
 
 fn cell(s: &str) -> String {
-    if s.is_empty() { "-".into() } else { s.replace('|', "\\|") }
+    if s.is_empty() {
+        "-".into()
+    } else {
+        s.replace('|', "\\|")
+    }
 }
 
 /// The reference as Markdown: per format, one table per TOML table.
 pub fn markdown() -> String {
     let mut o = String::new();
-    for (kind, title) in [("scene", "Scene files"), ("robot", "Robot files"), ("sweep", "Sweep files")] {
+    for (kind, title) in [
+        ("scene", "Scene files"),
+        ("robot", "Robot files"),
+        ("sweep", "Sweep files"),
+    ] {
         o.push_str(&format!("### {title}\n\n"));
         for t in tables(kind).unwrap_or_default() {
             if kind == "robot" && t.header != "a robot file (or `[robot]`)" {

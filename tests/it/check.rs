@@ -218,7 +218,10 @@ fn events(path: &Path) -> Vec<(f64, String)> {
             .find(|(name, _)| name.as_str() == "sim_time")
             .map(|(_, col)| col.times_raw().to_vec())
             .unwrap_or_default();
-        for (k, batch) in chunk.iter_component::<ameoba::output::rr::components::Text>(component).enumerate() {
+        for (k, batch) in chunk
+            .iter_component::<ameoba::output::rr::components::Text>(component)
+            .enumerate()
+        {
             for t in batch.iter() {
                 out.push((
                     times.get(k).map_or(f64::NAN, |ns| *ns as f64 * 1e-9),
@@ -650,10 +653,7 @@ fn golden_trajectory_check(xsd: bool) {
         report.contains("expect.trajectory: expected within 0.005 m and 0.01 rad of"),
         "{report}"
     );
-    assert!(
-        report.contains("got max 0.00800 m at t = 3.000 s (link)"),
-        "{report}"
-    );
+    assert!(report.contains("got max 0.00800 m at t = 3.000 s (link)"), "{report}");
     assert!(report.contains("decided at: t = 3.0000 s"), "{report}");
     if xsd {
         xmllint_validates(&xml).unwrap();

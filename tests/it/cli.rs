@@ -158,11 +158,17 @@ fn steady_prints_the_solver_beside_the_simulation_and_refuses_unsteady_scenes() 
 fn version_names_the_commit_it_was_built_from() {
     let out = ameoba(&["--version"]);
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(text.starts_with(&format!("ameoba {} (", env!("CARGO_PKG_VERSION"))), "{text}");
+    assert!(
+        text.starts_with(&format!("ameoba {} (", env!("CARGO_PKG_VERSION"))),
+        "{text}"
+    );
     match Command::new("git").args(["rev-parse", "--short=12", "HEAD"]).output() {
         Ok(o) if o.status.success() => {
             let head = String::from_utf8_lossy(&o.stdout).trim().to_string();
-            assert!(text.contains(&format!("commit {head}")), "`{text}` does not name HEAD {head}");
+            assert!(
+                text.contains(&format!("commit {head}")),
+                "`{text}` does not name HEAD {head}"
+            );
         }
         _ => assert!(text.contains("unknown commit"), "{text}"),
     }

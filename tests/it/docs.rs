@@ -351,7 +351,12 @@ fn slow_down_block(with: &str, without: &str) -> String {
             }
             let k = (r["B_m"].clone(), r["alpha_rad"].clone());
             let e: f64 = r["total_j"].parse().unwrap();
-            let v = (e, r["beta_pi"].parse().unwrap(), r["turn_j"].parse().unwrap(), r["transform_j"].parse().unwrap());
+            let v = (
+                e,
+                r["beta_pi"].parse().unwrap(),
+                r["turn_j"].parse().unwrap(),
+                r["transform_j"].parse().unwrap(),
+            );
             if best.get(&k).is_none_or(|b| e < b.0) {
                 best.insert(k, v);
             }
@@ -359,8 +364,13 @@ fn slow_down_block(with: &str, without: &str) -> String {
         best
     };
     let (a, b) = (cells(with), cells(without));
-    let feasible = |t: &BTreeMap<_, std::collections::HashMap<String, String>>| t.values().filter(|r| !r["beta_pi"].is_empty()).count();
-    let both: Vec<_> = a.keys().filter(|k| !a[*k]["beta_pi"].is_empty() && !b[*k]["beta_pi"].is_empty()).collect();
+    let feasible = |t: &BTreeMap<_, std::collections::HashMap<String, String>>| {
+        t.values().filter(|r| !r["beta_pi"].is_empty()).count()
+    };
+    let both: Vec<_> = a
+        .keys()
+        .filter(|k| !a[*k]["beta_pi"].is_empty() && !b[*k]["beta_pi"].is_empty())
+        .collect();
     let moved = both
         .iter()
         .filter(|k| a[**k]["beta_pi"] != b[**k]["beta_pi"] || a[**k]["total_j"] != b[**k]["total_j"])
@@ -408,7 +418,10 @@ fn table2_slow_down_figures_are_the_csvs() {
     let block = slow_down_block("docs/table2", "docs/table2/no-slow-down");
     println!("{block}");
     let readme = std::fs::read_to_string("docs/table2/README.md").unwrap();
-    assert!(readme.contains(&block), "docs/table2/README.md's slow-down block is stale; now:\n{block}");
+    assert!(
+        readme.contains(&block),
+        "docs/table2/README.md's slow-down block is stale; now:\n{block}"
+    );
     // The paper's feasibility with and without the slow-down, as the README says.
     let paper = csv_rows("docs/table2/table2.csv");
     let matches = |dir: &str| {

@@ -18,7 +18,11 @@ fn files_in(dir: &Path) -> Vec<String> {
 }
 
 fn fails_naming(args: &[&str], path: &Path) -> String {
-    let o = ameoba(args);
+    names_path_and_exits_2(args, &ameoba(args), path)
+}
+
+/// The run's stderr, after checking that it exited 2 naming `path`, without a panic.
+fn names_path_and_exits_2(args: &[&str], o: &std::process::Output, path: &Path) -> String {
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
     assert!(
@@ -128,16 +132,11 @@ fn ameoba_with_file_size_limit(args: &[&str], limit_bytes: u64) -> std::process:
 }
 
 fn fails_on_write(args: &[&str], path: &Path, limit_bytes: u64) -> String {
-    let o = ameoba_with_file_size_limit(args, limit_bytes);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    let err = names_path_and_exits_2(args, &ameoba_with_file_size_limit(args, limit_bytes), path);
     assert!(
-        err.contains(&path.display().to_string()),
-        "{args:?}: stderr does not name {}: {err}",
-        path.display()
+        err.contains("File too large"),
+        "{args:?}: not the system's reason: {err}"
     );
-    assert!(err.contains("File too large"), "{args:?}: not the system's reason: {err}");
-    assert!(!err.contains("panicked"), "{err}");
     err
 }
 
@@ -150,7 +149,11 @@ fn a_write_that_fails_midway_is_an_error_naming_the_path() {
     let scene = "scenes/prototype-turn-half-pi.toml";
     let limit = 64 * 1024;
     let out = d.join("out");
-    fails_on_write(&["run", scene, "--out", out.to_str().unwrap()], &out.join("trajectory.csv"), limit);
+    fails_on_write(
+        &["run", scene, "--out", out.to_str().unwrap()],
+        &out.join("trajectory.csv"),
+        limit,
+    );
     assert!(files_in(&out).is_empty(), "{:?}", files_in(&out));
     // A recording: its writes fail; the error names the file, nothing is left behind.
     let rrd = d.join("x.rrd");
@@ -160,12 +163,23 @@ fn a_write_that_fails_midway_is_an_error_naming_the_path() {
     let csv = d.join("s.csv");
     let journal = d.join("s.csv.partial");
     fails_on_write(
-        &["sweep", "scenes/sweeps/fig7.toml", "--quiet", "--out", csv.to_str().unwrap()],
+        &[
+            "sweep",
+            "scenes/sweeps/fig7.toml",
+            "--quiet",
+            "--out",
+            csv.to_str().unwrap(),
+        ],
         &journal,
         512,
     );
     assert!(!csv.exists());
-    assert_eq!(files_in(&d).iter().filter(|n| n.contains("tmp")).count(), 0, "{:?}", files_in(&d));
+    assert_eq!(
+        files_in(&d).iter().filter(|n| n.contains("tmp")).count(),
+        0,
+        "{:?}",
+        files_in(&d)
+    );
     // The limit is what failed: the same run without it succeeds.
     let ok = ameoba(&["run", scene, "--out", out.to_str().unwrap()]);
     assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));

@@ -11,7 +11,9 @@ fn readme() -> String {
 
 /// The fenced block that starts with `$ COMMAND`: `(command, output lines)`.
 fn quick_start(text: &str) -> (String, Vec<String>) {
-    let start = text.find("```sh\n$ ameoba ").expect("README has a `$ ameoba ...` block");
+    let start = text
+        .find("```sh\n$ ameoba ")
+        .expect("README has a `$ ameoba ...` block");
     let body = &text[start + "```sh\n".len()..];
     let body = &body[..body.find("```").unwrap()];
     let mut lines = body.lines();
@@ -54,7 +56,11 @@ fn the_quick_start_block_is_a_fresh_runs_output() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let fresh = String::from_utf8(out.stdout).unwrap();
     let diffs = quick_start_differences(&quoted, &fresh);
-    assert!(diffs.is_empty(), "README's quick start is stale (`{cmd}`):\n{}", diffs.join("\n"));
+    assert!(
+        diffs.is_empty(),
+        "README's quick start is stale (`{cmd}`):\n{}",
+        diffs.join("\n")
+    );
     // The comparison can fail: one digit changed.
     let mut doctored = quoted.clone();
     doctored[3] = doctored[3].replace("0.5654 m", "0.5655 m");
@@ -85,7 +91,10 @@ fn validate_counts(stdout: &str) -> Vec<(String, [u32; 4])> {
         if l.contains("analytic safe:") && k + 1 < lines.len() {
             let nums = |s: &str| -> Vec<u32> { s.split_whitespace().filter_map(|w| w.parse().ok()).collect() };
             let (a, b) = (nums(l), nums(lines[k + 1]));
-            out.push((l.split_whitespace().next().unwrap().to_string(), [a[0], a[1], b[0], b[1]]));
+            out.push((
+                l.split_whitespace().next().unwrap().to_string(),
+                [a[0], a[1], b[0], b[1]],
+            ));
         }
     }
     out
@@ -94,7 +103,11 @@ fn validate_counts(stdout: &str) -> Vec<(String, [u32; 4])> {
 fn validation_differences(readme: &[(String, [u32; 4])], fresh: &[(String, [u32; 4])]) -> Vec<String> {
     let mut d = Vec::new();
     if readme.len() != fresh.len() {
-        d.push(format!("{} rows in README, {} methods in validate", readme.len(), fresh.len()));
+        d.push(format!(
+            "{} rows in README, {} methods in validate",
+            readme.len(),
+            fresh.len()
+        ));
     }
     for ((name, a), (method, b)) in readme.iter().zip(fresh) {
         if !name.starts_with(method.as_str()) || a != b {
@@ -128,7 +141,10 @@ fn the_table2_verdict_is_the_reports_and_the_speed_figures_are_measured_ones() {
         .find(|l| l.starts_with("> Eq. 30 against the paper"))
         .expect("README quotes the Table 2 verdict")
         .trim_start_matches("> ");
-    assert!(report.contains(quote), "README's Table 2 verdict is not REPORT.md's:\n{quote}");
+    assert!(
+        report.contains(quote),
+        "README's Table 2 verdict is not REPORT.md's:\n{quote}"
+    );
     // The speed paragraph's figures all stand in docs/PERFORMANCE.md's summary.
     let perf = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
     let summary = &perf[perf.find("## Summary").unwrap()..];
@@ -141,9 +157,18 @@ fn the_table2_verdict_is_the_reports_and_the_speed_figures_are_measured_ones() {
             .map(|w| w.trim_end_matches('.').to_string())
             .collect()
     };
-    let missing = |p: &str| -> Vec<String> { figures(p).into_iter().filter(|f| !summary.contains(f.as_str())).collect() };
+    let missing = |p: &str| -> Vec<String> {
+        figures(p)
+            .into_iter()
+            .filter(|f| !summary.contains(f.as_str()))
+            .collect()
+    };
     assert!(figures(para).len() >= 3, "{para}");
-    assert!(missing(para).is_empty(), "README speed figures not in PERFORMANCE.md's summary: {:?}", missing(para));
+    assert!(
+        missing(para).is_empty(),
+        "README speed figures not in PERFORMANCE.md's summary: {:?}",
+        missing(para)
+    );
     assert_eq!(missing(&para.replace("0.908 ms", "0.808 ms")), ["0.808"]);
 }
 
@@ -151,15 +176,29 @@ fn the_table2_verdict_is_the_reports_and_the_speed_figures_are_measured_ones() {
 fn the_readme_is_a_front_page() {
     let text = readme();
     let lines = text.lines().count();
-    assert!(lines <= 160, "README.md has {lines} lines: the reference belongs in docs/");
-    for section in ["## Install", "## Quick start", "## Bundled scenes", "## Results", "## Documentation", "## Citing", "## Licence"] {
+    assert!(
+        lines <= 160,
+        "README.md has {lines} lines: the reference belongs in docs/"
+    );
+    for section in [
+        "## Install",
+        "## Quick start",
+        "## Bundled scenes",
+        "## Results",
+        "## Documentation",
+        "## Citing",
+        "## Licence",
+    ] {
         assert!(text.contains(section), "README lacks `{section}`");
     }
     // Every image and document it links exists.
     for part in text.split("](").skip(1) {
         let target = &part[..part.find(')').unwrap()];
         if !target.starts_with("http") {
-            assert!(std::path::Path::new(target).exists(), "README links {target}, which is not there");
+            assert!(
+                std::path::Path::new(target).exists(),
+                "README links {target}, which is not there"
+            );
         }
     }
     // Every bundled scene is in its table.
@@ -168,6 +207,45 @@ fn the_readme_is_a_front_page() {
         if p.extension().is_some_and(|x| x == "toml") {
             let name = format!("`scenes/{}`", p.file_name().unwrap().to_string_lossy());
             assert!(text.contains(&name), "README's scene table lacks {name}");
+        }
+    }
+}
+
+/// The scenes `scenes/` and `scenes/regression/` bundle, by file stem.
+fn bundled_scene_stems() -> std::collections::BTreeSet<String> {
+    let mut out = std::collections::BTreeSet::new();
+    for dir in ["scenes", "scenes/regression"] {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                out.insert(p.file_stem().unwrap().to_string_lossy().into_owned());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_performance_tables_cover_every_bundled_scene() {
+    // docs/PERFORMANCE.md's `ameoba bench` table has one row per bundled scene, no more,
+    // no fewer (a scene added without measuring it, or a table of another set, fails).
+    let perf = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
+    let table = &perf[perf.find("| scene | steps/s |").expect("the bench table")..];
+    let rows: std::collections::BTreeSet<String> = table
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.split('|').nth(1).unwrap().trim().to_string())
+        .collect();
+    let scenes = bundled_scene_stems();
+    assert_eq!(rows, scenes, "docs/PERFORMANCE.md's bench table against the bundled scenes");
+    // Where the document counts the bundled scenes, the count is right.
+    let words: Vec<&str> = perf.split_whitespace().collect();
+    for w in words.windows(3) {
+        if w[1] == "bundled" && w[2].starts_with("scene") {
+            if let Ok(n) = w[0].parse::<usize>() {
+                assert_eq!(n, scenes.len(), "docs/PERFORMANCE.md says {n} bundled scenes");
+            }
         }
     }
 }

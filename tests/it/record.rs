@@ -296,7 +296,10 @@ pub fn status_text(path: &Path) -> String {
     let mut last = String::new();
     for chunk in crate::common::recording_chunks(path) {
         if chunk.entity_path().to_string() == "/meta/status" {
-            if let Some(batch) = chunk.iter_component::<ameoba::output::rr::components::Text>(component).last() {
+            if let Some(batch) = chunk
+                .iter_component::<ameoba::output::rr::components::Text>(component)
+                .last()
+            {
                 last = batch.iter().map(|t| t.0.as_str().to_owned()).collect();
             }
         }

@@ -12,9 +12,8 @@ use crate::common::{ameoba, temp_dir};
 /// (`None`: valid). Draft 2020-12, by the `jsonschema` crate: a validator written apart
 /// from schemars, which generates the schemas.
 fn validate(pairs: &[(PathBuf, PathBuf)]) -> Vec<Option<String>> {
-    let read = |p: &PathBuf| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-    };
+    let read =
+        |p: &PathBuf| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
     pairs
         .iter()
         .map(|(inst, schema)| {
@@ -208,10 +207,18 @@ fn the_scene_reference_is_the_schemas_and_every_unit_agrees_with_its_name() {
                 let name = f.path.rsplit('.').next().unwrap();
                 let from_name = ameoba::spec::reference::unit_from_name(name);
                 if !from_name.is_empty() && !f.kind.starts_with("table") {
-                    assert_eq!(f.unit, from_name, "{}: the description's unit is not the name's", f.path);
+                    assert_eq!(
+                        f.unit, from_name,
+                        "{}: the description's unit is not the name's",
+                        f.path
+                    );
                 }
                 assert!(!f.meaning.is_empty(), "{}: no description", f.path);
-                assert!(fresh.contains(&format!("| `{name}` |")), "{} is not in the reference", f.path);
+                assert!(
+                    fresh.contains(&format!("| `{name}` |")),
+                    "{} is not in the reference",
+                    f.path
+                );
             }
         }
     }
@@ -221,8 +228,7 @@ fn the_scene_reference_is_the_schemas_and_every_unit_agrees_with_its_name() {
 /// The schema's static range of every number field under `def` (its `$defs` name), as
 /// `(field, lo, lo excluded, hi)`.
 fn ranged_fields(def: &str) -> Vec<(String, Option<f64>, bool, Option<f64>)> {
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(schema_path("scene")).unwrap()).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(schema_path("scene")).unwrap()).unwrap();
     let props = s["$defs"][def]["properties"].as_object().unwrap();
     let mut out = Vec::new();
     for (name, p) in props {
@@ -268,14 +274,24 @@ fn the_compile_step_enforces_every_range_the_schema_states() {
             let int = name.starts_with("n_") || name.ends_with("iterations") || name == "record_every";
             let step = |x: f64| if int { 1.0 } else { (x.abs() * 1e-6).max(1e-9) };
             if let Some(h) = hi {
-                assert!(names_field(compile(h + step(h))), "{field} = just above {h} is accepted");
+                assert!(
+                    names_field(compile(h + step(h))),
+                    "{field} = just above {h} is accepted"
+                );
                 assert!(!names_field(compile(h)), "{field} = {h} (the bound) is refused");
             }
             if let Some(l) = lo {
-                assert!(names_field(compile(l - step(l))), "{field} = just below {l} is accepted");
+                assert!(
+                    names_field(compile(l - step(l))),
+                    "{field} = just below {l} is accepted"
+                );
                 // Inside an excluded bound: a thousandth of the range up (a duration of
                 // 1e-9 s would be refused for being shorter than one step).
-                let at = if lo_excluded { hi.map_or(l + step(l), |h| l + 1e-3 * (h - l)) } else { l };
+                let at = if lo_excluded {
+                    hi.map_or(l + step(l), |h| l + 1e-3 * (h - l))
+                } else {
+                    l
+                };
                 assert!(!names_field(compile(at)), "{field} = {at} is refused");
                 if lo_excluded {
                     assert!(names_field(compile(l)), "{field} = {l} (excluded) is accepted");

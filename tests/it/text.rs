@@ -22,7 +22,11 @@ fn files(roots: &[&str], exts: &[&str]) -> Vec<PathBuf> {
             for e in entries {
                 walk(&e, exts, out);
             }
-        } else if p.extension().and_then(|x| x.to_str()).is_some_and(|x| exts.contains(&x)) {
+        } else if p
+            .extension()
+            .and_then(|x| x.to_str())
+            .is_some_and(|x| exts.contains(&x))
+        {
             out.push(p.to_path_buf());
         }
     }
@@ -36,7 +40,9 @@ fn files(roots: &[&str], exts: &[&str]) -> Vec<PathBuf> {
 /// The sources a reader of the code or the docs meets.
 fn repository_text() -> Vec<(String, String)> {
     let mut out = Vec::new();
-    let roots = ["src", "assets", "docs", "scenes", "tests", "benches", "examples", "fuzz", ".ci"];
+    let roots = [
+        "src", "assets", "docs", "scenes", "tests", "benches", "examples", "fuzz", ".ci",
+    ];
     let exts = ["rs", "toml", "json", "md", "py", "sh", "txt", "cff"];
     let mut paths = files(&roots, &exts);
     for top in ["README.md", "CHANGELOG.md", "CITATION.cff", "Cargo.toml", "build.rs"] {
@@ -60,7 +66,11 @@ fn model_sections(model_md: &str) -> BTreeSet<String> {
         if rest.len() == line.len() || !rest.starts_with(' ') {
             continue;
         }
-        let num: String = rest.trim().chars().take_while(|c| c.is_ascii_digit() || *c == '.').collect();
+        let num: String = rest
+            .trim()
+            .chars()
+            .take_while(|c| c.is_ascii_digit() || *c == '.')
+            .collect();
         let num = num.trim_end_matches('.');
         if !num.is_empty() {
             out.insert(num.to_string());
@@ -160,21 +170,38 @@ fn broken_citations(texts: &[(String, String)], sections: &BTreeSet<String>) -> 
 fn every_citation_of_the_model_names_a_section_that_exists() {
     let model = std::fs::read_to_string("docs/MODEL.md").expect("docs/MODEL.md ships with the code");
     let sections = model_sections(&model);
-    for s in ["2", "3", "4.2", "5.1", "5.2", "6", "7.1", "7.2", "8.2", "8.3", "10.1", "10.2"] {
+    for s in [
+        "2", "3", "4.2", "5.1", "5.2", "6", "7.1", "7.2", "8.2", "8.3", "10.1", "10.2",
+    ] {
         assert!(sections.contains(s), "docs/MODEL.md has no section {s}: {sections:?}");
     }
     let texts = repository_text();
     let cited: usize = texts
         .iter()
-        .map(|(_, t)| citations(t).iter().filter(|c| c.as_ref().is_ok_and(|(_, n)| !n.is_empty())).count())
+        .map(|(_, t)| {
+            citations(t)
+                .iter()
+                .filter(|c| c.as_ref().is_ok_and(|(_, n)| !n.is_empty()))
+                .count()
+        })
         .sum();
-    assert!(cited >= 30, "only {cited} citations found: is the scan reading the sources?");
+    assert!(
+        cited >= 30,
+        "only {cited} citations found: is the scan reading the sources?"
+    );
     let bad = broken_citations(&texts, &sections);
-    assert!(bad.is_empty(), "citations of docs/MODEL.md that resolve to nothing:\n{}", bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "citations of docs/MODEL.md that resolve to nothing:\n{}",
+        bad.join("\n")
+    );
 
     // The check can fail: a section that does not exist, a citation without its path.
     let doctored = vec![
-        ("a.rs".to_string(), "//! as in docs/MODEL.md\n//! section 12.4, and".to_string()),
+        (
+            "a.rs".to_string(),
+            "//! as in docs/MODEL.md\n//! section 12.4, and".to_string(),
+        ),
         ("b.md".to_string(), "see MODEL.md section 5".to_string()),
         ("c.md".to_string(), "docs/MODEL.md sections 2 and 13".to_string()),
     ];
@@ -218,7 +245,12 @@ fn words(text: &str) -> Vec<String> {
 /// Words about how the project was built, in `text`: each as the phrase found.
 fn process_words(text: &str) -> Vec<String> {
     let w = words(text);
-    let number = |s: &str| s.trim_start_matches('#').chars().next().is_some_and(|c| c.is_ascii_digit());
+    let number = |s: &str| {
+        s.trim_start_matches('#')
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_digit())
+    };
     let mut out = Vec::new();
     for (k, word) in w.iter().enumerate() {
         let next = w.get(k + 1).map(String::as_str).unwrap_or("");
@@ -227,8 +259,8 @@ fn process_words(text: &str) -> Vec<String> {
         match word.as_str() {
             "issue" | "issues" | "task" | "tasks" if number(next) => out.push(phrase()),
             w if w.starts_with("pre-issue") || w.starts_with("post-issue") => out.push(phrase()),
-            "round" | "rounds" if matches!(prev, "this" | "last" | "next" | "previous" | "earlier" | "every")
-                || number(next) =>
+            "round" | "rounds"
+                if matches!(prev, "this" | "last" | "next" | "previous" | "earlier" | "every") || number(next) =>
             {
                 out.push(phrase())
             }

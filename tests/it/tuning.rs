@@ -13,7 +13,10 @@ const SCENE: &str = "scenes/regression/wide-right-turn-clean.toml";
 /// `(field, value)` of docs/SCENES.md's table under "The turn controller".
 fn readme_defaults() -> Vec<(String, String)> {
     let text = std::fs::read_to_string("docs/SCENES.md").unwrap();
-    let section = text.split("## The turn controller").nth(1).expect("docs/SCENES.md section");
+    let section = text
+        .split("## The turn controller")
+        .nth(1)
+        .expect("docs/SCENES.md section");
     let mut out = Vec::new();
     for line in section.lines().take_while(|l| !l.starts_with("## ")) {
         // | `name` | value | | `name` (note) | value |

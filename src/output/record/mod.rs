@@ -33,7 +33,6 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::Vector2;
 use crate::output::rr::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Tabs, TextDocumentView, TextLogView,
     TimePanel, TimeSeriesView, Vertical,
@@ -42,6 +41,7 @@ use crate::output::rr::{
     Angle, Arrows2D, Boxes2D, Ellipses2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder,
     RotationAxisAngle, Scalars, SeriesLines, TextDocument, TextLog, TimeColumn, Transform3D,
 };
+use nalgebra::Vector2;
 
 use crate::data::footprint::{instant_center, paper_swept_radii, robot_rects, swept_radii};
 use crate::data::robot::BODY_NAMES;
@@ -436,6 +436,11 @@ impl Observer for Recorder {
 
     fn phase(&mut self, time_s: f64, name: &str) {
         let step = (time_s / self.model.sim.dt_s).round() as u64;
-        self.event(time_s, step, crate::output::rr::TextLogLevel::INFO, format!("phase: {name}"));
+        self.event(
+            time_s,
+            step,
+            crate::output::rr::TextLogLevel::INFO,
+            format!("phase: {name}"),
+        );
     }
 }
