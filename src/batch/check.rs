@@ -181,11 +181,7 @@ fn sweep_file(path: &Path) -> Option<String> {
 fn decided_at(q: Quantity, summary: &crate::measure::summary::Summary, fit_to_s: f64) -> f64 {
     let end = summary.sim.duration_s;
     match q {
-        Quantity::Collisions | Quantity::FirstContact => summary
-            .collisions
-            .iter()
-            .find(|c| c.kind == crate::sim::contact::ContactKind::Start)
-            .map_or(end, |c| c.time_s),
+        Quantity::Collisions | Quantity::FirstContact => summary.contact_starts().next().map_or(end, |c| c.time_s),
         Quantity::RadiusM | Quantity::OmegaRadS | Quantity::SpeedMS => fit_to_s.min(end),
         _ => end,
     }

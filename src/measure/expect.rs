@@ -55,11 +55,7 @@ impl Summary {
             Criterion::Flag(want) => {
                 // Collisions: the count of contact starts, said as whether any happened
                 // and, if so, how many and the first.
-                let starts: Vec<_> = self
-                    .collisions
-                    .iter()
-                    .filter(|c| c.kind == crate::sim::contact::ContactKind::Start)
-                    .collect();
+                let starts: Vec<_> = self.contact_starts().collect();
                 let got = !starts.is_empty();
                 let measured = match starts.first() {
                     None => "false: no contact".to_string(),
@@ -83,11 +79,7 @@ impl Summary {
                 (want.to_string(), Some(measured), got == *want)
             }
             Criterion::Is(name) => {
-                let first = self
-                    .collisions
-                    .iter()
-                    .find(|c| c.kind == crate::sim::contact::ContactKind::Start)
-                    .map(|c| c.body.to_owned());
+                let first = self.contact_starts().next().map(|c| c.body.to_owned());
                 let ok = first.as_deref() == Some(name.as_str());
                 (name.clone(), Some(first.unwrap_or_else(|| "no contact".into())), ok)
             }
@@ -132,12 +124,7 @@ impl Summary {
             Quantity::FinalHeadingRad => Some(self.final_pose.heading_rad),
             Quantity::IdentityResidual => Some(self.energy.identity_residual),
             Quantity::HeadingChangeRad => Some(self.final_pose.heading_rad - self.initial_heading_rad),
-            Quantity::Collisions => Some(
-                self.collisions
-                    .iter()
-                    .filter(|c| c.kind == crate::sim::contact::ContactKind::Start)
-                    .count() as f64,
-            ),
+            Quantity::Collisions => Some(self.contact_starts().count() as f64),
             Quantity::MinClearanceM => self.min_clearance_m.map(|c| c.overall),
             Quantity::FirstContact => None,
             Quantity::ElectricalJ => Some(self.energy.electrical_j),

@@ -138,6 +138,15 @@ fn quantity_name<S: serde::Serializer>(q: &crate::model::Quantity, s: S) -> Resu
     s.serialize_str(q.name())
 }
 
+impl Summary {
+    /// The wall contacts that started, in time order (the events also record ends).
+    pub fn contact_starts(&self) -> impl Iterator<Item = &crate::sim::contact::ContactEvent> {
+        self.collisions
+            .iter()
+            .filter(|c| c.kind == crate::sim::contact::ContactKind::Start)
+    }
+}
+
 impl ExpectResult {
     /// The field of `[expect]` (`radius_m`, `collision`, ...).
     pub fn field(&self) -> &'static str {

@@ -113,11 +113,7 @@ impl Summary {
             f.beta_rad / PI
         );
         if let Some(c) = &self.min_clearance_m {
-            let starts: Vec<&crate::sim::contact::ContactEvent> = self
-                .collisions
-                .iter()
-                .filter(|e| e.kind == crate::sim::contact::ContactKind::Start)
-                .collect();
+            let starts: Vec<&crate::sim::contact::ContactEvent> = self.contact_starts().collect();
             let _ = writeln!(
                 o,
                 "walls   min clearance {:.4} m (module1 {:.4}, module2 {:.4}, link {:.4}); {} contact{}",

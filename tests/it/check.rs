@@ -662,7 +662,7 @@ fn golden_trajectory_check(xsd: bool) {
 
 #[test]
 #[ignore = "needs xmllint (Debian: libxml2-utils), which a fresh machine lacks; CI runs it \
-            (cargo test --release -- --include-ignored)"]
+            (cargo test --release -- --ignored)"]
 fn junit_reports_validate_against_the_jenkins_schema_with_xmllint() {
     // No pure-Rust validator reads this XSD on the toolchain the project supports, so the
     // reports of the three tests above are made again and held to the schema by xmllint.

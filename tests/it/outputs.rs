@@ -187,7 +187,7 @@ fn a_write_that_fails_midway_is_an_error_naming_the_path() {
 }
 
 #[test]
-#[ignore = "mounts a 64 KiB tmpfs, which needs root: CI runs it (cargo test --release -- --include-ignored)"]
+#[ignore = "mounts a 64 KiB tmpfs, which needs root: CI runs it (cargo test --release -- --ignored)"]
 fn a_full_disk_is_an_error_naming_the_path() {
     // The real thing, as root: a disk that fills up. Without root it fails, saying so
     // (the test above covers the same write-error path for any user).

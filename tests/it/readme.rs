@@ -238,7 +238,10 @@ fn the_performance_tables_cover_every_bundled_scene() {
         .map(|l| l.split('|').nth(1).unwrap().trim().to_string())
         .collect();
     let scenes = bundled_scene_stems();
-    assert_eq!(rows, scenes, "docs/PERFORMANCE.md's bench table against the bundled scenes");
+    assert_eq!(
+        rows, scenes,
+        "docs/PERFORMANCE.md's bench table against the bundled scenes"
+    );
     // Where the document counts the bundled scenes, the count is right.
     let words: Vec<&str> = perf.split_whitespace().collect();
     for w in words.windows(3) {
