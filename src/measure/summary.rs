@@ -79,10 +79,106 @@ pub struct EnergyFacts {
     /// Energy drawn by the motors: positive mechanical work plus internal losses, over
     /// the efficiency (J).
     pub electrical_j: f64,
+    /// The ground law's dissipation measured where it acts, beside the law's remainder.
+    pub law: LawFacts,
     /// Per controller phase.
     pub phases: Vec<PhaseEnergy>,
     /// For runs with `fold` and `unfold` phases (and usually `turn`): the manoeuvre's energy split.
     pub manoeuvre: Option<ManoeuvreEnergy>,
+}
+
+/// The ground law's dissipation measured element by element and term by term, each step
+/// where the law was evaluated (docs/MODEL.md section 8.2), and the verdict on it.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct LawFacts {
+    /// Measured total: slip, rolling, lateral and turning of the tracks, and the link (J).
+    pub measured_j: f64,
+    /// Belt-ground slip, `sum |F_e| |s_e|` (J).
+    pub slip_j: f64,
+    /// Rolling resistance of the tracks (J).
+    pub rolling_j: f64,
+    /// Lateral resistance of the tracks, model B (J).
+    pub lateral_j: f64,
+    /// Turning resistance moment, model B (J).
+    pub turning_j: f64,
+    /// Lateral resistance of the link (J).
+    pub link_j: f64,
+    /// The remainder of the law's wrench at the same velocities (J).
+    pub remainder_j: f64,
+    /// `|measured - remainder| / remainder`.
+    pub relative_gap: f64,
+    /// The ledger's dissipation minus that remainder: the step's discretisation (J).
+    pub discretisation_j: f64,
+    /// Smallest signed power `-F . s` of one element or term (W); `None` before a step.
+    pub min_power_w: Option<f64>,
+    /// Where it was: term (`slip`, `rolling`, `lateral`, `turning`), body and time (s).
+    pub min_at: Option<(String, String, f64)>,
+    /// `true` when every element and term dissipated ([`MIN_LAW_POWER_W`]) and the
+    /// measured total is the remainder ([`MAX_LAW_GAP`]).
+    pub dissipative: bool,
+    /// The verdict in words, with the numbers it was judged on.
+    pub verdict: String,
+}
+
+/// The most negative power one element or term may have and still count as dissipating
+/// (W): round-off of a sum of moments that cancel (model B's `M_g` at tiny yaw rates).
+pub const MIN_LAW_POWER_W: f64 = -1e-12;
+/// The largest relative gap between the measured dissipation and the law's remainder.
+pub const MAX_LAW_GAP: f64 = 1e-6;
+
+impl LawFacts {
+    /// The facts of `law`, judged, with the ledger's dissipation `dissipated_j`.
+    pub fn new(law: &crate::sim::ledger::LawLedger, dissipated_j: f64) -> Self {
+        let measured_j = law.measured_j();
+        let relative_gap = law.relative_gap();
+        let min_power_w = law.min_power_w.is_finite().then_some(law.min_power_w);
+        let min_at = min_power_w.map(|_| (law.min_term.to_string(), law.min_body.to_string(), law.min_time_s));
+        let (dissipative, verdict) = judge_law(relative_gap, min_power_w, min_at.as_ref());
+        Self {
+            measured_j,
+            slip_j: law.slip_j,
+            rolling_j: law.rolling_j,
+            lateral_j: law.lateral_j,
+            turning_j: law.turning_j,
+            link_j: law.link_j,
+            remainder_j: law.remainder_j,
+            relative_gap,
+            discretisation_j: dissipated_j - law.remainder_j,
+            min_power_w,
+            min_at,
+            dissipative,
+            verdict,
+        }
+    }
+}
+
+/// The verdict on a ground law from its measured dissipation: dissipative when no element
+/// or term had a power below [`MIN_LAW_POWER_W`] and the measured total is within
+/// [`MAX_LAW_GAP`] of the remainder; `not judged` before a step.
+pub fn judge_law(
+    relative_gap: f64,
+    min_power_w: Option<f64>,
+    min_at: Option<&(String, String, f64)>,
+) -> (bool, String) {
+    let Some(min_w) = min_power_w else {
+        return (false, "not judged (no step ran)".into());
+    };
+    let at = min_at.map_or(String::new(), |(t, b, s)| format!(" ({t}, {b}, t = {s:.3} s)"));
+    let signs = if min_w >= MIN_LAW_POWER_W {
+        format!("every element and term >= 0 (smallest {min_w:.2e} W{at})")
+    } else {
+        format!("a force pushes along its slip: {min_w:.3e} W{at}, below {MIN_LAW_POWER_W:.0e} W")
+    };
+    let gap = if relative_gap <= MAX_LAW_GAP {
+        format!("measured = remainder to {relative_gap:.1e} (<= {MAX_LAW_GAP:.0e})")
+    } else {
+        format!("measured and remainder {relative_gap:.2e} apart (> {MAX_LAW_GAP:.0e}): a force not opposite its slip")
+    };
+    let ok = min_w >= MIN_LAW_POWER_W && relative_gap <= MAX_LAW_GAP && relative_gap.is_finite();
+    (
+        ok,
+        format!("{}: {signs}; {gap}", if ok { "dissipative" } else { "NOT DISSIPATIVE" }),
+    )
 }
 
 /// Energy of one controller phase.
@@ -322,6 +418,7 @@ impl Summary {
             max_constraint_impulse_n_s: l.max_constraint_impulse_n_s,
             internal_loss_j: l.internal_loss_j,
             electrical_j: l.electrical_j(model.robot.drive.efficiency),
+            law: LawFacts::new(&l.law, l.dissipated_j()),
             phases: Vec::new(),
             manoeuvre: None,
         };
@@ -397,5 +494,100 @@ impl Summary {
         };
         s.expectations = model.expect.iter().map(|e| s.check(e, partial, &run.samples)).collect();
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::ground::GroundParams;
+    use crate::sim::ground::{GroundModel, LumpedModel, PatchModel};
+    use crate::sim::{NoObserver, Simulation};
+
+    /// Runs the first 3 s of the bundled steady turn with the ground law `law` and judges
+    /// the law's measured dissipation.
+    fn judged(integrator: &str, law: impl Fn(&Model) -> Box<dyn GroundModel>) -> LawFacts {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/prototype-turn-half-pi.toml");
+        let model = crate::model::load(&path, &[format!("sim.integrator={integrator}")]).unwrap();
+        let mut sim = Simulation::with_ground(&model, law(&model));
+        while sim.time_s() < 3.0 {
+            sim.step(&mut NoObserver).unwrap();
+        }
+        let facts = LawFacts::new(&sim.ledger().law, sim.ledger().dissipated_j());
+        eprintln!("{integrator}: {}", facts.verdict);
+        facts
+    }
+
+    fn loads(m: &Model) -> (f64, f64, f64, f64) {
+        let (r, g) = (&m.robot, m.ground.g_m_s2);
+        (
+            r.track_length_m,
+            r.track_width_m,
+            r.drive_mass_kg * g,
+            r.link_mass_kg * g,
+        )
+    }
+
+    fn patch(m: &Model, params: GroundParams) -> PatchModel {
+        let (l, b, g1, g3) = loads(m);
+        PatchModel::new(params, l, b, g1, g3)
+    }
+
+    #[test]
+    fn a_ground_law_whose_force_is_not_opposite_its_slip_is_judged_not_dissipative() {
+        for integrator in ["explicit", "implicit"] {
+            let honest = judged(integrator, |m| Box::new(patch(m, m.ground.clone())));
+            assert!(honest.dissipative, "{}", honest.verdict);
+            assert!(honest.relative_gap <= MAX_LAW_GAP);
+
+            // Every patch element's force turned 10 degrees from its slip: its power is
+            // |F| |s| cos 10 deg, 1.5% short of what the measure books.
+            let turned = judged(integrator, |m| {
+                let mut p = patch(m, m.ground.clone());
+                p.turn_force_rad = 10f64.to_radians();
+                Box::new(p)
+            });
+            assert!(!turned.dissipative, "{}", turned.verdict);
+            assert!(turned.relative_gap > 1e-3, "{}", turned.verdict);
+            assert!(turned.verdict.contains("not opposite its slip"), "{}", turned.verdict);
+
+            // The link's lateral resistance with its sign flipped: it pushes along its slip.
+            let flipped = judged(integrator, |m| {
+                let mut params = m.ground.clone();
+                params.link_mu_y = -params.link_mu_y;
+                Box::new(patch(m, params))
+            });
+            assert!(!flipped.dissipative, "{}", flipped.verdict);
+            assert!(flipped.min_power_w.unwrap() < -1e-3, "{}", flipped.verdict);
+            let (term, body, _) = flipped.min_at.clone().unwrap();
+            assert_eq!((term.as_str(), body.as_str()), ("lateral", "link"));
+
+            // Model B: its tracks' lateral resistance flipped.
+            let lumped = judged(integrator, |m| {
+                let (l, b, g1, g3) = loads(m);
+                Box::new(LumpedModel::new(m.ground.clone(), l, b, g1, g3))
+            });
+            assert!(lumped.dissipative, "{}", lumped.verdict);
+            let lumped_flipped = judged(integrator, |m| {
+                let (l, b, g1, g3) = loads(m);
+                let mut params = m.ground.clone();
+                params.mu_y = -params.mu_y;
+                Box::new(LumpedModel::new(params, l, b, g1, g3))
+            });
+            assert!(!lumped_flipped.dissipative, "{}", lumped_flipped.verdict);
+            assert_eq!(lumped_flipped.min_at.clone().unwrap().0, "lateral");
+        }
+    }
+
+    #[test]
+    fn the_law_verdict_flips_on_doctored_numbers_and_is_not_judged_without_a_step() {
+        let at = ("slip".to_string(), "module1".to_string(), 1.0);
+        assert!(judge_law(1e-12, Some(0.0), Some(&at)).0);
+        assert!(!judge_law(2e-6, Some(0.0), Some(&at)).0);
+        assert!(!judge_law(1e-12, Some(-1e-6), Some(&at)).0);
+        assert!(!judge_law(f64::NAN, Some(0.0), Some(&at)).0);
+        let (ok, text) = judge_law(0.0, None, None);
+        assert!(!ok);
+        assert!(text.starts_with("not judged"), "{text}");
     }
 }

@@ -96,6 +96,14 @@ impl Summary {
             e.max_impulse_mismatch_n_s,
             e.max_constraint_impulse_n_s
         );
+        let g = &e.law;
+        let _ = writeln!(
+            o,
+            "        measured where it acts: slip {:.4} + rolling {:.4} + lateral {:.4} + turning {:.4} + link {:.4} = {:.4} J \
+             against the law's remainder {:.4} J; discretisation {:.3e} J",
+            g.slip_j, g.rolling_j, g.lateral_j, g.turning_j, g.link_j, g.measured_j, g.remainder_j, g.discretisation_j
+        );
+        let _ = writeln!(o, "        ground law {}", g.verdict);
         if let Some(m) = &e.manoeuvre {
             let _ = writeln!(
                 o,

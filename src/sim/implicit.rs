@@ -50,9 +50,11 @@
 //!   Kept, that pass cost the spin 0.6% of its yaw rate at 5 ms; off, the stored velocity
 //!   is the one the solve predicted, and the ledger's trapezoid is exact for it.
 //! - **Energy ledger.** The wrench booked is the one applied (`f0 + J dv`), traction and
-//!   resistance apart; its dissipation at the start velocity and at the end velocity
+//!   resistance apart; its remainder at the start velocity and at the end velocity
 //!   (`Wrench::dissipation_at`) make the ledger's trapezoid the applied force's work, so
-//!   track work minus slip and resistance is the kinetic energy change to round-off.
+//!   track work minus slip and resistance is the kinetic energy change to round-off. The
+//!   law's own dissipation is measured element by element where it was linearised, at
+//!   `u_b` (`LinearWrench::law`), beside the remainder of the law's wrench there.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
@@ -270,28 +272,19 @@ pub fn solve(
     });
 
     let wrenches = std::array::from_fn(|i| {
-        let b = &pre[i];
         let tr = parts[i][0].f0 + parts[i][0].j * dv[i];
         let res = parts[i][1].f0 + parts[i][1].j * dv[i];
         let h = Vector2::new(rn[i][(0, 0)], rn[i][(1, 0)]);
         let v_t = if i < 2 { v_t_m_s[i] } else { 0.0 };
-        let mut w = Wrench {
+        Wrench {
             traction_n: Vector2::new(tr.x, tr.y),
             traction_torque_nm: tr.z,
             resistance_n: Vector2::new(res.x, res.y),
             resistance_torque_nm: res.z,
             f_long_n: tr.x * h.x + tr.y * h.y,
             v_t_m_s: v_t,
-            slip_power_w: 0.0,
-            resistance_power_w: 0.0,
-        };
-        // Dissipation of the applied wrench at the start velocity: with the end velocity's
-        // (`Wrench::dissipation_at`) its trapezoid is the applied force's work, so the
-        // ledger's parts sum to it.
-        let (slip, res_w) = w.dissipation_at(b.vel, b.omega_rad_s);
-        w.slip_power_w = slip;
-        w.resistance_power_w = res_w;
-        w
+            law: lin[i].law,
+        }
     });
     Applied {
         wrenches,

@@ -2,6 +2,105 @@
 //! actually applied, against the kinetic energy, so that the identity's residual shows
 //! what is not accounted for.
 
+/// The ground law's dissipation measured term by term, each step where the law was
+/// evaluated ([`crate::sim::ground::Dissipation`], docs/MODEL.md section 8.2), all in
+/// joules, beside the remainder of the law's wrench at the same velocity.
+///
+/// For a law whose forces oppose their slips the measured total equals that remainder to
+/// round-off, and no element or term ever has a negative power. The ledger's own
+/// dissipation (the trapezoid of the applied wrench's remainder between the step's start
+/// and end velocities) differs from the remainder here by the step's discretisation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawLedger {
+    /// Belt-ground slip of both tracks: `|F_e| |s_e|` per patch element (model B: `|Q| |s|`).
+    pub slip_j: f64,
+    /// Rolling resistance of both tracks, `|R_x| |v_x|`.
+    pub rolling_j: f64,
+    /// Lateral resistance of both tracks, `|R_y| |v_y|` (model B).
+    pub lateral_j: f64,
+    /// Turning resistance moment of both tracks, `|M_g| |omega|` (model B).
+    pub turning_j: f64,
+    /// Lateral resistance of the link, `|R_y| |v_y|`.
+    pub link_j: f64,
+    /// The remainder `v_t F_long - (F . v + tau omega)` of the law's wrench, at the same
+    /// velocities, all three bodies.
+    pub remainder_j: f64,
+    /// Smallest signed power `-F . s` of one element or term over the run (W).
+    pub min_power_w: f64,
+    /// Its term (`slip`, `rolling`, `lateral`, `turning`), body and time.
+    pub min_term: &'static str,
+    /// Body of the smallest power (`module1`, `module2`, `link`).
+    pub min_body: &'static str,
+    /// Time of the smallest power (s).
+    pub min_time_s: f64,
+}
+
+impl Default for LawLedger {
+    fn default() -> Self {
+        Self {
+            slip_j: 0.0,
+            rolling_j: 0.0,
+            lateral_j: 0.0,
+            turning_j: 0.0,
+            link_j: 0.0,
+            remainder_j: 0.0,
+            min_power_w: f64::INFINITY,
+            min_term: "",
+            min_body: "",
+            min_time_s: f64::NAN,
+        }
+    }
+}
+
+impl LawLedger {
+    /// Books one body's step: its measured dissipation `d` and its remainder (W) over `dt`.
+    pub fn add(&mut self, body: usize, d: &crate::sim::ground::Dissipation, remainder_w: f64, dt_s: f64, time_s: f64) {
+        if body < 2 {
+            self.slip_j += d.slip_w * dt_s;
+            self.rolling_j += d.rolling_w * dt_s;
+            self.lateral_j += d.lateral_w * dt_s;
+            self.turning_j += d.turning_w * dt_s;
+        } else {
+            self.link_j += d.total_w() * dt_s;
+        }
+        self.remainder_j += remainder_w * dt_s;
+        if d.min_power_w < self.min_power_w {
+            self.min_power_w = d.min_power_w;
+            self.min_term = d.min_term;
+            self.min_body = ["module1", "module2", "link"][body.min(2)];
+            self.min_time_s = time_s;
+        }
+    }
+
+    /// The measured total (J).
+    pub fn measured_j(&self) -> f64 {
+        self.slip_j + self.rolling_j + self.lateral_j + self.turning_j + self.link_j
+    }
+
+    /// `|measured - remainder| / remainder`: round-off for a law whose forces oppose their
+    /// slips; `0` when nothing was dissipated.
+    pub fn relative_gap(&self) -> f64 {
+        let gap = (self.measured_j() - self.remainder_j).abs();
+        if self.remainder_j.abs() > 0.0 {
+            gap / self.remainder_j.abs()
+        } else {
+            gap
+        }
+    }
+
+    fn since(&self, earlier: &LawLedger) -> LawLedger {
+        LawLedger {
+            slip_j: self.slip_j - earlier.slip_j,
+            rolling_j: self.rolling_j - earlier.rolling_j,
+            lateral_j: self.lateral_j - earlier.lateral_j,
+            turning_j: self.turning_j - earlier.turning_j,
+            link_j: self.link_j - earlier.link_j,
+            remainder_j: self.remainder_j - earlier.remainder_j,
+            ..*self
+        }
+    }
+}
+
 /// Running totals of the energy ledger (docs/MODEL.md section 8), all in joules.
 ///
 /// Identity: `track + joint + constraint + contact = (kinetic_now - kinetic_start) + slip +
@@ -44,6 +143,8 @@ pub struct Ledger {
     pub max_impulse_mismatch_n_s: f64,
     /// Largest implied constraint impulse on a body in one step (N s, same measure).
     pub max_constraint_impulse_n_s: f64,
+    /// The ground law's dissipation measured where it acts, beside its remainder.
+    pub law: LawLedger,
 }
 
 impl Ledger {
@@ -75,6 +176,7 @@ impl Ledger {
             contact_friction_work_j: self.contact_friction_work_j - earlier.contact_friction_work_j,
             max_impulse_mismatch_n_s: self.max_impulse_mismatch_n_s,
             max_constraint_impulse_n_s: self.max_constraint_impulse_n_s,
+            law: self.law.since(&earlier.law),
         }
     }
 
@@ -91,6 +193,12 @@ impl Ledger {
     /// Total dissipation (J).
     pub fn dissipated_j(&self) -> f64 {
         self.slip_j + self.track_resistance_j + self.link_resistance_j
+    }
+
+    /// The step's discretisation (J): the ledger's dissipation (the applied wrench's work
+    /// over each step) minus the law's remainder where it was evaluated.
+    pub fn discretisation_j(&self) -> f64 {
+        self.dissipated_j() - self.law.remainder_j
     }
 
     /// `input + constraint work - delta KE - dissipation` (J): zero when every impulse

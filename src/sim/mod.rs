@@ -364,20 +364,33 @@ impl Simulation {
 
         let t_control = clock.map(|_| std::time::Instant::now());
         // Ground forces.
-        let w = match self.model.sim.integrator {
-            Integrator::Explicit => [
-                self.ground.track(&pre[0], cmd.v1t_m_s),
-                self.ground.track(&pre[1], cmd.v2t_m_s),
-                self.ground.link(&pre[2]),
-            ],
-            Integrator::Implicit => {
-                let lin = [
-                    self.ground
-                        .track_linear(implicit::velocity_before(&pre[0], dt), cmd.v1t_m_s),
-                    self.ground
-                        .track_linear(implicit::velocity_before(&pre[1], dt), cmd.v2t_m_s),
-                    self.ground.link_linear(implicit::velocity_before(&pre[2], dt)),
+        // `remainder`: each body's remainder of the law's wrench where the law was
+        // evaluated, to set beside the law's measured dissipation (`Wrench::law`).
+        let (w, remainder) = match self.model.sim.integrator {
+            Integrator::Explicit => {
+                let w = [
+                    self.ground.track(&pre[0], cmd.v1t_m_s),
+                    self.ground.track(&pre[1], cmd.v2t_m_s),
+                    self.ground.link(&pre[2]),
                 ];
+                let remainder: [f64; 3] = std::array::from_fn(|i| {
+                    let (slip, res) = w[i].dissipation_at(pre[i].vel, pre[i].omega_rad_s);
+                    slip + res
+                });
+                (w, remainder)
+            }
+            Integrator::Implicit => {
+                let u: [_; 3] = std::array::from_fn(|i| implicit::velocity_before(&pre[i], dt));
+                let lin = [
+                    self.ground.track_linear(u[0], cmd.v1t_m_s),
+                    self.ground.track_linear(u[1], cmd.v2t_m_s),
+                    self.ground.link_linear(u[2]),
+                ];
+                let v_t = [cmd.v1t_m_s, cmd.v2t_m_s, 0.0];
+                let remainder: [f64; 3] = std::array::from_fn(|i| {
+                    let (slip, res) = lin[i].remainder_at(u[i], v_t[i]);
+                    slip + res
+                });
                 let joints = implicit::Joints {
                     link_m: self.anchor_link_m,
                     module_m: self.anchor_module_m,
@@ -392,7 +405,7 @@ impl Simulation {
                     &joints,
                 );
                 tau = applied.tau_nm;
-                applied.wrenches
+                (applied.wrenches, remainder)
             }
         };
         let torques = [
@@ -453,9 +466,14 @@ impl Simulation {
             l.internal_loss_j += drive.internal_loss_torque_nm * (w[i].v_t_m_s / drive.sprocket_radius_m).abs() * dt;
         }
         for i in 0..3 {
+            // The remainder of the applied wrench at both ends of the step: whatever the
+            // law, this closes the identity (docs/MODEL.md section 8.2). The law's own
+            // dissipation is measured beside it.
+            let (slip_pre, res_pre) = w[i].dissipation_at(pre[i].vel, pre[i].omega_rad_s);
             let (slip_post, res_post) = w[i].dissipation_at(post[i].vel, post[i].omega_rad_s);
-            let slip = 0.5 * (w[i].slip_power_w + slip_post) * dt;
-            let res = 0.5 * (w[i].resistance_power_w + res_post) * dt;
+            let slip = 0.5 * (slip_pre + slip_post) * dt;
+            let res = 0.5 * (res_pre + res_post) * dt;
+            l.law.add(i, &w[i].law, remainder[i], dt, time);
             l.slip_j += slip;
             if i < 2 {
                 l.track_resistance_j += res;

@@ -175,4 +175,14 @@ impl Simulation {
         sim.ledger.kinetic_j = ke;
         sim
     }
+
+    /// [`Simulation::new`] with a ground law of the caller's own in place of the model's
+    /// (its loads and coefficients are the caller's to set). The energy ledger measures its
+    /// dissipation as it does the built-in laws' (docs/MODEL.md section 8.2), so a new law
+    /// gets the same checks.
+    pub fn with_ground(model: &Model, ground: Box<dyn GroundModel>) -> Self {
+        let mut sim = Self::new(model);
+        sim.ground = ground;
+        sim
+    }
 }

@@ -53,8 +53,9 @@ fn identity_closes_through_a_fold_with_joint_work() {
 
 /// An independent integration of one free drive module under the patch model (no rapier,
 /// no joints): symplectic Euler in f64, the same trapezoid bookkeeping. The identity
-/// must close to round-off, which checks that the ground model's traction, slip power and
-/// resistance power are consistent with the forces it returns.
+/// must close to round-off (the bookkeeping), and the law's dissipation measured element
+/// by element at each step's evaluation velocity must equal the remainder there (the
+/// law's forces oppose their slips, and its torque and `F_long` are its elements').
 #[test]
 fn identity_closes_to_roundoff_for_an_exact_integration() {
     let params = GroundParams::default();
@@ -69,7 +70,7 @@ fn identity_closes_to_roundoff_for_an_exact_integration() {
     };
     let ke = |s: &BodyState| 0.5 * m * s.vel.norm_squared() + 0.5 * i * s.omega_rad_s.powi(2);
     let (ke0, dt) = (ke(&s), 1e-3);
-    let (mut track, mut diss) = (0.0, 0.0);
+    let (mut track, mut diss, mut measured, mut remainder) = (0.0, 0.0, 0.0, 0.0);
     for step in 0..5000 {
         let v_t = 0.8 + 0.4 * (step as f64 * 2e-3).sin();
         let w = model.track(&s, v_t);
@@ -78,9 +79,13 @@ fn identity_closes_to_roundoff_for_an_exact_integration() {
             omega_rad_s: s.omega_rad_s + w.torque_nm() / i * dt,
             ..s
         };
+        let (slip_pre, res_pre) = w.dissipation_at(s.vel, s.omega_rad_s);
         let (slip_post, res_post) = w.dissipation_at(next.vel, next.omega_rad_s);
         track += w.track_power_w() * dt;
-        diss += 0.5 * (w.slip_power_w + slip_post + w.resistance_power_w + res_post) * dt;
+        diss += 0.5 * (slip_pre + slip_post + res_pre + res_post) * dt;
+        measured += w.law.total_w() * dt;
+        remainder += (slip_pre + res_pre) * dt;
+        assert!(w.law.min_power_w >= 0.0, "step {step}: {:?}", w.law);
         s = BodyState {
             pos: s.pos + next.vel * dt,
             angle_rad: s.angle_rad + next.omega_rad_s * dt,
@@ -88,9 +93,14 @@ fn identity_closes_to_roundoff_for_an_exact_integration() {
         };
     }
     let residual = (track - (ke(&s) - ke0) - diss).abs() / track.abs();
-    eprintln!("exact integration: track {track:.6} J, residual {residual:.3e}");
+    let gap = (measured - remainder).abs() / remainder;
+    eprintln!(
+        "exact integration: track {track:.6} J, residual {residual:.3e}; measured {measured:.6} J against \
+         the remainder {remainder:.6} J, {gap:.1e} apart; the ledger's trapezoid {diss:.6} J"
+    );
     assert!(track > 10.0);
     assert!(residual < 1e-12, "residual {residual}");
+    assert!(gap < 1e-12, "gap {gap}");
 }
 
 /// A model that bypasses the compile step's stability checks (an absurd joint gain)
@@ -172,6 +182,31 @@ pub(crate) fn bundled_ledgers(set: &[&str]) -> Vec<(std::path::PathBuf, ameoba::
             path.display(),
             e.max_impulse_mismatch_n_s
         );
+        // The ground law's dissipation measured where it acts: every patch element's and
+        // every resistance term's power >= 0, and their total the remainder of the law's
+        // wrench to 1e-6 (src/measure/summary.rs shows both failing on doctored laws). Model
+        // B's turning moment is a sum of moments that cancel: its power may be -1e-33 W.
+        let g = &e.law;
+        eprintln!(
+            "{:<34} measured {:>10.4} J, remainder {:>10.4} J, gap {:.1e}, smallest power {:.2e} W, \
+             ledger's slip {:.4} J against measured {:.4} J, discretisation {:.2e}",
+            "",
+            g.measured_j,
+            g.remainder_j,
+            g.relative_gap,
+            g.min_power_w.unwrap(),
+            e.slip_dissipated_j,
+            g.slip_j,
+            g.discretisation_j / e.dissipated_j
+        );
+        assert!(
+            g.min_power_w.unwrap() >= ameoba::measure::summary::MIN_LAW_POWER_W,
+            "{}: {}",
+            path.display(),
+            g.verdict
+        );
+        assert!(g.relative_gap <= 1e-6, "{}: {}", path.display(), g.verdict);
+        assert!(g.dissipative, "{}: {}", path.display(), g.verdict);
         out.push((path, e));
     }
     out
@@ -282,4 +317,21 @@ fn with_substeps_the_booked_joint_impulse_is_the_last_substeps_and_the_check_say
         e.identity_residual_unbooked
     );
     assert!((0.6..=0.9).contains(&missing), "{missing}");
+}
+
+#[test]
+fn model_b_dissipates_term_by_term_in_every_bundled_scene_under_both_integrators() {
+    // The bundled scenes run model A; here every one runs model B (traction, R_x, R_y and
+    // the turning moment M_g each measured against its own velocity), explicit at 1 ms and
+    // implicit at its 5 ms default. `bundled_ledgers` holds each to the same checks.
+    for integrator in [
+        &["sim.integrator=explicit", "sim.dt_s=0.001"][..],
+        &["sim.integrator=implicit"][..],
+    ] {
+        let set: Vec<&str> = integrator.iter().copied().chain(["ground.model=lumped"]).collect();
+        let rows = bundled_ledgers(&set);
+        // Model B's resistance terms all did something somewhere.
+        let sum = |f: fn(&ameoba::measure::summary::LawFacts) -> f64| rows.iter().map(|(_, e)| f(&e.law)).sum::<f64>();
+        assert!(sum(|g| g.lateral_j) > 1.0 && sum(|g| g.turning_j) > 1.0 && sum(|g| g.rolling_j) > 1.0);
+    }
 }

@@ -3,7 +3,9 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::{GroundModel, LinearWrench, Wrench, link_resistance, link_resistance_linear, patch_elements, tanh_law};
+use super::{
+    Dissipation, GroundModel, LinearWrench, Wrench, link_resistance, link_resistance_linear, patch_elements, tanh_law,
+};
 use crate::data::ground::GroundParams;
 use crate::data::state::BodyState;
 
@@ -28,6 +30,20 @@ fn slip_law(p: f64, k_vref: f64, sx: f64, sy: f64) -> (Vector2<f64>, (f64, f64, 
     let b = -p * (g_prime - g_s) * ux * uy;
     let c = -p * (g_s * (1.0 - uy * uy) + g_prime * uy * uy);
     (f, (a, b, c))
+}
+
+/// Model B's dissipation measured term by term ([`Dissipation`]): the traction `q` against
+/// the mean slip `s`, then `R_x`, `R_y` and `M_g` (`res`) against `v_x`, `v_y` and `omega`.
+fn measure(q: Vector2<f64>, s: Vector2<f64>, res: [f64; 3], v_b: Vector2<f64>, omega: f64) -> Dissipation {
+    let mut law = Dissipation {
+        slip_w: q.norm() * s.norm(),
+        ..Dissipation::default()
+    };
+    law.note("slip", -q.dot(&s));
+    law.resistance("rolling", res[0], v_b.x);
+    law.resistance("lateral", res[1], v_b.y);
+    law.resistance("turning", res[2], omega);
+    law
 }
 
 /// Model B: the paper's lumped equations (docs/MODEL.md section 5).
@@ -83,17 +99,24 @@ impl GroundModel for LumpedModel {
         let sx = v_b.x - v_t_m_s;
         let sy = v_b.y;
         let speed = (sx * sx + sy * sy).sqrt();
-        let (qx, qy, slip_power) = if speed > 0.0 {
+        let (qx, qy) = if speed > 0.0 {
             let s = speed / v_t_m_s.abs().max(p.v_floor_m_s);
             let mag = p.mu_d * g * (1.0 - (-p.k * s).exp());
-            (-mag * sx / speed, -mag * sy / speed, mag * speed)
+            (-mag * sx / speed, -mag * sy / speed)
         } else {
-            (0.0, 0.0, 0.0)
+            (0.0, 0.0)
         };
         // Resistances (eq. 18) and the turning moment (eq. 3).
         let rx = -p.mu_x * g * (v_b.x / p.v_eps_m_s).tanh();
         let ry = -p.mu_y * g * (v_b.y / p.v_eps_m_s).tanh();
         let mg = self.turning_moment(v_b, body.omega_rad_s);
+        let law = measure(
+            Vector2::new(qx, qy),
+            Vector2::new(sx, sy),
+            [rx, ry, mg],
+            v_b,
+            body.omega_rad_s,
+        );
         Wrench {
             traction_n: qx * h + qy * n,
             traction_torque_nm: 0.0,
@@ -101,8 +124,7 @@ impl GroundModel for LumpedModel {
             resistance_torque_nm: mg,
             f_long_n: qx,
             v_t_m_s,
-            slip_power_w: slip_power,
-            resistance_power_w: -(rx * v_b.x + ry * v_b.y + mg * body.omega_rad_s),
+            law,
         }
     }
 
@@ -149,6 +171,8 @@ impl GroundModel for LumpedModel {
             w.d_resistance[(2, 1)] += qq;
             w.d_resistance[(2, 2)] += -y * pp + x * qq;
         }
+        let res = w.resistance;
+        w.law = measure(q, Vector2::new(u.x - v_t_m_s, u.y), [res.x, res.y, res.z], u.xy(), u.z);
         w
     }
 

@@ -45,10 +45,79 @@ pub struct Wrench {
     pub f_long_n: f64,
     /// Belt speed the traction was computed for (m/s).
     pub v_t_m_s: f64,
-    /// Power dissipated by the traction (belt-ground slip), `sum_e |f_e . v_s,e|` (W).
-    pub slip_power_w: f64,
-    /// Power dissipated by the resistances, `-(R . v + M omega)` (W).
-    pub resistance_power_w: f64,
+    /// The law's dissipation measured term by term where it was evaluated.
+    pub law: Dissipation,
+}
+
+/// What a ground law dissipates, measured where it acts (docs/MODEL.md section 8.2): each
+/// patch element's force magnitude times its own slip speed, `|F_e| |s_e|` (model B: the
+/// traction `|Q|` times the mean slip speed), and each resistance term's magnitude times its
+/// own velocity (`|R_x| |v_x|`, `|R_y| |v_y|`, `|M_g| |omega|`), at the velocity the law was
+/// evaluated at. Beside them, the smallest signed power `-F . s` of any one element or term.
+///
+/// A law whose every force opposes its own slip has every signed power >= 0, and its
+/// measured total equals the remainder `v_t F_long - (F . v + tau omega)` of its wrench at
+/// the same velocity; a force turned from the slip direction makes the two differ, a
+/// resistance with the wrong sign makes a signed power negative.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dissipation {
+    /// Belt-ground slip: `sum_e |F_e| |s_e|` (W).
+    pub slip_w: f64,
+    /// Longitudinal rolling resistance `|R_x| |v_x|` (W).
+    pub rolling_w: f64,
+    /// Lateral resistance `|R_y| |v_y|` (W): model B's tracks, and the link.
+    pub lateral_w: f64,
+    /// Turning resistance moment `|M_g| |omega|` (W): model B.
+    pub turning_w: f64,
+    /// Smallest signed power `-F . s` of one element or term (W); `+inf` with no term.
+    pub min_power_w: f64,
+    /// The element or term that had it: `slip`, `rolling`, `lateral` or `turning`.
+    pub min_term: &'static str,
+}
+
+impl Default for Dissipation {
+    fn default() -> Self {
+        Self {
+            slip_w: 0.0,
+            rolling_w: 0.0,
+            lateral_w: 0.0,
+            turning_w: 0.0,
+            min_power_w: f64::INFINITY,
+            min_term: "",
+        }
+    }
+}
+
+impl Dissipation {
+    /// Slip plus every resistance term (W).
+    pub fn total_w(&self) -> f64 {
+        self.slip_w + self.resistance_w()
+    }
+
+    /// The resistance terms (W).
+    pub fn resistance_w(&self) -> f64 {
+        self.rolling_w + self.lateral_w + self.turning_w
+    }
+
+    /// Books the signed power `p` of the term `name`, if it is the smallest so far.
+    pub fn note(&mut self, name: &'static str, power_w: f64) {
+        if power_w < self.min_power_w {
+            self.min_power_w = power_w;
+            self.min_term = name;
+        }
+    }
+
+    /// A resistance force `f` against velocity `v` along one direction: books `|f| |v|`
+    /// under `name` and its signed power `-f v`.
+    pub fn resistance(&mut self, name: &'static str, f: f64, v: f64) {
+        let m = f.abs() * v.abs();
+        match name {
+            "rolling" => self.rolling_w += m,
+            "lateral" => self.lateral_w += m,
+            _ => self.turning_w += m,
+        }
+        self.note(name, -f * v);
+    }
 }
 
 impl Wrench {
@@ -67,9 +136,10 @@ impl Wrench {
         self.v_t_m_s * self.f_long_n
     }
 
-    /// Slip and resistance power this (constant) wrench dissipates if the body moves
-    /// with velocity `vel`, `omega` instead of the one it was computed at: the track
-    /// power minus the power delivered to the body, `(slip_w, resistance_w)`.
+    /// The remainder: slip and resistance power this (constant) wrench dissipates if the
+    /// body moves with velocity `vel`, `omega`: the track power minus the power delivered
+    /// to the body, `(slip_w, resistance_w)`. The energy ledger books these; they close
+    /// the identity whatever the law (docs/MODEL.md section 8.2).
     pub fn dissipation_at(&self, vel: Vector2<f64>, omega_rad_s: f64) -> (f64, f64) {
         let slip = self.track_power_w() - (self.traction_n.dot(&vel) + self.traction_torque_nm * omega_rad_s);
         let res = -(self.resistance_n.dot(&vel) + self.resistance_torque_nm * omega_rad_s);
@@ -92,6 +162,20 @@ pub struct LinearWrench {
     pub d_traction: Matrix3<f64>,
     /// `d resistance / d u`.
     pub d_resistance: Matrix3<f64>,
+    /// The law's dissipation measured term by term at `u` (the velocity it is linearised at).
+    pub law: Dissipation,
+}
+
+impl LinearWrench {
+    /// The remainder at the body-frame velocity `u` this was evaluated at, for belt speed
+    /// `v_t`: `(v_t f_x - traction . u, -resistance . u)` (W), as
+    /// [`Wrench::dissipation_at`].
+    pub fn remainder_at(&self, u: Vector3<f64>, v_t_m_s: f64) -> (f64, f64) {
+        (
+            v_t_m_s * self.traction.x - self.traction.dot(&u),
+            -self.resistance.dot(&u),
+        )
+    }
 }
 
 /// `exp(x)` for `x <= 0` in plain arithmetic, so that a loop of them vectorises (libm's
@@ -146,6 +230,7 @@ fn link_resistance_linear(u: Vector3<f64>, load_n: f64, mu_y: f64, v_eps: f64) -
     let mut w = LinearWrench::default();
     w.resistance.y = f;
     w.d_resistance[(1, 1)] = d;
+    w.law.resistance("lateral", f, u.y);
     w
 }
 
@@ -181,9 +266,11 @@ fn link_resistance(body: &BodyState, load_n: f64, mu_y: f64, v_eps: f64) -> Wren
     let n = Vector2::new(-h.y, h.x);
     let v_lat = body.vel.dot(&n);
     let f = -mu_y * load_n * (v_lat / v_eps).tanh();
+    let mut law = Dissipation::default();
+    law.resistance("lateral", f, v_lat);
     Wrench {
         resistance_n: f * n,
-        resistance_power_w: -f * v_lat,
+        law,
         ..Wrench::default()
     }
 }

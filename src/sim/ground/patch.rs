@@ -5,8 +5,8 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::{
-    GroundModel, LinearWrench, Wrench, exp_nonpositive, link_resistance, link_resistance_linear, patch_elements,
-    tanh_law,
+    Dissipation, GroundModel, LinearWrench, Wrench, exp_nonpositive, link_resistance, link_resistance_linear,
+    patch_elements, tanh_law,
 };
 use crate::data::ground::GroundParams;
 use crate::data::state::BodyState;
@@ -25,6 +25,10 @@ pub struct PatchModel {
     drive_load_n: f64,
     /// Normal load of the link module (N).
     link_load_n: f64,
+    /// A doctored law for the energy checks' own tests: every element force turned by
+    /// this angle from the slip law's (rad).
+    #[cfg(test)]
+    pub(crate) turn_force_rad: f64,
 }
 
 impl PatchModel {
@@ -38,25 +42,30 @@ impl PatchModel {
             elements,
             drive_load_n,
             link_load_n,
+            #[cfg(test)]
+            turn_force_rad: 0.0,
         }
     }
 
     /// Shear force sum of the patch alone (no rolling resistance), body frame: returns
-    /// `(force, torque, dissipated power)` for body-frame velocity `v_b`, yaw rate
-    /// `omega` and belt speed `v_t`.
-    pub fn patch_sum_body(&self, v_b: Vector2<f64>, omega: f64, v_t: f64) -> (Vector2<f64>, f64, f64) {
+    /// `(force, torque, dissipation)` for body-frame velocity `v_b`, yaw rate `omega` and
+    /// belt speed `v_t`, the dissipation measured element by element ([`Dissipation`]:
+    /// `|F_e| |s_e|` summed, and the smallest `-F_e . s_e`).
+    pub fn patch_sum_body(&self, v_b: Vector2<f64>, omega: f64, v_t: f64) -> (Vector2<f64>, f64, Dissipation) {
         let p = &self.params;
         let pda = p.mu_d * self.drive_load_n / self.elements.len() as f64;
         let inv_vref = 1.0 / v_t.abs().max(p.v_floor_m_s);
         let neg_k = -p.k;
-        let (mut fx, mut fy, mut tau, mut diss) = (0.0, 0.0, 0.0, 0.0);
+        let (mut fx, mut fy, mut tau) = (0.0, 0.0, 0.0);
+        let (mut law, mut min_power) = (Dissipation::default(), f64::INFINITY);
         let base_x = v_b.x - v_t;
         // Four passes per chunk of elements: slip velocities and exponents, the `exp`
         // calls alone (a call clobbers every vector register, so nothing else lives
-        // across it), each element's force, torque and power (loops the compiler
-        // vectorises), then the sums in element order. Every value is computed by the
-        // same operations in the same order as one loop over the elements would, so the
-        // result is bit-identical to it; elements with no slip are skipped in the sums.
+        // across it), each element's force, torque and measured power (loops the
+        // compiler vectorises), then the sums in element order. Every value is computed
+        // by the same operations in the same order as one loop over the elements would,
+        // so the result is bit-identical to it; elements with no slip are skipped in the
+        // sums.
         const CHUNK: usize = 16;
         let mut sx = [0.0; CHUNK];
         let mut sy = [0.0; CHUNK];
@@ -64,15 +73,17 @@ impl PatchModel {
         let mut e = [0.0; CHUNK];
         let mut t = [0.0; CHUNK];
         let mut d = [0.0; CHUNK];
+        let mut pw = [0.0; CHUNK];
         for (xs, ys) in self.xs_m.chunks(CHUNK).zip(self.ys_m.chunks(CHUNK)) {
             let m = xs.len();
-            let (sx, sy, speed, e, t, d) = (
+            let (sx, sy, speed, e, t, d, pw) = (
                 &mut sx[..m],
                 &mut sy[..m],
                 &mut speed[..m],
                 &mut e[..m],
                 &mut t[..m],
                 &mut d[..m],
+                &mut pw[..m],
             );
             for i in 0..m {
                 // Slip velocity of the element: body point velocity minus belt speed.
@@ -87,11 +98,13 @@ impl PatchModel {
             for i in 0..m {
                 let mag = pda * (1.0 - e[i]);
                 let scale = -mag / speed[i];
-                let (ex, ey) = (scale * sx[i], scale * sy[i]);
+                let (ex, ey) = self.turned(scale * sx[i], scale * sy[i]);
+                // Measured from the force and the slip alone, whatever law made the force.
+                d[i] = (ex * ex + ey * ey).sqrt() * speed[i];
+                pw[i] = -(ex * sx[i] + ey * sy[i]);
                 sx[i] = ex;
                 sy[i] = ey;
                 t[i] = xs[i] * ey - ys[i] * ex;
-                d[i] = mag * speed[i];
             }
             for i in 0..m {
                 if speed[i] <= 0.0 {
@@ -100,10 +113,24 @@ impl PatchModel {
                 fx += sx[i];
                 fy += sy[i];
                 tau += t[i];
-                diss += d[i];
+                law.slip_w += d[i];
+                min_power = min_power.min(pw[i]);
             }
         }
-        (Vector2::new(fx, fy), tau, diss)
+        law.note("slip", min_power);
+        (Vector2::new(fx, fy), tau, law)
+    }
+
+    /// An element force as the law gives it; in the crate's own tests, turned by
+    /// `turn_force_rad` (a doctored law whose force is not opposite the slip).
+    #[inline(always)]
+    fn turned(&self, fx: f64, fy: f64) -> (f64, f64) {
+        #[cfg(test)]
+        if self.turn_force_rad != 0.0 {
+            let (s, c) = self.turn_force_rad.sin_cos();
+            return (c * fx - s * fy, s * fx + c * fy);
+        }
+        (fx, fy)
     }
 }
 
@@ -112,8 +139,9 @@ impl GroundModel for PatchModel {
         let h = body.heading();
         let n = Vector2::new(-h.y, h.x);
         let v_b = Vector2::new(body.vel.dot(&h), body.vel.dot(&n));
-        let (f_b, tau, slip_power) = self.patch_sum_body(v_b, body.omega_rad_s, v_t_m_s);
+        let (f_b, tau, mut law) = self.patch_sum_body(v_b, body.omega_rad_s, v_t_m_s);
         let roll = -self.params.mu_x * self.drive_load_n * (v_b.x / self.params.v_eps_m_s).tanh();
+        law.resistance("rolling", roll, v_b.x);
         Wrench {
             traction_n: f_b.x * h + f_b.y * n,
             traction_torque_nm: tau,
@@ -121,8 +149,7 @@ impl GroundModel for PatchModel {
             resistance_torque_nm: 0.0,
             f_long_n: f_b.x,
             v_t_m_s,
-            slip_power_w: slip_power,
-            resistance_power_w: -roll * v_b.x,
+            law,
         }
     }
 
@@ -147,12 +174,15 @@ impl GroundModel for PatchModel {
         const CHUNK: usize = 16;
         let (mut sx, mut sy, mut e, mut gg, mut qq) =
             ([0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+        let (mut d, mut pw) = ([0.0; CHUNK], [0.0; CHUNK]);
         let base_x = u.x - v_t_m_s;
         let (mut fx, mut fy, mut tau) = (0.0, 0.0, 0.0);
         let (mut jxx, mut jxy, mut jyy, mut jxw, mut jyw, mut jww) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut slip_w, mut min_power) = (0.0, f64::INFINITY);
         for (xs, ys) in self.xs_m.chunks(CHUNK).zip(self.ys_m.chunks(CHUNK)) {
             let m = xs.len();
             let (sx, sy, e, gg, qq) = (&mut sx[..m], &mut sy[..m], &mut e[..m], &mut gg[..m], &mut qq[..m]);
+            let (d, pw) = (&mut d[..m], &mut pw[..m]);
             let ys = &ys[..m];
             for i in 0..m {
                 sx[i] = base_x - u.z * ys[i];
@@ -163,7 +193,8 @@ impl GroundModel for PatchModel {
                 *v = exp_nonpositive(*v);
             }
             for i in 0..m {
-                let s = (sx[i] * sx[i] + sy[i] * sy[i]).sqrt();
+                let s2 = sx[i] * sx[i] + sy[i] * sy[i];
+                let s = s2.sqrt();
                 let r = 1.0 / s.max(1e-150);
                 let x = k_vref * s;
                 let g_s = if x < 1e-9 {
@@ -174,11 +205,17 @@ impl GroundModel for PatchModel {
                 let g_prime = k_vref * e[i];
                 gg[i] = -pda * g_s;
                 qq[i] = -pda * (g_prime - g_s) * r * r;
+                let (f_x, f_y) = self.turned(gg[i] * sx[i], gg[i] * sy[i]);
+                // Measured from the force and the slip alone (see `patch_sum_body`).
+                d[i] = ((f_x * f_x + f_y * f_y) * s2).sqrt();
+                pw[i] = -(f_x * sx[i] + f_y * sy[i]);
             }
             for i in 0..m {
                 let (x, y) = (xs[i], ys[i]);
                 let (g, q) = (gg[i], qq[i]);
-                let (f_x, f_y) = (g * sx[i], g * sy[i]);
+                let (f_x, f_y) = self.turned(g * sx[i], g * sy[i]);
+                slip_w += d[i];
+                min_power = min_power.min(pw[i]);
                 let a = g + q * sx[i] * sx[i];
                 let b = q * sx[i] * sy[i];
                 let c = g + q * sy[i] * sy[i];
@@ -197,9 +234,12 @@ impl GroundModel for PatchModel {
         }
         w.traction = Vector3::new(fx, fy, tau);
         w.d_traction = Matrix3::new(jxx, jxy, jxw, jxy, jyy, jyw, jxw, jyw, jww);
+        w.law.slip_w = slip_w;
+        w.law.note("slip", min_power);
         let (roll, d_roll) = tanh_law(p.mu_x * self.drive_load_n, u.x, p.v_eps_m_s);
         w.resistance.x = roll;
         w.d_resistance[(0, 0)] = d_roll;
+        w.law.resistance("rolling", roll, u.x);
         w
     }
 
@@ -238,11 +278,11 @@ mod tests {
 
     /// The patch sum as one plain loop over the elements (the form it had before it was
     /// split into passes).
-    fn reference_sum(m: &PatchModel, v_b: Vector2<f64>, omega: f64, v_t: f64) -> (Vector2<f64>, f64, f64) {
+    fn reference_sum(m: &PatchModel, v_b: Vector2<f64>, omega: f64, v_t: f64) -> (Vector2<f64>, f64, f64, f64) {
         let p = &m.params;
         let pda = p.mu_d * m.drive_load_n / m.elements.len() as f64;
         let inv_vref = 1.0 / v_t.abs().max(p.v_floor_m_s);
-        let (mut fx, mut fy, mut tau, mut diss) = (0.0, 0.0, 0.0, 0.0);
+        let (mut fx, mut fy, mut tau, mut diss, mut min_power) = (0.0, 0.0, 0.0, 0.0, f64::INFINITY);
         for r in &m.elements {
             let sx = v_b.x - v_t - omega * r.y;
             let sy = v_b.y + omega * r.x;
@@ -256,9 +296,10 @@ mod tests {
             fx += ex;
             fy += ey;
             tau += r.x * ey - r.y * ex;
-            diss += mag * speed;
+            diss += (ex * ex + ey * ey).sqrt() * speed;
+            min_power = min_power.min(-(ex * sx + ey * sy));
         }
-        (Vector2::new(fx, fy), tau, diss)
+        (Vector2::new(fx, fy), tau, diss, min_power)
     }
 
     #[test]
@@ -289,16 +330,17 @@ mod tests {
                         uniform(-2.0, 2.0),
                     )
                 };
-                let (f, tau, diss) = m.patch_sum_body(v_b, omega, v_t);
-                let (rf, rtau, rdiss) = reference_sum(&m, v_b, omega, v_t);
+                let (f, tau, law) = m.patch_sum_body(v_b, omega, v_t);
+                let (diss, min_power) = (law.slip_w, law.min_power_w);
+                let (rf, rtau, rdiss, rmin) = reference_sum(&m, v_b, omega, v_t);
                 let bits = |x: f64| x.to_bits();
                 assert_eq!(
-                    [bits(f.x), bits(f.y), bits(tau), bits(diss)],
-                    [bits(rf.x), bits(rf.y), bits(rtau), bits(rdiss)],
+                    [bits(f.x), bits(f.y), bits(tau), bits(diss), bits(min_power)],
+                    [bits(rf.x), bits(rf.y), bits(rtau), bits(rdiss), bits(rmin)],
                     "{n_l} x {n_b}, case {case}: v_b {v_b:?}, omega {omega}, v_t {v_t}"
                 );
                 if case == 0 {
-                    assert_eq!((f.x, f.y, tau, diss), (0.0, 0.0, 0.0, 0.0));
+                    assert_eq!((f.x, f.y, tau, diss, min_power), (0.0, 0.0, 0.0, 0.0, f64::INFINITY));
                 }
             }
         }
