@@ -112,52 +112,75 @@ pub(super) fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Res
         .unwrap_or_else(|| "custom".into());
     let r = overlay(base, spec);
     let hint = format!("set it, or use a preset ({})", names.join(", "));
-    let len = |field: &str, v: Option<f64>| -> Result<f64, InputError> {
-        cx.positive(
+    // The ranges a real tracked robot can have (also the schema's: a test holds the two
+    // to each other).
+    let len = |field: &str, v: Option<f64>, lo: f64, hi: f64| -> Result<f64, InputError> {
+        cx.range(
             &format!("robot.{field}"),
             cx.required(&format!("robot.{field}"), v, &hint)?,
-            10.0,
+            lo,
+            hi,
+            false,
             " m",
         )
     };
-    let l = len("track_length_m", r.track_length_m)?;
-    let b = len("track_width_m", r.track_width_m)?;
-    let p = len("pitch_length_m", r.pitch_length_m)?;
-    let d = len("joint_spacing_m", r.joint_spacing_m)?;
-    let link_w = len("link_width_m", r.link_width_m.or(Some(b)))?;
-    let arm_w = len("arm_width_m", r.arm_width_m.or(Some(0.05)))?;
-    let m = cx.positive(
-        "robot.drive_mass_kg",
-        cx.required("robot.drive_mass_kg", r.drive_mass_kg, &hint)?,
-        1000.0,
-        " kg",
-    )?;
-    let m3 = cx.positive(
-        "robot.link_mass_kg",
-        cx.required("robot.link_mass_kg", r.link_mass_kg, &hint)?,
-        1000.0,
-        " kg",
-    )?;
-    let i1 = cx.positive(
-        "robot.drive_inertia_kg_m2",
+    let l = len("track_length_m", r.track_length_m, 0.05, 3.0)?;
+    let b = len("track_width_m", r.track_width_m, 0.01, 1.5)?;
+    let p = len("pitch_length_m", r.pitch_length_m, 0.005, 2.0)?;
+    let d = len("joint_spacing_m", r.joint_spacing_m, 0.01, 3.0)?;
+    let link_w = len("link_width_m", r.link_width_m.or(Some(b)), 0.01, 1.5)?;
+    let arm_w = len("arm_width_m", r.arm_width_m.or(Some(0.05)), 0.005, 1.0)?;
+    let mass = |field: &str, v: Option<f64>, lo: f64| -> Result<f64, InputError> {
+        let f = format!("robot.{field}");
+        cx.range(&f, cx.required(&f, v, &hint)?, lo, 500.0, false, " kg")
+    };
+    let m = mass("drive_mass_kg", r.drive_mass_kg, 0.1)?;
+    let m3 = mass("link_mass_kg", r.link_mass_kg, 0.05)?;
+    // An inertia is at most that of the whole mass at the footprint's farthest point.
+    let inertia = |field: &str, v: f64, mass_kg: f64, reach_m: f64| -> Result<f64, InputError> {
+        let f = format!("robot.{field}");
+        let v = cx.range(&f, v, 1e-5, 500.0, false, " kg m^2")?;
+        let most = mass_kg * reach_m * reach_m;
+        if v > most {
+            return Err(cx.err(
+                &f,
+                format!(
+                    "{v} kg m^2 is more than the module's mass at its footprint's farthest point from its \
+                     centre gives ({mass_kg} kg x ({reach_m:.4} m)^2 = {most:.4} kg m^2)"
+                ),
+            ));
+        }
+        Ok(v)
+    };
+    let drive_reach = (l / 2.0 + p).hypot(b / 2.0);
+    let link_reach = (d / 2.0).hypot(link_w / 2.0);
+    let i1 = inertia(
+        "drive_inertia_kg_m2",
         r.drive_inertia_kg_m2.unwrap_or(m * l * l / 12.0),
-        1e4,
-        " kg m^2",
+        m,
+        drive_reach,
     )?;
-    let i3 = cx.positive(
-        "robot.link_inertia_kg_m2",
+    let i3 = inertia(
+        "link_inertia_kg_m2",
         r.link_inertia_kg_m2.unwrap_or(m3 * d * d / 12.0),
-        1e4,
-        " kg m^2",
+        m3,
+        link_reach,
     )?;
     let j = r.joint.unwrap_or_default();
     let joint = JointParams {
-        kp_nm_rad: cx.positive("robot.joint.kp_nm_rad", j.kp_nm_rad.unwrap_or(400.0), 1e7, " N m/rad")?,
+        kp_nm_rad: cx.range(
+            "robot.joint.kp_nm_rad",
+            j.kp_nm_rad.unwrap_or(400.0),
+            1.0,
+            1e5,
+            false,
+            " N m/rad",
+        )?,
         kd_nm_s_rad: cx.range(
             "robot.joint.kd_nm_s_rad",
             j.kd_nm_s_rad.unwrap_or(4.0),
             0.0,
-            1e6,
+            1e3,
             false,
             " N m s/rad",
         )?,
@@ -165,14 +188,16 @@ pub(super) fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Res
             "robot.joint.ki_nm_rad_s",
             j.ki_nm_rad_s.unwrap_or(2000.0),
             0.0,
-            1e8,
+            1e5,
             false,
             " N m/(rad s)",
         )?,
-        max_torque_nm: cx.positive(
+        max_torque_nm: cx.range(
             "robot.joint.max_torque_nm",
             j.max_torque_nm.unwrap_or(30.0),
-            1e5,
+            0.01,
+            5000.0,
+            false,
             " N m",
         )?,
         limit_rad: cx.range(
@@ -187,7 +212,7 @@ pub(super) fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Res
             "robot.joint.max_fold_rate_rad_s",
             j.max_fold_rate_rad_s.unwrap_or(0.0),
             0.0,
-            100.0,
+            20.0,
             false,
             " rad/s (0 = no limit)",
         )?,
@@ -208,19 +233,28 @@ pub(super) fn compile_robot(cx: &Ctx, spec: &RobotSpec, scene_dir: &Path) -> Res
         drive: {
             let d = r.drive.clone().unwrap_or_default();
             crate::data::robot::DriveParams {
-                efficiency: cx.positive("robot.drive.efficiency", d.efficiency.unwrap_or(1.0), 1.0, "")?,
+                efficiency: cx.range(
+                    "robot.drive.efficiency",
+                    d.efficiency.unwrap_or(1.0),
+                    0.05,
+                    1.0,
+                    false,
+                    "",
+                )?,
                 internal_loss_torque_nm: cx.range(
                     "robot.drive.internal_loss_torque_nm",
                     d.internal_loss_torque_nm.unwrap_or(0.0),
                     0.0,
-                    100.0,
+                    50.0,
                     false,
                     " N m",
                 )?,
-                sprocket_radius_m: cx.positive(
+                sprocket_radius_m: cx.range(
                     "robot.drive.sprocket_radius_m",
                     d.sprocket_radius_m.unwrap_or(0.04),
-                    1.0,
+                    0.005,
+                    0.5,
+                    false,
                     " m",
                 )?,
             }

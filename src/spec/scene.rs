@@ -57,36 +57,38 @@ pub struct RobotSpec {
     /// Human name of the robot.
     pub name: Option<String>,
     /// Track contact length l (m; default: the preset's, required without a preset).
-    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.05, max = 3))]
     pub track_length_m: Option<f64>,
     /// Track width b (m; default: the preset's, required without a preset).
-    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.01, max = 1.5))]
     pub track_width_m: Option<f64>,
     /// Effective pitch arm length p, joint to track end (m; default: the preset's, required
     /// without a preset).
-    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.005, max = 2))]
     pub pitch_length_m: Option<f64>,
     /// Distance d between the two joints on the link module (m; default: the preset's,
     /// required without a preset).
-    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.01, max = 3))]
     pub joint_spacing_m: Option<f64>,
     /// Width of the link module's footprint (m; default: the track width).
-    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.01, max = 1.5))]
     pub link_width_m: Option<f64>,
     /// Width of the pitch arm's footprint (m; default 0.05).
-    #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.005, max = 1))]
     pub arm_width_m: Option<f64>,
     /// Mass of each drive module m1 = m2 (kg; default: the preset's, required without a preset).
-    #[schemars(range(max = 1000), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.1, max = 500))]
     pub drive_mass_kg: Option<f64>,
     /// Mass of the link module m3 (kg; default: the preset's, required without a preset).
-    #[schemars(range(max = 1000), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.05, max = 500))]
     pub link_mass_kg: Option<f64>,
-    /// Inertia of a drive module about its centre (kg m^2; default m l^2 / 12, eq. 19).
-    #[schemars(range(max = 1e4), extend("exclusiveMinimum" = 0))]
+    /// Inertia of a drive module about its centre (kg m^2; default m l^2 / 12, eq. 19);
+    /// at most `m R^2`, `R` the farthest point of the module's footprint from its centre.
+    #[schemars(range(min = 1e-5, max = 500))]
     pub drive_inertia_kg_m2: Option<f64>,
-    /// Inertia of the link module about its centre (kg m^2; default m3 d^2 / 12, eq. 19).
-    #[schemars(range(max = 1e4), extend("exclusiveMinimum" = 0))]
+    /// Inertia of the link module about its centre (kg m^2; default m3 d^2 / 12, eq. 19);
+    /// at most `m3 R^2`, `R` the farthest point of the link's footprint from its centre.
+    #[schemars(range(min = 1e-5, max = 500))]
     pub link_inertia_kg_m2: Option<f64>,
     /// Joint actuators.
     pub joint: Option<JointSpec>,
@@ -98,14 +100,14 @@ pub struct RobotSpec {
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DriveSpec {
-    /// Transmission efficiency eta in (0, 1] (default 1).
-    #[schemars(range(max = 1), extend("exclusiveMinimum" = 0))]
+    /// Transmission efficiency eta in [0.05, 1] (default 1).
+    #[schemars(range(min = 0.05, max = 1))]
     pub efficiency: Option<f64>,
     /// Internal friction torque tau_ci of a track drive (N m, default 0).
-    #[schemars(range(min = 0, max = 100))]
+    #[schemars(range(min = 0, max = 50))]
     pub internal_loss_torque_nm: Option<f64>,
     /// Drive sprocket radius (m, default 0.04).
-    #[schemars(range(max = 1), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.005, max = 0.5))]
     pub sprocket_radius_m: Option<f64>,
 }
 
@@ -114,22 +116,22 @@ pub struct DriveSpec {
 #[serde(deny_unknown_fields)]
 pub struct JointSpec {
     /// Proportional gain (N m/rad; default 400).
-    #[schemars(range(max = 1e7), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 1, max = 1e5))]
     pub kp_nm_rad: Option<f64>,
     /// Derivative gain (N m s/rad; default 4).
-    #[schemars(range(min = 0, max = 1e6))]
+    #[schemars(range(min = 0, max = 1000))]
     pub kd_nm_s_rad: Option<f64>,
     /// Integral gain (N m/(rad s); default 2000), with anti-windup at the torque limit.
-    #[schemars(range(min = 0, max = 1e8))]
+    #[schemars(range(min = 0, max = 1e5))]
     pub ki_nm_rad_s: Option<f64>,
     /// Actuator torque limit (N m; default 30).
-    #[schemars(range(max = 1e5), extend("exclusiveMinimum" = 0))]
+    #[schemars(range(min = 0.01, max = 5000))]
     pub max_torque_nm: Option<f64>,
     /// Joint limit |q| <= limit, in (0, pi] (rad; default 0.55pi).
     pub limit: Option<Angle>,
     /// Fold speed limit of the target: the commanded beta moves at most this fast
     /// (rad/s; default 0: no limit, the target jumps).
-    #[schemars(range(min = 0, max = 100))]
+    #[schemars(range(min = 0, max = 20))]
     pub max_fold_rate_rad_s: Option<f64>,
 }
 

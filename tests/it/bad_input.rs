@@ -65,7 +65,7 @@ fn negative_mass_names_field_and_range() {
         "mass",
         &with_robot("drive_mass_kg = -3.5"),
         &[],
-        &["mass.toml:5:", "robot.drive_mass_kg", "(0, 1000]", "-3.5"],
+        &["mass.toml:5:", "robot.drive_mass_kg", "[0.1, 500] kg", "-3.5"],
     );
 }
 
@@ -216,7 +216,20 @@ fn every_bad_input_class_exits_2_naming_the_field() {
             class: "range: negative mass",
             files: &[("s.toml", SCENE)],
             args: &["run", "{dir}/s.toml", "--set", "robot.link_mass_kg=-1"],
-            want: &["robot.link_mass_kg", "(0, 1000]"],
+            want: &["robot.link_mass_kg", "[0.05, 500] kg"],
+        },
+        Bad {
+            // Once a guard fault (exit 3) after the run began; now the field and its range.
+            class: "range: a track a nanometre long",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--set", "robot.track_length_m=1e-9"],
+            want: &["robot.track_length_m", "[0.05, 3] m"],
+        },
+        Bad {
+            class: "range: an inertia no module of that mass and size can have",
+            files: &[("s.toml", SCENE)],
+            args: &["run", "{dir}/s.toml", "--set", "robot.link_inertia_kg_m2=2"],
+            want: &["robot.link_inertia_kg_m2", "farthest point"],
         },
         Bad {
             class: "range: efficiency above 1",

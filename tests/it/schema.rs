@@ -262,10 +262,20 @@ fn the_compile_step_enforces_every_range_the_schema_states() {
     ] {
         for (name, lo, lo_excluded, hi) in ranged_fields(def) {
             let field = format!("{prefix}.{name}");
+            // An inertia is also bounded by its module's mass and size (the whole mass at
+            // the footprint's farthest point): probed on a module large enough for the
+            // schema's bound to be the one that binds.
+            let context: &[&str] = match field.as_str() {
+                "robot.drive_inertia_kg_m2" => &["robot.drive_mass_kg=500", "robot.track_length_m=3"],
+                "robot.link_inertia_kg_m2" => &["robot.link_mass_kg=500", "robot.joint_spacing_m=3"],
+                _ => &[],
+            };
             let compile = |v: f64| {
                 let int = name.starts_with("n_") || name.ends_with("iterations") || name == "record_every";
                 let value = if int { format!("{}", v as i64) } else { format!("{v:e}") };
-                ameoba::model::from_str("range.toml", scene, &[format!("{field}={value}")])
+                let mut set: Vec<String> = context.iter().map(|s| s.to_string()).collect();
+                set.push(format!("{field}={value}"));
+                ameoba::model::from_str("range.toml", scene, &set)
             };
             let names_field = |r: Result<ameoba::model::Model, ameoba::error::InputError>| match r {
                 Ok(_) => false,
@@ -301,4 +311,20 @@ fn the_compile_step_enforces_every_range_the_schema_states() {
         }
     }
     assert!(checked >= 40, "only {checked} ranged fields");
+}
+
+#[test]
+fn an_inertia_larger_than_the_whole_mass_at_the_footprints_edge_is_refused() {
+    // The prototype's drive module: 3.5 kg, its footprint's farthest point 0.3253 m from
+    // its centre (l/2 + p along, b/2 across): at most 0.3704 kg m^2.
+    let set = |v: &str| vec![format!("robot.drive_inertia_kg_m2={v}")];
+    let base = crate::common::BASE;
+    assert!(ameoba::model::from_str("i.toml", base, &set("0.37")).is_ok());
+    let e = ameoba::model::from_str("i.toml", base, &set("0.371"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("robot.drive_inertia_kg_m2") && e.contains("0.3704 kg m^2"),
+        "{e}"
+    );
 }
