@@ -9,7 +9,11 @@
 //! - Bounds (`max_identity_residual`, `min_clearance_m = { min, max }`) are tolerances:
 //!   kept when met; when not, the violated end moves to the measured value.
 //!
-//! With `only_failing`, entries that passed are left alone.
+//! With `only_failing`, entries that passed are left alone. A design value (`fixed =
+//! true`: a radius from the independent solver, a heading the corridor's geometry fixes)
+//! is never rewritten: blessing it would turn a check against something independent into
+//! a snapshot of the code. When one fails it is reported, and the re-run after blessing
+//! still fails on it.
 
 use std::path::Path;
 
@@ -26,8 +30,10 @@ pub struct Blessed {
     pub path: String,
     /// The entries changed (`expect.radius_m: 0.56 -> 0.565341`).
     pub changes: Vec<String>,
-    /// A line diff of the file (`-` old, `+` new).
+    /// A line diff of the file (`-` old, `+` new); empty when nothing was rewritten.
     pub diff: String,
+    /// The design values (`fixed = true`) that failed and were left as they are.
+    pub held: Vec<String>,
 }
 
 /// `v` rounded to 6 significant digits.
@@ -79,7 +85,8 @@ fn get_in(item: &Item, key: &str) -> Option<f64> {
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
 
-/// Blesses one scene's `[expect]` from its case; `None` when nothing changes.
+/// Blesses one scene's `[expect]` from its case; `None` when nothing changes and no design
+/// value failed.
 pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Blessed>, InputError> {
     if matches!(case.status, Status::BadInput | Status::Skipped) {
         return Ok(None);
@@ -96,8 +103,18 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
         return Ok(None);
     };
     let mut changes = Vec::new();
+    let mut held = Vec::new();
     for judged in &case.expectations {
         let r = &judged.result;
+        if r.fixed {
+            if !r.ok {
+                held.push(format!(
+                    "{} (a design value, fixed = true: not rewritten)",
+                    r.describe()
+                ));
+            }
+            continue;
+        }
         if only_failing && r.ok {
             continue;
         }
@@ -194,7 +211,12 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
         }
     }
     if changes.is_empty() {
-        return Ok(None);
+        return Ok((!held.is_empty()).then(|| Blessed {
+            path: path.display().to_string(),
+            changes,
+            diff: String::new(),
+            held,
+        }));
     }
     let new_text = doc.to_string();
     crate::output::files::write_atomic(path, |w| std::io::Write::write_all(w, new_text.as_bytes()))?;
@@ -202,6 +224,7 @@ pub fn bless(path: &Path, case: &Case, only_failing: bool) -> Result<Option<Bles
         path: path.display().to_string(),
         changes,
         diff: line_diff(&text, &new_text),
+        held,
     }))
 }
 

@@ -43,18 +43,39 @@ pub struct CheckArgs {
     pub allow_empty: bool,
     /// Set every `[expect]` entry of the scenes run to what was measured (6 significant
     /// digits, tolerances kept; `collision` and `first_contact` to what happened), in
-    /// place, keeping the files' formatting and comments; print the diff.
+    /// place, keeping the files' formatting and comments; print the diff; then run the
+    /// blessed scenes again, whose result is the exit code. Design values (`fixed =
+    /// true`) are never rewritten. Refused where the `CI` variable is set, unless --force.
     #[arg(long, conflicts_with = "bless_failing")]
     pub bless: bool,
     /// As --bless, but only the entries that failed.
     #[arg(long)]
     pub bless_failing: bool,
+    /// Bless even where the `CI` variable is set.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
 }
 
+/// Whether the environment says this is a CI job: `CI` set to anything but empty, `0` or
+/// `false` (GitHub Actions, GitLab CI and most others set `CI=true`).
+pub fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
+}
+
 pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
+    if (args.bless || args.bless_failing) && !args.force && in_ci() {
+        return Err(InputError::Cli {
+            flag: if args.bless { "--bless" } else { "--bless-failing" }.into(),
+            message: "refused: the CI variable is set, and blessing in CI would rewrite the expectations \
+                      to what this run measured, turning a failing check green. Bless on a workstation \
+                      and commit the diff, or pass --force"
+                .into(),
+        }
+        .into());
+    }
     if let Some(t) = args.timeout_s {
         if !(t.is_finite() && t > 0.0) {
             return Err(InputError::Cli {
@@ -113,21 +134,49 @@ pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
         let _ = writeln!(out, "recorded {}: {}", c.path, c.recording.as_deref().unwrap_or(""));
     }
     if args.bless || args.bless_failing {
-        let mut blessed = 0;
+        let mut blessed = Vec::new();
+        let mut held = 0;
         for c in &report.cases {
             if let Some(b) = crate::batch::bless::bless(std::path::Path::new(&c.path), c, args.bless_failing)? {
-                blessed += 1;
-                let _ = writeln!(out, "blessed {}:", b.path);
-                for ch in &b.changes {
-                    let _ = writeln!(out, "    {ch}");
+                if !b.changes.is_empty() {
+                    blessed.push(PathBuf::from(&b.path));
+                    let _ = writeln!(out, "blessed {}:", b.path);
+                    for ch in &b.changes {
+                        let _ = writeln!(out, "    {ch}");
+                    }
+                    let _ = writeln!(out, "--- {0}\n+++ {0}\n{1}", b.path, b.diff);
                 }
-                let _ = writeln!(out, "--- {0}\n+++ {0}\n{1}", b.path, b.diff);
+                for h in &b.held {
+                    held += 1;
+                    let _ = writeln!(out, "held  {}: {h}", b.path);
+                }
             }
         }
-        let _ = writeln!(out, "blessed {blessed} scene files");
-        // What failed is now what is expected: only bad input and faults still count.
-        let code = report.exit_code();
-        return Ok(ExitCode::from(if code == 1 { 0 } else { code }));
+        let _ = writeln!(
+            out,
+            "blessed {} scene files{}",
+            blessed.len(),
+            if held > 0 {
+                format!("; {held} failing design values held")
+            } else {
+                String::new()
+            }
+        );
+        if blessed.is_empty() {
+            return Ok(ExitCode::from(report.exit_code()));
+        }
+        // The blessed scenes run again: the exit code is what the files now say, not what
+        // blessing meant them to say (a held design value still fails).
+        let again = check(&blessed, &CheckOptions { quiet: true, ..opts })?;
+        let _ = writeln!(out, "re-run of the blessed scenes:");
+        let _ = write!(out, "{}", text(&again));
+        let mut merged = report;
+        for case in again.cases {
+            if let Some(k) = merged.cases.iter().position(|c| c.path == case.path) {
+                merged.cases[k] = case;
+            }
+        }
+        return Ok(ExitCode::from(merged.exit_code()));
     }
     Ok(ExitCode::from(report.exit_code()))
 }

@@ -47,6 +47,7 @@ impl Summary {
                 measured: Some(measured),
                 measured_value: Some(d.max_m),
                 ok: d.ok(g) && !partial,
+                fixed: e.fixed,
                 at_s: Some(d.missing_from_s.unwrap_or(at)),
             };
         }
@@ -109,6 +110,7 @@ impl Summary {
             measured,
             measured_value: value,
             ok: ok && !partial,
+            fixed: e.fixed,
             at_s: None,
         }
     }

@@ -276,6 +276,9 @@ pub struct ExpectResult {
     pub measured_value: Option<f64>,
     /// Whether it passed.
     pub ok: bool,
+    /// A design value (`fixed = true`): `--bless` never rewrites it.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub fixed: bool,
     /// For a golden trajectory: the simulated time of the largest deviation (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub at_s: Option<f64>,

@@ -43,6 +43,7 @@ pub(super) fn compile_expect(
         out.push(Expectation {
             quantity: q,
             criterion: Criterion::Near { value, tol },
+            fixed: t.fixed.unwrap_or(false),
         });
     }
     if let Some(m) = e.max_identity_residual {
@@ -50,6 +51,7 @@ pub(super) fn compile_expect(
         out.push(Expectation {
             quantity: Quantity::IdentityResidual,
             criterion: Criterion::AtMost(v),
+            fixed: false,
         });
     }
     let walls_needed = |field: &str| -> Result<(), InputError> {
@@ -64,6 +66,7 @@ pub(super) fn compile_expect(
         out.push(Expectation {
             quantity: Quantity::Collisions,
             criterion: Criterion::Flag(c),
+            fixed: false,
         });
     }
     if let Some(b) = &e.first_contact {
@@ -77,6 +80,7 @@ pub(super) fn compile_expect(
         out.push(Expectation {
             quantity: Quantity::FirstContact,
             criterion: Criterion::Is(b.clone()),
+            fixed: false,
         });
     }
     if let Some(t) = &e.trajectory {
@@ -94,6 +98,7 @@ pub(super) fn compile_expect(
         out.push(Expectation {
             quantity: Quantity::Trajectory,
             criterion: Criterion::Golden(Box::new(golden)),
+            fixed: false,
         });
     }
     if let Some(b) = &e.min_clearance_m {
@@ -116,6 +121,7 @@ pub(super) fn compile_expect(
         out.push(Expectation {
             quantity: Quantity::MinClearanceM,
             criterion,
+            fixed: false,
         });
     }
     Ok(out)

@@ -154,6 +154,8 @@ pub struct Expectation {
     pub quantity: Quantity,
     /// How.
     pub criterion: Criterion,
+    /// A design value (`fixed = true`): `--bless` leaves it alone.
+    pub fixed: bool,
 }
 
 /// A compiled scene: everything a run needs, validated.

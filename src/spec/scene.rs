@@ -530,6 +530,10 @@ pub struct Tolerance {
     pub rel_tol: Option<f64>,
     /// Allowed absolute deviation.
     pub abs_tol: Option<f64>,
+    /// A design value (from the independent steady-state solver, the corridor's geometry,
+    /// a measurement or the paper), not a snapshot of the code: `ameoba check --bless`
+    /// never rewrites it, and reports it when it fails (default false).
+    pub fixed: Option<bool>,
 }
 
 /// Expectations checked after the run.

@@ -504,9 +504,13 @@ fn bless_sets_the_measured_values_in_place_and_prints_the_diff() {
     let d = temp_dir("bless");
     // Two stale expectations (the radius 3% off, the collision flipped), with comments
     // and formatting that must survive.
+    // (The bundled radius is a design value, `fixed = true`; here it is a snapshot.)
     let turn = std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
         .unwrap()
-        .replace("value = 0.565341", "value = 0.55");
+        .replace(
+            "value = 0.565341, rel_tol = 0.001, fixed = true",
+            "value = 0.55, rel_tol = 0.001",
+        );
     let collide = std::fs::read_to_string("scenes/regression/narrow-corridor-collides.toml")
         .unwrap()
         .replace("collision = true", "collision = false   # stale");
@@ -555,6 +559,7 @@ fn bless_failing_touches_only_the_failing_entries() {
     // 0.565361); the speed fails.
     let scene = std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
         .unwrap()
+        .replace(", fixed = true", "")
         .replace(
             "max_identity_residual = 0.01",
             "max_identity_residual = 0.01\nspeed_m_s = { value = 0.5, abs_tol = 0.01 }",
@@ -756,5 +761,96 @@ fn bless_rewrites_a_stale_golden_from_the_run() {
     assert_eq!(
         ameoba(&["check", scene.to_str().unwrap(), "--quiet"]).status.code(),
         Some(0)
+    );
+}
+
+#[test]
+fn bless_never_rewrites_a_design_value_and_the_rerun_still_fails_on_it() {
+    let d = temp_dir("bless-fixed");
+    // The solver's radius marked fixed, doctored 3% off; a snapshot speed that fails too.
+    let scene = std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
+        .unwrap()
+        .replace(
+            "value = 0.565341, rel_tol = 0.001, fixed = true",
+            "value = 0.55, rel_tol = 0.001, fixed = true",
+        )
+        .replace(
+            "max_identity_residual = 0.01",
+            "max_identity_residual = 0.01\nspeed_m_s = { value = 0.5, abs_tol = 0.01 }",
+        );
+    std::fs::write(d.join("turn.toml"), &scene).unwrap();
+    for flag in ["--bless", "--bless-failing"] {
+        let out = ameoba(&["check", d.to_str().unwrap(), flag, "--quiet"]);
+        let text = String::from_utf8_lossy(&out.stdout);
+        eprintln!("{text}");
+        // Blessed, then run again: the held design value still fails, so exit 1.
+        assert_eq!(out.status.code(), Some(1), "{flag}: {text}");
+        let after = std::fs::read_to_string(d.join("turn.toml")).unwrap();
+        assert!(
+            after.contains("radius_m = { value = 0.55, rel_tol = 0.001, fixed = true }"),
+            "{after}"
+        );
+        assert!(
+            after.contains("speed_m_s = { value = 0.934978, abs_tol = 0.01 }"),
+            "{after}"
+        );
+        assert!(
+            text.contains(
+                "radius_m: expected 0.55 +- 0.0006, got 0.565361 (a design value, fixed = true: not rewritten)"
+            ),
+            "{text}"
+        );
+        assert!(text.contains("re-run of the blessed scenes:"), "{text}");
+        std::fs::write(d.join("turn.toml"), &scene).unwrap();
+    }
+    // Nothing else to bless: the exit code is the check's own.
+    let only_fixed = scene.replace("\nspeed_m_s = { value = 0.5, abs_tol = 0.01 }", "");
+    std::fs::write(d.join("turn.toml"), &only_fixed).unwrap();
+    let out = ameoba(&["check", d.to_str().unwrap(), "--bless", "--quiet"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read_to_string(d.join("turn.toml")).unwrap(), only_fixed);
+}
+
+#[test]
+fn bless_is_refused_in_ci_unless_forced() {
+    let d = temp_dir("bless-ci");
+    let scene = std::fs::read_to_string("scenes/prototype-turn-half-pi.toml")
+        .unwrap()
+        .replace(
+            "value = 0.565341, rel_tol = 0.001, fixed = true",
+            "value = 0.55, rel_tol = 0.001",
+        );
+    std::fs::write(d.join("turn.toml"), &scene).unwrap();
+    let run = |ci: &str, extra: &[&str]| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_ameoba"));
+        c.args(["check", d.to_str().unwrap(), "--quiet"])
+            .args(extra)
+            .env("CI", ci);
+        c.output().unwrap()
+    };
+    for flag in ["--bless", "--bless-failing"] {
+        let out = run("true", &[flag]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        eprintln!("{err}");
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(flag) && err.contains("CI variable is set") && err.contains("--force"),
+            "{err}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(d.join("turn.toml")).unwrap(),
+            scene,
+            "nothing written"
+        );
+    }
+    // CI=false is no CI; --force blesses anyway (and the re-run passes).
+    assert_eq!(run("false", &["--bless"]).status.code(), Some(0));
+    std::fs::write(d.join("turn.toml"), &scene).unwrap();
+    let out = run("1", &["--bless", "--force"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        std::fs::read_to_string(d.join("turn.toml"))
+            .unwrap()
+            .contains("value = 0.565361")
     );
 }

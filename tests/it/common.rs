@@ -50,7 +50,10 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 
 /// Runs the `ameoba` binary.
 pub fn ameoba(args: &[&str]) -> Output {
+    // Without the CI variable, whether or not the suite runs in CI (`check --bless`
+    // refuses under it; the tests that want it set it themselves).
     Command::new(env!("CARGO_BIN_EXE_ameoba"))
+        .env_remove("CI")
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
