@@ -238,7 +238,7 @@ fn calibrated_radius_model_plans_the_turn() {
     }
     let scene = std::fs::read_to_string("scenes/regression/wide-right-turn-clean.toml")
         .unwrap()
-        .replace("abs_tol = 0.01 }", "abs_tol = 0.03 }")
+        .replace("abs_tol = 0.01, fixed = true }", "abs_tol = 0.03, fixed = true }")
         .replace(
             "v_t_m_s = 1.0",
             &format!(

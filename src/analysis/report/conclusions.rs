@@ -18,21 +18,22 @@ pub(super) fn conclusions(
     fig7: &Done,
     fig8: &Done,
     fig10: &Done,
-    pts7: &[Vec<(f64, f64)>],
-    pts8: &[Vec<(f64, f64)>],
+    pts7: &[verdict::Grid],
+    pts8: &[verdict::Grid],
 ) -> Result<f64, Error> {
     let md = &mut doc.md;
     // Conclusions (a)-(c).
     let r_beta = &pts7[0];
-    let (rb_lo, rb_hi) = (
-        r_beta.iter().map(|p| p.1).fold(f64::MAX, f64::min),
-        r_beta.iter().map(|p| p.1).fold(f64::MIN, f64::max),
-    );
+    // From the first datum (NaN for none, printed as such).
+    let span = |g: &verdict::Grid| {
+        (
+            g.iter().map(|p| p.1).reduce(f64::min).unwrap_or(f64::NAN),
+            g.iter().map(|p| p.1).reduce(f64::max).unwrap_or(f64::NAN),
+        )
+    };
+    let (rb_lo, rb_hi) = span(r_beta);
     let r_v = &pts8[0];
-    let (rv_lo, rv_hi) = (
-        r_v.iter().map(|p| p.1).fold(f64::MAX, f64::min),
-        r_v.iter().map(|p| p.1).fold(f64::MIN, f64::max),
-    );
+    let (rv_lo, rv_hi) = span(r_v);
     let corner = crate::analysis::optimize::Corner {
         robot: "prototype".into(),
         ground: GroundKind::Patch,
@@ -51,12 +52,9 @@ pub(super) fn conclusions(
         &crate::analysis::optimize::Search::default(),
     )?;
     let compare_s = tc.elapsed().as_secs_f64();
-    let max_drift_beta = {
+    let drift_beta = {
         let rows = fig7.rows_where("ground.model", "patch");
         fig7.xy(&rows, "control.beta", "turn.center_drift_m")
-            .iter()
-            .map(|p| p.1)
-            .fold(0.0, f64::max)
     };
     let spiral = verdict::spirals_at_speed(
         center_drift_m(fig8, "patch", "4.0"),
@@ -71,7 +69,7 @@ pub(super) fn conclusions(
          which turns faster\", measured on one 1 m wide right-angle corner with `ameoba compare --b1 1.0 \
          --alpha pi/2` (prototype, model A; {compare_s:.1} s):\n\n\
          {}",
-        verdict::beta_beats_speed(r_beta, max_drift_beta, r_v, &spiral).md(),
+        verdict::beta_beats_speed(r_beta, &drift_beta, r_v, &spiral).md(),
         crate::analysis::optimize::compare::strategy_table(&strategies)
     );
     let opt = &strategies[0].result;
@@ -100,6 +98,7 @@ pub(super) fn conclusions(
     let mut sbs_faster = true;
     let mut line_less_slip = true;
     let (mut line_cheaper, mut sbs_cheaper): (Vec<&str>, Vec<&str>) = (Vec::new(), Vec::new());
+    let (mut missing_fast, mut missing_slip, mut missing_energy) = (Vec::new(), Vec::new(), Vec::new());
     for m in MODELS {
         let rows = fig10.rows_where("ground.model", m);
         let w = fig10.xy(&rows, "control.beta", "turn.omega_rad_s");
@@ -116,15 +115,40 @@ pub(super) fn conclusions(
                 f3(lookup(&s, b))
             );
         }
-        let g = |p: &[(f64, f64)], b: f64| lookup(p, b).unwrap_or(f64::NAN);
-        sbs_faster &= g(&w, 0.0).abs() > g(&w, 0.5 * PI).abs();
-        line_less_slip &= g(&s, 0.5 * PI) < g(&s, 0.0);
-        if g(&e, 0.5 * PI) < g(&e, 0.0) {
-            line_cheaper.push(model_name(m));
-        } else {
-            sbs_cheaper.push(model_name(m));
+        // Each comparison needs both of its points: a missing one is named, not compared.
+        let both = |p: &verdict::Grid, what: &str, missing: &mut Vec<String>| {
+            let part = p.restrict(|b| b.abs() < 1e-6 || (b - 0.5 * PI).abs() < 1e-6);
+            match part.gap() {
+                None if part.len() == 2 => Some((part.pts[0].1, part.pts[1].1)),
+                Some(why) => {
+                    missing.push(format!("{} {what}: {why}", model_name(m)));
+                    None
+                }
+                None => {
+                    missing.push(format!("{} {what}: beta = 0 or pi/2 not in the sweep", model_name(m)));
+                    None
+                }
+            }
+        };
+        if let Some((w0, w1)) = both(&w, "yaw rate", &mut missing_fast) {
+            sbs_faster &= w0.abs() > w1.abs();
+        }
+        if let Some((s0, s1)) = both(&s, "slip per turn", &mut missing_slip) {
+            line_less_slip &= s1 < s0;
+        }
+        match both(&e, "energy per turn", &mut missing_energy) {
+            Some((e0, e1)) if e1 < e0 => line_cheaper.push(model_name(m)),
+            Some(_) => sbs_cheaper.push(model_name(m)),
+            None => {}
         }
     }
+    let word = |holds: bool, missing: &[String]| {
+        if missing.is_empty() {
+            format!("**{}**", if holds { "agrees" } else { "disagrees" })
+        } else {
+            format!("**not judged** ({})", missing.join("; "))
+        }
+    };
     let list = |v: &[&str]| {
         if v.is_empty() {
             "neither".to_string()
@@ -134,14 +158,19 @@ pub(super) fn conclusions(
     };
     let _ = writeln!(
         md,
-        "\nSide by side turns faster: **{}** (criterion: a higher yaw rate at beta = 0 than at pi/2 in both \
-         models). Line configuration slips less: **{}** (criterion: less slip dissipation per turn at pi/2 than \
+        "\nSide by side turns faster: {} (criterion: a higher yaw rate at beta = 0 than at pi/2 in both \
+         models). Line configuration slips less: {} (criterion: less slip dissipation per turn at pi/2 than \
          at beta = 0 in both models). Per turn of heading the motor \
-         energy is lower in line configuration (pi/2) in {}, lower side by side in {}.\n",
-        if sbs_faster { "agrees" } else { "disagrees" },
-        if line_less_slip { "agrees" } else { "disagrees" },
+         energy is lower in line configuration (pi/2) in {}, lower side by side in {}{}.\n",
+        word(sbs_faster, &missing_fast),
+        word(line_less_slip, &missing_slip),
         list(&line_cheaper),
-        list(&sbs_cheaper)
+        list(&sbs_cheaper),
+        if missing_energy.is_empty() {
+            String::new()
+        } else {
+            format!(" (not compared: {})", missing_energy.join("; "))
+        }
     );
 
     Ok(compare_s)
@@ -239,9 +268,8 @@ pub(super) fn table2_section(doc: &mut Doc, cells: &[Table2Cell], table2_s: f64)
             .iter()
             .filter_map(|c| Some(c.optimum.best.as_ref()?.beta_rad / PI))
             .collect();
-        let (lo, hi) = ours
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+        let lo = ours.iter().copied().reduce(f64::min).unwrap_or(f64::NAN);
+        let hi = ours.iter().copied().reduce(f64::max).unwrap_or(f64::NAN);
         // What a smaller beta would change, cell by cell: the optimum against the smallest
         // safe beta of the same cell (where they differ).
         let pairs: Vec<(&Evaluation, &Evaluation)> = cells
@@ -264,7 +292,7 @@ pub(super) fn table2_section(doc: &mut Doc, cells: &[Table2Cell], table2_s: f64)
              going from our optimum to the smallest safe beta changes the turn energy by {d_turn:+.1} J and the \
              transformation energy by {d_transform:+.1} J on average: the smaller beta {}.\n",
             verdict::table2_feasibility(eq30.feasibility_match, cells.len()).md(),
-            verdict::table2_optimal_beta(eq30.within_005pi, eq30.both_feasible).md(),
+            verdict::table2_optimal_beta(eq30.within_005pi, eq30.both_feasible, cells.len()).md(),
             pairs.len(),
             if pairs.is_empty() {
                 "does not occur"

@@ -10,7 +10,17 @@ use crate::error::InputError;
 use crate::output::plot::{Figure, Legend, Mark, Series};
 use crate::spec::sweep::display_value;
 
-type Points = Vec<Vec<(f64, f64)>>;
+type Points = Vec<verdict::Grid>;
+
+/// `within X%`, the largest of `err` over a complete grid (from its first point), or
+/// `not judged (k of N points missing: ...)`.
+fn within(g: &verdict::Grid, err: impl Fn(&(f64, f64)) -> f64) -> String {
+    match (g.gap(), g.max_of(err)) {
+        (None, Some(w)) if w.is_finite() => format!("within {:.1}%", 100.0 * w),
+        (Some(why), _) => format!("not judged ({why})"),
+        _ => "not judged (no finite error)".into(),
+    }
+}
 
 /// Fig. 7: radius against beta, and energy per turn; returns each model's (beta, r).
 pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Points, InputError> {
@@ -114,11 +124,7 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
             robot_sim.arm_m()
         );
     }
-    let max_dev = |p: &[(f64, f64)]| {
-        p.iter()
-            .map(|(b, r)| rel(*r, robot_sim.kinematic_radius_m(*b)).abs())
-            .fold(0.0, f64::max)
-    };
+    let max_dev = |p: &verdict::Grid| within(p, |(b, r)| rel(*r, robot_sim.kinematic_radius_m(*b)).abs());
     let energy = |m: &str| {
         let rows = fig7.rows_where("ground.model", m);
         fig7.xy(&rows, "control.beta", "turn.energy_per_turn_j")
@@ -141,13 +147,13 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
     };
     let _ = writeln!(
         md,
-        "\nModel B (the paper's own lumped traction) stays within {:.1}% of r0 at every beta, model A (a \
-         patch of Coulomb elements) within {:.1}%.\n\n\
+        "\nModel B (the paper's own lumped traction) stays {} of r0 at every beta, model A (a \
+         patch of Coulomb elements) {}.\n\n\
          ![Energy per turn](fig7-energy-per-turn.png)\n\n\
          Motor energy per turn of heading (over the fit window, per 2pi): above pi/2 it {} in model A and {} \
          in model B; below pi/2, as the V tightens, it {} in model A and {} in model B.\n",
-        100.0 * max_dev(&pts7[1]),
-        100.0 * max_dev(&pts7[0]),
+        max_dev(&pts7[1]),
+        max_dev(&pts7[0]),
         trend(&ea, 0.5 * PI, 0.9 * PI),
         trend(&eb, 0.5 * PI, 0.9 * PI),
         trend(&ea, 0.5 * PI, 0.1 * PI),
@@ -170,7 +176,7 @@ pub(super) fn fig8(doc: &mut Doc, fig8: &Done, robot_sim: &Robot) -> Result<Poin
         let p = fig8.xy(&rows, "control.v_t_m_s", "turn.radius_m");
         s8.push(Series {
             name: format!("simulation, {}", model_name(m)),
-            points: p.clone(),
+            points: p.pts.clone(),
             mark: Mark::LinePoints,
             color: None,
         });
@@ -247,11 +253,11 @@ pub(super) fn fig8(doc: &mut Doc, fig8: &Done, robot_sim: &Robot) -> Result<Poin
         let x: f64 = v.parse().unwrap_or(f64::NAN);
         let _ = writeln!(
             md,
-            "| {v} | {} | {:.2} | {} | {:.2} |",
+            "| {v} | {} | {} | {} | {} |",
             f3(lookup(&pts8[0], x)),
-            1e3 * drift("patch", v),
+            drift("patch", v).map_or("-".into(), |d| format!("{:.2}", 1e3 * d)),
             f3(lookup(&pts8[1], x)),
-            1e3 * drift("lumped", v)
+            drift("lumped", v).map_or("-".into(), |d| format!("{:.2}", 1e3 * d))
         );
     }
     for (k, m) in MODELS.iter().enumerate() {
@@ -264,21 +270,21 @@ pub(super) fn fig8(doc: &mut Doc, fig8: &Done, robot_sim: &Robot) -> Result<Poin
             verdict::spirals_at_speed(drift(m, "4.0"), drift(m, "1.0")).md(),
         );
     }
-    let change = |p: &[(f64, f64)], lo: f64, hi: f64| {
-        let r1 = lookup(p, 1.0).unwrap_or(f64::NAN);
-        p.iter()
-            .filter(|q| q.0 >= lo - 1e-9 && q.0 <= hi + 1e-9)
-            .map(|q| rel(q.1, r1).abs())
-            .fold(0.0, f64::max)
+    let change = |p: &verdict::Grid, lo: f64, hi: f64| {
+        let part = p.restrict(|v| v >= lo - 1e-9 && v <= hi + 1e-9);
+        match lookup(p, 1.0) {
+            Some(r1) => within(&part, |q| rel(q.1, r1).abs()),
+            None => "not judged (no radius at 1 m/s)".into(),
+        }
     };
     let _ = writeln!(
         md,
-        "\nUp to 2 m/s the radius stays within {:.1}% of its 1 m/s value in model A and {:.1}% in model B; \
-         between 2 and 4 m/s it moves up to {:.1}% and {:.1}% from it.\n",
-        100.0 * change(&pts8[0], 0.0, 2.0),
-        100.0 * change(&pts8[1], 0.0, 2.0),
-        100.0 * change(&pts8[0], 2.0, 4.0),
-        100.0 * change(&pts8[1], 2.0, 4.0),
+        "\nUp to 2 m/s the radius stays {} of its 1 m/s value in model A and {} in model B; \
+         between 2 and 4 m/s it moves {} and {} from it.\n",
+        change(&pts8[0], 0.0, 2.0),
+        change(&pts8[1], 0.0, 2.0),
+        change(&pts8[0], 2.0, 4.0).replacen("within", "up to", 1),
+        change(&pts8[1], 2.0, 4.0).replacen("within", "up to", 1),
     );
 
     Ok(pts8)
@@ -450,7 +456,7 @@ pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
          Criterion of each verdict: the simulated radius within 15% of the measured one.\n\n\
          | beta | measured (m) | r0 (m) | model A (m) | A error | A | model B (m) | B error | B |\n|---|---|---|---|---|---|---|---|---|"
     );
-    let judge = |x: Option<f64>, r: f64| x.map_or("-", |x| verdict::near_measured(x, r).word());
+    let judge = |x: Option<f64>, r: f64| x.map_or("not judged", |x| verdict::near_measured(x, r).word());
     for (b, r) in measured {
         let (a, bb) = (lookup(&pts10[0], b), lookup(&pts10[1], b));
         let _ = writeln!(
@@ -466,11 +472,17 @@ pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
             judge(bb, r)
         );
     }
+    // Over the three measured angles: each must have run.
     let worst = |k: usize| {
-        measured
-            .iter()
-            .filter_map(|(b, r)| lookup(&pts10[k], *b).map(|x| rel(x, *r).abs()))
-            .fold(0.0, f64::max)
+        let at: Vec<f64> = measured.iter().map(|m| m.0).collect();
+        let part = pts10[k].restrict(|b| at.iter().any(|a| (a - b).abs() < 1e-6));
+        within(&part, |(b, x)| {
+            let r = measured
+                .iter()
+                .find(|m| (m.0 - b).abs() < 1e-6)
+                .map_or(f64::NAN, |m| m.1);
+            rel(*x, r).abs()
+        })
     };
     let side = |x: f64, of: f64| if x < of { "below" } else { "above" };
     let sides: Vec<String> = measured
@@ -504,11 +516,11 @@ pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
     };
     let _ = writeln!(
         md,
-        "\nModel A lands within {:.1}% of every measurement, model B within {:.1}%. The measurements sit {}. \
+        "\nModel A lands {} of every measurement, model B {}. The measurements sit {}. \
          Model A errs {}; model B errs {}. The simulated radii come in the measured order in model A: {}; in \
          model B: {}.\n",
-        100.0 * worst(0),
-        100.0 * worst(1),
+        worst(0),
+        worst(1),
         sides.join(", "),
         errs(0).join(", "),
         errs(1).join(", "),

@@ -54,23 +54,47 @@ impl Done {
             .collect()
     }
 
-    /// (axis value, metric) pairs of `rows`, the axis value evaluated as a number (pi
-    /// multiples allowed), for ok rows with both finite.
-    fn xy(&self, rows: &[&Row], field: &str, metric: &str) -> Vec<(f64, f64)> {
+    /// The metric over `field` for `rows`: `(axis value, metric)` of the ok rows with a
+    /// finite value (the axis value evaluated as a number, pi multiples allowed), sorted
+    /// by the axis value, and for every other row its axis value and why it is missing.
+    fn xy(&self, rows: &[&Row], field: &str, metric: &str) -> verdict::Grid {
         let (Some(fx), Some(my)) = (self.field(field), self.metric(metric)) else {
-            return Vec::new();
+            return verdict::Grid::default();
         };
-        let mut v: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| r.status == Status::Ok)
-            .filter_map(|r| {
-                let x = crate::spec::angle::parse_angle(&display_value(&r.values[fx])).ok()?;
-                let y: f64 = r.metrics[my].parse().ok()?;
-                (x.is_finite() && y.is_finite()).then_some((x, y))
-            })
-            .collect();
-        v.sort_by(|a, b| a.0.total_cmp(&b.0));
-        v
+        let mut g = verdict::Grid::default();
+        for r in rows {
+            let shown = display_value(&r.values[fx]);
+            let Ok(x) = crate::spec::angle::parse_angle(&shown) else {
+                continue;
+            };
+            let raw = r.metrics.get(my).map_or("", String::as_str);
+            let y: Option<f64> = raw.parse().ok().filter(|y: &f64| y.is_finite());
+            match (r.status == Status::Ok, y) {
+                (true, Some(y)) => g.pts.push((x, y)),
+                (true, None) => g.missing.push((
+                    x,
+                    if raw.is_empty() {
+                        format!("{field} = {shown}: no {metric}")
+                    } else {
+                        format!("{field} = {shown}: {metric} = {raw}")
+                    },
+                )),
+                (false, _) => g.missing.push((x, format!("{field} = {shown}: {}", status_text(r)))),
+            }
+        }
+        g.pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        g.missing.sort_by(|a, b| a.0.total_cmp(&b.0));
+        g
+    }
+}
+
+/// A row that did not run cleanly, in words: `error: <message>` or `collided`.
+fn status_text(r: &Row) -> String {
+    let e = r.error.trim();
+    if e.is_empty() {
+        r.status.as_str().to_string()
+    } else {
+        format!("{}: {e}", r.status.as_str())
     }
 }
 
@@ -123,18 +147,26 @@ fn r0_curve(robot: &str, betas: impl Iterator<Item = f64>) -> Result<Vec<(f64, f
     Ok(betas.map(|b| (b / PI, r.kinematic_radius_m(b))).collect())
 }
 
-/// The fit centre's drift (m) of the `model` row of a speed sweep at `v_t` as written.
-fn center_drift_m(sweep: &Done, model: &str, v_t: &str) -> f64 {
+/// The fit centre's drift (m) of the `model` row of a speed sweep at `v_t` as written, or
+/// why there is none.
+fn center_drift_m(sweep: &Done, model: &str, v_t: &str) -> Result<f64, String> {
     let rows = sweep.rows_where("ground.model", model);
     let row = rows.iter().find(|r| {
         sweep
             .field("control.v_t_m_s")
             .is_some_and(|k| display_value(&r.values[k]) == v_t)
     });
-    let k = sweep.metric("turn.center_drift_m");
-    row.zip(k)
-        .and_then(|(r, k)| r.metrics[k].parse::<f64>().ok())
-        .unwrap_or(f64::NAN)
+    let Some(row) = row else {
+        return Err(format!("control.v_t_m_s = {v_t}: not in the sweep"));
+    };
+    if row.status != Status::Ok {
+        return Err(format!("control.v_t_m_s = {v_t}: {}", status_text(row)));
+    }
+    sweep
+        .metric("turn.center_drift_m")
+        .and_then(|k| row.metrics[k].parse::<f64>().ok())
+        .filter(|d| d.is_finite())
+        .ok_or_else(|| format!("control.v_t_m_s = {v_t}: no turn.center_drift_m"))
 }
 
 /// The report being written: its output directory, its Markdown, the files written.
@@ -306,6 +338,42 @@ mod tests {
         let real = section(&|b| 0.3 + 0.05 * b + 2.0 * (b - 0.5 * PI).max(0.0));
         assert_eq!(real.matches("\"r rises with beta\": **agrees**").count(), 2, "{real}");
         assert_eq!(real.matches("regulates r strongly\": **agrees**").count(), 2, "{real}");
+        // One run failed (model A at 0.3pi): model A's verdicts are not judged, model B's
+        // still are; the table shows the gap.
+        let mut d = done(bundled("fig7"), |x, m| {
+            if m == "turn.radius_m" {
+                0.3 + 0.05 * x[1] + 2.0 * (x[1] - 0.5 * PI).max(0.0)
+            } else {
+                1.0
+            }
+        });
+        let k = d
+            .rows
+            .iter()
+            .position(|r| {
+                display_value(&r.values[0]) == "patch"
+                    && (parse_angle(&display_value(&r.values[1])).unwrap() - 0.3 * PI).abs() < 1e-9
+            })
+            .expect("the grid has model A at 0.3pi");
+        d.rows[k].status = Status::Error;
+        d.rows[k].error = "guard fault at t = 1.2 s".into();
+        d.rows[k].metrics.iter_mut().for_each(|m| m.clear());
+        let mut part = doc(&out);
+        figures::fig7(&mut part, &d, &robot).unwrap();
+        let md = part.md;
+        assert_eq!(
+            md.matches("\"r rises with beta\": **not judged** (1 of 10 points missing: control.beta = ")
+                .count(),
+            1,
+            "{md}"
+        );
+        assert!(md.contains("error: guard fault at t = 1.2 s"), "{md}");
+        assert_eq!(md.matches("\"r rises with beta\": **agrees**").count(), 1, "{md}");
+        assert_eq!(md.matches("regulates r strongly\": **not judged**").count(), 1, "{md}");
+        assert!(
+            md.contains("model A (a patch of Coulomb elements) not judged (1 of 10 points missing"),
+            "{md}"
+        );
         let falling = section(&|b| 3.0 - 0.5 * b);
         assert_eq!(
             falling.matches("\"r rises with beta\": **disagrees**").count(),
@@ -350,6 +418,14 @@ mod tests {
             spiral.matches("\"r falls as v_t rises\": **agrees**").count(),
             2,
             "{spiral}"
+        );
+        // The 4 m/s drift not measured: the spiral verdict is not judged (it was
+        // "disagrees" on a NaN).
+        let missing = section(&|v| if v > 3.5 { f64::NAN } else { 1e-5 * v.powi(4) });
+        assert_eq!(
+            missing.matches("the path spirals\": **not judged** (1 of 2 points missing: control.v_t_m_s = 4.0: no turn.center_drift_m").count(),
+            2,
+            "{missing}"
         );
         let closed = section(&|_| 0.0);
         assert_eq!(
@@ -450,6 +526,14 @@ mod tests {
             .collect();
         let v = section(&all);
         assert!(v.contains("feasibility **disagrees**"), "{v}");
+        // A cell missing (its optimiser did not run): neither verdict is judged.
+        let short = &cells(|p| p)[1..];
+        let v = section(short);
+        assert!(
+            v.contains("feasibility **not judged** (1 of 48 cells missing")
+                && v.contains("optimal beta **not judged** (1 of 48 cells missing"),
+            "{v}"
+        );
         let _ = std::fs::remove_dir_all(&out);
     }
 }
