@@ -163,7 +163,7 @@ fn the_widened_tables_verdicts_and_the_default_step_follow_from_its_numbers() {
     // default step from the verdicts: the largest implicit step within, with every smaller
     // one, then the largest at or below it dividing 0.1 s. That must be the step a scene
     // gets (`Integrator::default_dt_s`) and the row marked `default`. (The rows themselves
-    // come from a 70 s command, not rerun here.)
+    // come from a 70 s command; the default step's row is re-measured by the next test.)
     use ameoba::analysis::widened::{
         CONTACT_PLACE_M, CONTACT_TIME_S, ENERGY_REL, HEADING_RAD, POSE_M, RADIUS_REL, divides_a_tenth,
     };
@@ -237,4 +237,46 @@ fn the_widened_tables_verdicts_and_the_default_step_follow_from_its_numbers() {
     assert_eq!(marked.len(), 1, "{marked:?}");
     assert_eq!(marked[0].0, "implicit");
     assert!((marked[0].1 - default).abs() < 1e-12);
+}
+
+#[test]
+fn the_default_steps_widened_row_re_measured_is_the_one_in_performance_md() {
+    // docs/PERFORMANCE.md's widened table is the output of `ameoba accuracy --widened`;
+    // this re-measures its default-step row (the implicit integrator at 5 ms) against a
+    // fresh reference (explicit, 0.25 ms, 4 substeps) and compares it with the table at the
+    // printed precision. A reduced set: every column but the three Table 2 cell columns,
+    // whose reference winners take the optimiser about 80 s to find (`ameoba accuracy
+    // --widened --steps-ms 5 --integrators implicit` measures those).
+    use ameoba::analysis::widened::{REFERENCE, Setup, compare, markdown, measure};
+    use ameoba::spec::scene::Integrator;
+    let reference = measure(&REFERENCE, &[]).unwrap();
+    let setup = Setup {
+        integrator: Integrator::Implicit,
+        dt_s: 0.005,
+        substeps: 1,
+        pgs: None,
+    };
+    let row = compare(setup, &reference, &measure(&setup, &[]).unwrap());
+    let table = markdown(&[row], None);
+    let fresh: Vec<String> = table
+        .lines()
+        .nth(2)
+        .unwrap()
+        .split('|')
+        .map(|c| c.trim().to_owned())
+        .collect();
+    let doc = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
+    let line = doc
+        .lines()
+        .find(|l| l.starts_with("| implicit | 5 | 1 | default |"))
+        .expect("PERFORMANCE.md's widened table has the default step's row");
+    let committed: Vec<String> = line.split('|').map(|c| c.trim().to_owned()).collect();
+    // Columns 1-9: integrator, dt, substeps, PGS, radius, final position, final heading,
+    // fold energy, first contact time / place.
+    eprintln!("fresh:     {}\ncommitted: {line}", table.lines().nth(2).unwrap());
+    assert_eq!(
+        fresh[1..=9],
+        committed[1..=9],
+        "docs/PERFORMANCE.md's default-step row differs from a fresh measurement"
+    );
 }
