@@ -296,8 +296,8 @@ pub struct Row {
     /// Largest relative error of the winners' run motor energy over the cells feasible on
     /// both sides.
     pub cells_energy_rel: f64,
-    /// The same for their eq. 30 energy (fold to end of unfold): shown, not bounded; it
-    /// moves with the step through the controller's settle detection.
+    /// The same for their eq. 30 energy (fold start to exit gate, docs/MODEL.md section
+    /// 8.3), bounded like the other energies.
     pub cells_objective_rel: f64,
     /// Cells whose feasibility matches the reference (of 12).
     pub cells_same: usize,
@@ -356,6 +356,7 @@ pub fn compare(setup: Setup, reference: &Measures, m: &Measures) -> Row {
         (contact.is_some_and(|(_, dx)| dx <= CONTACT_PLACE_M), "contact place"),
         (cells_same == cells, "cell feasibility"),
         (cells_energy_rel <= ENERGY_REL, "cell energy"),
+        (cells_objective_rel <= ENERGY_REL, "eq. 30 energy"),
     ] {
         if !ok {
             beyond.push(name);
@@ -423,7 +424,7 @@ pub fn default_step(rows: &[Row], integrator: Integrator) -> Option<f64> {
 pub fn markdown(rows: &[Row], default: Option<(Integrator, f64)>) -> String {
     let mut s = String::from(
         "| integrator | dt (ms) | substeps | PGS | radius | final position | final heading | fold energy | \
-         first contact time / place | cell energy | cell feasibility | verdict | (eq. 30 energy) | |\n\
+         first contact time / place | cell energy | cell feasibility | eq. 30 energy | verdict | |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
@@ -441,7 +442,7 @@ pub fn markdown(rows: &[Row], default: Option<(Integrator, f64)>) -> String {
             format!("beyond: {}", r.beyond.join(", "))
         };
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {:.3}% | {:.2} mm | {:.2} mrad | {:.2}% | {contact} | {:.2}% | {}/{} | {verdict} | ({:.1}%) | {mark} |\n",
+            "| {} | {} | {} | {} | {:.3}% | {:.2} mm | {:.2} mrad | {:.2}% | {contact} | {:.2}% | {}/{} | {:.2}% | {verdict} | {mark} |\n",
             st.integrator.name(),
             crate::analysis::scenes::round_to(st.dt_s * 1e3, 3),
             st.substeps,
@@ -513,8 +514,9 @@ mod tests {
         assert_eq!(doctor(&|m| m.contact = None), ["contact time", "contact place"]);
         assert_eq!(doctor(&|m| m.cells_j[1] = Some((30.0, 80.0))), ["cell feasibility"]);
         assert_eq!(doctor(&|m| m.cells_j[0] = Some((21.2, 79.6 * 1.011))), ["cell energy"]);
-        // The eq. 30 energy is shown, not bounded.
-        assert!(doctor(&|m| m.cells_j[0] = Some((25.0, 79.6))).is_empty());
+        // The eq. 30 energy is bounded like the others (it was shown only, while a settle
+        // detector decided where it ended).
+        assert_eq!(doctor(&|m| m.cells_j[0] = Some((21.2 * 1.011, 79.6))), ["eq. 30 energy"]);
         assert_eq!(doctor(&|m| m.radii_m[0] = f64::NAN), ["radius"]);
     }
 

@@ -96,7 +96,7 @@ fn cmd_widened(args: &AccuracyArgs) -> Result<ExitCode, Error> {
         "Widened accuracy against the explicit integrator at 0.25 ms with 4 substeps ({:.1} s): Fig. 7 radii \
          (paper-sim, patch), the prototype's fold-turn-unfold, the same schedule into the wall of a 1.4 m corridor, \
          and the reference's Table 2 winners at B = 0.40, 0.60, 0.75 m for every alpha (prototype, patch; \
-         found in {winners_s:.1} s). Bounds: radius 0.1%, energies 1%, final position 5 mm and heading 5 mrad, \
+         found in {winners_s:.1} s). Bounds: radius 0.1%, energies 1% (the fold-turn-unfold's, each winner's run and its eq. 30 energy), final position 5 mm and heading 5 mrad, \
          first contact 10 ms and 5 mm, every cell's feasibility; wall time on this machine's threads.\n",
         reference.wall_s
     );

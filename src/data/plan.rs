@@ -75,7 +75,30 @@ pub enum ControlProgram {
     },
 }
 
+/// How far past the plan's turn end, along segment 2, the manoeuvre's energy is measured
+/// (m): beyond the end of a driving unfold (it finishes about half its duration after the
+/// turn end) and of a stopped one's settling, short of the stop point (docs/MODEL.md
+/// section 8.3).
+pub const EXIT_GATE_M: f64 = 1.0;
+
+impl TurnPlan {
+    /// The manoeuvre's exit gate: segment 2 and the distance along it
+    /// ([`Segment::along_m`]) [`EXIT_GATE_M`] past the planned turn end.
+    pub fn exit_gate(&self) -> (Segment, f64) {
+        (self.seg2, self.seg2.along_m(self.turn_end) + EXIT_GATE_M)
+    }
+}
+
 impl ControlProgram {
+    /// The exit gate of a single corner manoeuvre ([`TurnPlan::exit_gate`]); `None` for
+    /// other programs.
+    pub fn exit_gate(&self) -> Option<(Segment, f64)> {
+        match self {
+            ControlProgram::Turn { plan, .. } => Some(plan.exit_gate()),
+            _ => None,
+        }
+    }
+
     /// The configuration angle commanded at t = 0.
     pub fn initial_beta_rad(&self) -> f64 {
         match self {

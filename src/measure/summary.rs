@@ -200,16 +200,22 @@ pub struct PhaseEnergy {
     pub electrical_j: f64,
 }
 
-/// The energy of a turn manoeuvre (eq. 30): transformation plus turn.
+/// The energy of a turn manoeuvre (eq. 30): transformation plus turn (docs/MODEL.md
+/// section 8.3). For the closed-loop manoeuvre, measured from the start of the fold to the
+/// exit gate past the turn end, the joints' motor energy the transformation's and the
+/// tracks' the turn's; for a schedule, the motor energy of its fold and unfold phases and
+/// of its turn phase.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ManoeuvreEnergy {
-    /// Fold and unfold: motor energy, joints and any track work meanwhile (J).
+    /// The transformation: the joints' motor energy (a schedule: the fold and unfold
+    /// phases' motor energy) (J).
     pub transform_j: f64,
-    /// The turn itself (J).
+    /// The turn: the tracks' motor energy (a schedule: the turn phase's) (J).
     pub turn_j: f64,
     /// Transformation plus turn (J).
     pub total_j: f64,
-    /// Time from the start of the fold to the end of the unfold (s).
+    /// Time from the start of the fold to the exit gate (a schedule: to the end of the
+    /// unfold) (s).
     pub time_s: f64,
     /// Time of the turn phase alone (s).
     pub turn_time_s: f64,
@@ -455,16 +461,50 @@ impl Summary {
         // A deep fold while driving can turn the whole corner in its fold and unfold: no
         // turn phase, a turn energy of zero.
         if has("fold") && has("unfold") {
-            let transform = sum(&["fold", "unfold"], |p| p.electrical_j);
-            let turn = sum(&["turn"], |p| p.electrical_j);
-            energy.manoeuvre = Some(ManoeuvreEnergy {
-                transform_j: transform,
-                turn_j: turn,
-                total_j: transform + turn,
-                time_s: sum(&["fold", "turn", "unfold"], |p| p.duration_s),
-                turn_time_s: sum(&["turn"], |p| p.duration_s),
-                transform_joint_work_j: sum(&["fold", "unfold"], |p| p.joint_work_j),
-            });
+            let transform_joint_work_j = sum(&["fold", "unfold"], |p| p.joint_work_j);
+            let turn_time_s = sum(&["turn"], |p| p.duration_s);
+            energy.manoeuvre = match model.control.exit_gate() {
+                // The closed-loop manoeuvre: from the start of the fold (a place: the
+                // plan's turn start) to the exit gate (a place: past the turn end), the
+                // joints' energy is the transformation's and the tracks' the turn's. No
+                // settle detector decides where it ends (docs/MODEL.md section 8.3).
+                Some(_) => {
+                    let k = run.phases.iter().position(|p| p.1 == "fold");
+                    match (k.map(|k| (run.phases[k].0, run.phase_ledgers[k])), &run.exit_gate) {
+                        (Some((t0, at_fold)), Some(gate)) => {
+                            let joints = |l: &crate::sim::Ledger| l.motor_positive_work_j[2] + l.motor_positive_work_j[3];
+                            let tracks = |l: &crate::sim::Ledger| {
+                                l.motor_positive_work_j[0] + l.motor_positive_work_j[1] + l.internal_loss_j
+                            };
+                            let transform = (gate.at(joints) - joints(&at_fold)) / eta;
+                            let turn = (gate.at(tracks) - tracks(&at_fold)) / eta;
+                            Some(ManoeuvreEnergy {
+                                transform_j: transform,
+                                turn_j: turn,
+                                total_j: transform + turn,
+                                time_s: gate.time_s - t0,
+                                turn_time_s,
+                                transform_joint_work_j,
+                            })
+                        }
+                        // The gate was not reached: the manoeuvre did not finish.
+                        _ => None,
+                    }
+                }
+                // A schedule: its phases' times are the plan's own.
+                None => {
+                    let transform = sum(&["fold", "unfold"], |p| p.electrical_j);
+                    let turn = sum(&["turn"], |p| p.electrical_j);
+                    Some(ManoeuvreEnergy {
+                        transform_j: transform,
+                        turn_j: turn,
+                        total_j: transform + turn,
+                        time_s: sum(&["fold", "turn", "unfold"], |p| p.duration_s),
+                        turn_time_s,
+                        transform_joint_work_j,
+                    })
+                }
+            };
         }
         let mut s = Summary {
             scene: model.name.clone(),

@@ -29,6 +29,31 @@ pub struct Run {
     pub window_ledgers: [Option<Ledger>; 2],
     /// Largest distance between the two halves of a joint over the run (m).
     pub max_joint_separation_m: f64,
+    /// A corner manoeuvre's exit gate crossed after its fold began: the ledgers of the
+    /// steps before and after the crossing, and where between them it happened (0..1).
+    pub exit_gate: Option<GateCrossing>,
+}
+
+/// Where a run's link centre crossed a line across a segment: the ledgers of the steps
+/// on either side, the fraction of the step at which it crossed, and the time (s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GateCrossing {
+    /// The ledger after the last step before the crossing.
+    pub before: Ledger,
+    /// The ledger after the step that crossed.
+    pub after: Ledger,
+    /// Fraction of that step at which the link centre was on the line.
+    pub fraction: f64,
+    /// Time of the crossing (s), interpolated.
+    pub time_s: f64,
+}
+
+impl GateCrossing {
+    /// `f(ledger)` at the crossing, linear within the step.
+    pub fn at(&self, f: impl Fn(&Ledger) -> f64) -> f64 {
+        let (a, b) = (f(&self.before), f(&self.after));
+        a + self.fraction * (b - a)
+    }
 }
 
 struct Recorder<'a> {
@@ -44,6 +69,11 @@ struct Recorder<'a> {
     /// The ledger after the last step.
     ledger: Ledger,
     last_step: u64,
+    /// The exit gate to watch for (segment, distance along it), and the link's last
+    /// distance along it with the ledger and time then.
+    gate: Option<(crate::data::corridor::Segment, f64)>,
+    gate_last: Option<(f64, Ledger, f64)>,
+    crossing: Option<GateCrossing>,
     extra: &'a mut dyn Observer,
 }
 
@@ -61,6 +91,26 @@ impl Observer for Recorder<'_> {
             self.latest = None;
         } else {
             self.latest = Some(sample);
+        }
+        // The exit gate, once the fold has begun.
+        if let (Some((seg, gate)), None) = (self.gate, self.crossing) {
+            if self.phases.iter().any(|p| p.1 == "fold") {
+                let along = seg.along_m(info.bodies[2].pos);
+                if let Some((prev, ledger, t)) = self.gate_last {
+                    if prev < gate && along >= gate {
+                        let fraction = ((gate - prev) / (along - prev)).clamp(0.0, 1.0);
+                        self.crossing = Some(GateCrossing {
+                            before: ledger,
+                            after: info.ledger,
+                            fraction,
+                            time_s: t + fraction * (info.time_s - t),
+                        });
+                    }
+                }
+                self.gate_last = Some((along, info.ledger, info.time_s));
+            } else {
+                self.gate_last = Some((seg.along_m(info.bodies[2].pos), info.ledger, info.time_s));
+            }
         }
         self.ledger = info.ledger;
         for k in 0..2 {
@@ -123,6 +173,9 @@ pub fn run_until(
         latest: None,
         window_s: [model.fit_from_s, model.fit_to_s],
         window_ledgers: [None; 2],
+        gate: model.control.exit_gate(),
+        gate_last: None,
+        crossing: None,
         every: model.sim.record_every,
         samples: vec![first],
         phases: Vec::new(),
@@ -164,6 +217,7 @@ pub fn run_until(
                 window_ledgers: rec.window_ledgers,
                 stopped: None,
                 max_joint_separation_m: sim.max_joint_separation_m(),
+                exit_gate: rec.crossing,
             };
             return Err((e, partial));
         }
@@ -195,5 +249,6 @@ pub fn run_until(
         window_ledgers: [rec.window_ledgers[0], rec.window_ledgers[1].or(Some(*sim.ledger()))],
         stopped,
         max_joint_separation_m: sim.max_joint_separation_m(),
+        exit_gate: rec.crossing,
     })
 }

@@ -185,7 +185,7 @@ fn the_widened_tables_verdicts_and_the_default_step_follow_from_its_numbers() {
     {
         let c: Vec<&str> = line.split('|').map(str::trim).collect();
         // ["", integrator, dt, substeps, pgs, radius, position, heading, fold energy,
-        //  contact, cell energy, feasibility, verdict, (eq. 30), mark, ""]
+        //  contact, cell energy, feasibility, eq. 30 energy, verdict, mark, ""]
         assert_eq!(c.len(), 16, "{line}");
         rows += 1;
         let dt_s = num(c[2], "") * 1e-3;
@@ -201,6 +201,7 @@ fn the_widened_tables_verdicts_and_the_default_step_follow_from_its_numbers() {
             (num(place_mm, "mm") / 1e3 <= CONTACT_PLACE_M, "contact place"),
             (same == cells, "cell feasibility"),
             (num(c[10], "%") / 100.0 <= ENERGY_REL, "cell energy"),
+            (num(c[12], "%") / 100.0 <= ENERGY_REL, "eq. 30 energy"),
         ] {
             if !ok {
                 beyond.push(name);
@@ -211,7 +212,7 @@ fn the_widened_tables_verdicts_and_the_default_step_follow_from_its_numbers() {
         } else {
             format!("beyond: {}", beyond.join(", "))
         };
-        assert_eq!(c[12], verdict, "{line}");
+        assert_eq!(c[13], verdict, "{line}");
         if c[1] == "implicit" {
             implicit.push((dt_s, beyond.is_empty()));
         }

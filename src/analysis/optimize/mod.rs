@@ -83,7 +83,7 @@ pub struct Evaluation {
     /// (J): unlike the objective it does not depend on when the controller's phases
     /// switch (see docs/PERFORMANCE.md, "The implicit integrator").
     pub run_motor_j: f64,
-    /// Time from fold to end of unfold (s).
+    /// Time from the start of the fold to the exit gate (s), docs/MODEL.md section 8.3.
     pub time_s: f64,
     /// Time of the turn phase (s).
     pub turn_time_s: f64,
