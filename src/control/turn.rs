@@ -188,10 +188,16 @@ impl Controller for TurnController {
                         self.enter(TurnPhase::Unfold, t);
                         continue;
                     }
-                    // Settled: within the tolerance and slow enough for the settle time
-                    // (or the timeout passed: a fold that cannot finish does not stall
-                    // the run).
-                    if (obs.beta_rad - target).abs() < k.settle_tolerance_rad && beta_rate < k.settle_rate_rad_s {
+                    // Settled: within the tolerance and, stopped, slow enough for the
+                    // settle time (or the timeout passed: a fold that cannot finish does
+                    // not stall the run). A driving fold moves on when it first comes
+                    // within the tolerance: it crosses it at a rate well away from zero,
+                    // so the moment is a smooth function of the motion. A threshold on
+                    // the rate, which falls to zero as the fold ends, would be crossed
+                    // late and at a moment any change of the scheme moves by tens of
+                    // milliseconds (docs/MODEL.md section 8.3).
+                    let slow = driving || beta_rate < k.settle_rate_rad_s;
+                    if (obs.beta_rad - target).abs() < k.settle_tolerance_rad && slow {
                         self.settled_since_s.get_or_insert(t);
                     } else {
                         self.settled_since_s = None;

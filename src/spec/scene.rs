@@ -315,11 +315,13 @@ pub struct TuningSpec {
     /// Heading within which the turn counts as done (rad, default 0.002).
     #[schemars(range(max = 0.5), extend("exclusiveMinimum" = 0))]
     pub stop_tolerance_rad: Option<f64>,
-    /// A fold counts as settled within this of its target (rad; default 0.01), moving
-    /// slower than `settle_rate_rad_s`, for `settle_time_s`.
+    /// A fold counts as settled within this of its target (rad; default 0.01); a stopped
+    /// one also moving slower than `settle_rate_rad_s`, for `settle_time_s`. A driving
+    /// fold moves on when it first comes within it.
     #[schemars(range(max = 0.5), extend("exclusiveMinimum" = 0))]
     pub settle_tolerance_rad: Option<f64>,
-    /// A fold counts as settled when it moves slower than this (rad/s; default 0.05).
+    /// A stopped fold counts as settled when it moves slower than this (rad/s; default
+    /// 0.05).
     #[schemars(range(max = 10), extend("exclusiveMinimum" = 0))]
     pub settle_rate_rad_s: Option<f64>,
     /// How long a stopped fold must stay settled before the manoeuvre moves on (s;
