@@ -104,6 +104,24 @@ pub fn manoeuvre_scene(
 ) -> SceneSpec {
     let slow = (1.0 / v_t_m_s).max(1.0);
     let mut s = turn_scene(preset, ground, case, None);
+    // Segment 2 reaches past the manoeuvre's exit gate (`EXIT_GATE_M` past the turn end,
+    // where the objective ends, docs/MODEL.md section 8.3) by the stop margin, the
+    // slow-down before the stop and 0.7 m more, whatever the angle: the gate is crossed at
+    // full belt speed. The turn end lies `(e1 - e2 cos alpha) / sin alpha` along segment
+    // 2, `e` the turn centre's offset from each centre line (as `TurnPlan::new` places it).
+    let r = case.radius_m.max(0.3);
+    let (e1, e2) = (0.5 * case.b1_m - case.d1_m + r, 0.5 * case.b2_m - case.d2_m + r);
+    let (sa, ca) = case.alpha_rad.abs().sin_cos();
+    let turn_end_m = if sa > 1e-3 { (e1 - e2 * ca) / sa } else { 0.0 };
+    let tuning = crate::data::plan::TurnTuning::default();
+    let needed_m = turn_end_m + crate::data::plan::EXIT_GATE_M + tuning.stop_margin_m + tuning.slow_down_m + 0.7;
+    if let Some(seg2) = s.corridor.as_mut().and_then(|c| c.segment.get_mut(1)) {
+        if seg2.length_m < needed_m {
+            let extra_m = round_to(needed_m, 3) - seg2.length_m;
+            seg2.length_m = round_to(needed_m, 3);
+            s.sim.duration_s = s.sim.duration_s.map(|d| round_to(d + extra_m / 0.6, 1));
+        }
+    }
     s.sim.duration_s = s.sim.duration_s.map(|d| round_to(d * slow, 1));
     s.sim.stop_at_contact = Some(true);
     s.control.v_t_m_s = Some(v_t_m_s);

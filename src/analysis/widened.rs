@@ -497,7 +497,7 @@ mod tests {
         // Just inside each bound: still within.
         assert!(doctor(&|m| m.radii_m[1] *= 1.0 + 0.99 * RADIUS_REL).is_empty());
         assert!(doctor(&|m| m.contact = Some((2.76375 + 0.0099, [3.1085, -0.6992]))).is_empty());
-        assert!(doctor(&|m| m.cells_j[2] = Some((45.0, 90.1 * 1.0099))).is_empty());
+        assert!(doctor(&|m| m.cells_j[2] = Some((38.3 * 1.0099, 90.1 * 1.0099))).is_empty());
         // Just outside: the named measure flips.
         assert_eq!(doctor(&|m| m.radii_m[1] *= 1.0 + 1.01 * RADIUS_REL), ["radius"]);
         assert_eq!(doctor(&|m| m.fold_pose.0 += 0.0051), ["final position"]);
@@ -514,9 +514,11 @@ mod tests {
         assert_eq!(doctor(&|m| m.contact = None), ["contact time", "contact place"]);
         assert_eq!(doctor(&|m| m.cells_j[1] = Some((30.0, 80.0))), ["cell feasibility"]);
         assert_eq!(doctor(&|m| m.cells_j[0] = Some((21.2, 79.6 * 1.011))), ["cell energy"]);
-        // The eq. 30 energy is bounded like the others (it was shown only, while a settle
-        // detector decided where it ended).
-        assert_eq!(doctor(&|m| m.cells_j[0] = Some((21.2 * 1.011, 79.6))), ["eq. 30 energy"]);
+        // The eq. 30 energy is bounded like the others.
+        assert_eq!(
+            doctor(&|m| m.cells_j[0] = Some((21.2 * 1.011, 79.6))),
+            ["eq. 30 energy"]
+        );
         assert_eq!(doctor(&|m| m.radii_m[0] = f64::NAN), ["radius"]);
     }
 

@@ -219,6 +219,9 @@ pub struct ManoeuvreEnergy {
     pub time_s: f64,
     /// Time of the turn phase alone (s).
     pub turn_time_s: f64,
+    /// Motor energy of the turn phase alone, between the controller's switches (J): to
+    /// read the cost of the arc itself, not the objective.
+    pub turn_phase_j: f64,
     /// Joint work of the transformation alone (J).
     pub transform_joint_work_j: f64,
 }
@@ -463,6 +466,7 @@ impl Summary {
         if has("fold") && has("unfold") {
             let transform_joint_work_j = sum(&["fold", "unfold"], |p| p.joint_work_j);
             let turn_time_s = sum(&["turn"], |p| p.duration_s);
+            let turn_phase_j = sum(&["turn"], |p| p.electrical_j);
             energy.manoeuvre = match model.control.exit_gate() {
                 // The closed-loop manoeuvre: from the start of the fold (a place: the
                 // plan's turn start) to the exit gate (a place: past the turn end), the
@@ -472,7 +476,8 @@ impl Summary {
                     let k = run.phases.iter().position(|p| p.1 == "fold");
                     match (k.map(|k| (run.phases[k].0, run.phase_ledgers[k])), &run.exit_gate) {
                         (Some((t0, at_fold)), Some(gate)) => {
-                            let joints = |l: &crate::sim::Ledger| l.motor_positive_work_j[2] + l.motor_positive_work_j[3];
+                            let joints =
+                                |l: &crate::sim::Ledger| l.motor_positive_work_j[2] + l.motor_positive_work_j[3];
                             let tracks = |l: &crate::sim::Ledger| {
                                 l.motor_positive_work_j[0] + l.motor_positive_work_j[1] + l.internal_loss_j
                             };
@@ -484,6 +489,7 @@ impl Summary {
                                 total_j: transform + turn,
                                 time_s: gate.time_s - t0,
                                 turn_time_s,
+                                turn_phase_j,
                                 transform_joint_work_j,
                             })
                         }
@@ -501,6 +507,7 @@ impl Summary {
                         total_j: transform + turn,
                         time_s: sum(&["fold", "turn", "unfold"], |p| p.duration_s),
                         turn_time_s,
+                        turn_phase_j,
                         transform_joint_work_j,
                     })
                 }

@@ -251,11 +251,31 @@ fn the_table2_discussion_quotes_the_generated_table_and_a_fresh_run() {
         (ours, paper)
     };
     let (a, _) = cell("0.30", 1.0 / 6.0);
-    let (b, paper_b) = cell("0.40", 1.0 / 3.0);
-    let (c, paper_c) = cell("0.45", 0.5);
+    // The cells within 0.05pi of the paper's, each as the paragraph names it.
+    let within: Vec<String> = csv_text
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let (ours, paper) = (f[3].parse::<f64>().ok()?, f[12].parse::<f64>().ok()?);
+            let alpha_pi = f[1].parse::<f64>().ok()? / std::f64::consts::PI;
+            let name = [
+                (1.0 / 6.0, "pi/6"),
+                (1.0 / 3.0, "pi/3"),
+                (0.5, "pi/2"),
+                (2.0 / 3.0, "2pi/3"),
+            ]
+            .iter()
+            .find(|(a, _)| (a - alpha_pi).abs() < 1e-9)?
+            .1;
+            ((ours - paper).abs() <= 0.05 + 1e-9)
+                .then(|| format!("B = {} m, {name}: {ours:.2}pi vs {paper:.2}pi", f[0]))
+        })
+        .collect();
+    assert_eq!(within.len() as f64, g[3], "{within:?}");
     for sentence in [
         format!("B = 0.30 m, alpha = pi/6 ({a})"),
-        format!("(B = 0.40 m, pi/3: {b} vs {paper_b}; B = 0.45 m, pi/2: {c} vs {paper_c})"),
+        format!("({})", within.join("; ")),
     ] {
         assert!(flat.contains(&sentence), "README lacks `{sentence}` (from table2.csv)");
     }
@@ -301,15 +321,16 @@ fn the_table2_discussion_quotes_the_generated_table_and_a_fresh_run() {
         let Some(line) = readme.lines().find(|l| l.starts_with(&prefix)) else {
             continue;
         };
-        let (tr, tu, to) = (
+        let (tr, tu, to, arc) = (
             e["transform_j"].as_f64().unwrap(),
             e["turn_j"].as_f64().unwrap(),
             e["total_j"].as_f64().unwrap(),
+            e["turn_phase_j"].as_f64().unwrap(),
         );
         let r0 = robot.kinematic_radius_m(beta);
         let want = format!(
-            "{prefix} {tr:.1} | {tu:.1} | {to:.1} | {r0:.2} | {:.1} |",
-            tu / (r0 * 0.5 * std::f64::consts::PI)
+            "{prefix} {tr:.1} | {tu:.1} | {to:.1} | {r0:.2} | {arc:.1} | {:.1} |",
+            arc / (r0 * 0.5 * std::f64::consts::PI)
         );
         assert_eq!(line, want);
         checked += 1;

@@ -35,15 +35,41 @@ fn phase_energies_partition_the_run() {
     assert!((track - e.track_work_j).abs() < 1e-9 && (joint - e.joint_work_j).abs() < 1e-9);
     assert!((elec - e.electrical_j).abs() < 1e-9);
     let m = e.manoeuvre.as_ref().unwrap();
-    let fold_unfold: f64 = e
-        .phases
-        .iter()
-        .filter(|p| p.name == "fold" || p.name == "unfold")
-        .map(|p| p.electrical_j)
-        .sum();
-    assert!((m.transform_j - fold_unfold).abs() < 1e-12 && m.turn_j > 0.0);
+    assert!(m.turn_j > 0.0 && (m.total_j - m.transform_j - m.turn_j).abs() < 1e-12);
     // With the tracks stopped, the fold's energy is joint work.
-    assert!(m.transform_joint_work_j > 0.9 * m.transform_j, "{m:?}");
+    let fold_phase = e.phases.iter().find(|p| p.name == "fold").unwrap();
+    assert!(
+        fold_phase.joint_work_j > 0.9 * fold_phase.electrical_j,
+        "{fold_phase:?}"
+    );
+    // The objective runs from the start of the fold to the exit gate (docs/MODEL.md
+    // section 8.3). The same scene cut off at the first step past the gate has drawn the
+    // approach's energy plus the objective plus at most that one step's energy.
+    let fold = e.phases.iter().find(|p| p.name == "fold").unwrap();
+    let approach = e.phases.iter().find(|p| p.name == "approach").unwrap();
+    assert!((approach.start_s + approach.duration_s - fold.start_s).abs() < 1e-12);
+    let gate_s = fold.start_s + m.time_s;
+    let dt = o.model.sim.dt_s;
+    let cut_s = (gate_s / dt).ceil() * dt;
+    let cut =
+        ameoba::run::run_model(ameoba::model::from_str("w.toml", &text, &[format!("sim.duration_s={cut_s}")]).unwrap());
+    let drawn = cut.summary.energy.electrical_j - approach.electrical_j;
+    let step_j = 60.0 * dt; // well above the motors' power in one step
+    assert!(
+        drawn >= m.total_j - 1e-9 && drawn <= m.total_j + step_j,
+        "to the first step past the gate ({cut_s} s, gate {gate_s} s): {drawn} J against the objective {} J",
+        m.total_j
+    );
+    // Where the cut run ended: the link centre just past the gate, 1 m beyond the turn end.
+    let plan = match &o.model.control {
+        ameoba::data::plan::ControlProgram::Turn { plan, .. } => plan.clone(),
+        _ => unreachable!(),
+    };
+    let (seg, gate_m) = plan.exit_gate();
+    assert!((gate_m - seg.along_m(plan.turn_end) - 1.0).abs() < 1e-12);
+    let f = &cut.summary.final_pose;
+    let past_m = seg.along_m(nalgebra::Vector2::new(f.x_m, f.y_m)) - gate_m;
+    assert!((0.0..=1.5 * dt).contains(&past_m), "{past_m} m past the gate");
 }
 
 #[test]

@@ -73,20 +73,23 @@ pub struct Evaluation {
     pub d2_m: f64,
     /// No wall contact, the manoeuvre finished, and the fold reached beta.
     pub safe: bool,
-    /// Transformation energy (fold + unfold) (J).
+    /// Transformation energy: the joints' motor energy from the fold's start to the exit
+    /// gate (docs/MODEL.md section 8.3) (J).
     pub transform_j: f64,
-    /// Turn energy (J).
+    /// Turn energy: the tracks' over the same stretch (J).
     pub turn_j: f64,
     /// Their sum, the objective (J).
     pub total_j: f64,
     /// Motor energy of the whole simulated run (eq. 25, approach and departure included)
-    /// (J): unlike the objective it does not depend on when the controller's phases
-    /// switch (see docs/PERFORMANCE.md, "The implicit integrator").
+    /// (J).
     pub run_motor_j: f64,
     /// Time from the start of the fold to the exit gate (s), docs/MODEL.md section 8.3.
     pub time_s: f64,
     /// Time of the turn phase (s).
     pub turn_time_s: f64,
+    /// Motor energy of the turn phase alone (J): the arc's cost, not part of the
+    /// objective.
+    pub turn_phase_j: f64,
     /// Minimum clearance to the walls (m).
     pub min_clearance_m: f64,
     /// Why it is not safe (first contact, or unfinished), or why it was not simulated.
@@ -192,6 +195,7 @@ pub fn evaluate_at(
         run_motor_j: f64::NAN,
         time_s: f64::NAN,
         turn_time_s: f64::NAN,
+        turn_phase_j: f64::NAN,
         min_clearance_m: f64::NAN,
         reason: None,
         exact_safe: analysis.as_ref().is_some_and(|a| a.exact.safe),
@@ -230,6 +234,7 @@ pub fn evaluate_at(
         e.total_j = m.total_j;
         e.time_s = m.time_s;
         e.turn_time_s = m.turn_time_s;
+        e.turn_phase_j = m.turn_phase_j;
     }
     e.reason = match (first, done, &o.fault) {
         (_, _, Some(f)) => Some(format!("simulation fault: {f}")),
@@ -242,6 +247,10 @@ pub fn evaluate_at(
             "the corner was turned before the fold reached beta (deepest {:.3}pi)",
             e.beta_reached_rad / PI
         )),
+        // Safe, yet with no objective: the run stopped short of its exit gate.
+        (None, true, _) if o.summary.energy.manoeuvre.is_none() => {
+            Some("the run stopped before the manoeuvre's exit gate: no objective measured".into())
+        }
         (None, true, _) => None,
     };
     e.safe = e.reason.is_none();

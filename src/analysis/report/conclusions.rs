@@ -296,6 +296,8 @@ pub(super) fn table2_section(doc: &mut Doc, cells: &[Table2Cell], table2_s: f64)
             pairs.len(),
             if pairs.is_empty() {
                 "does not occur"
+            } else if !(d_turn.is_finite() && d_transform.is_finite()) {
+                "is not judged: a safe candidate's energy is not finite"
             } else if d_turn + d_transform > 0.0 {
                 if d_turn < 0.0 {
                     "saves turn energy but its deeper fold costs more than it saves"

@@ -465,6 +465,7 @@ mod tests {
                     run_motor_j: 40.0,
                     time_s: 5.0,
                     turn_time_s: 2.0,
+                    turn_phase_j: 15.0,
                     min_clearance_m: 0.01,
                     reason: None,
                     exact_safe: true,
