@@ -600,6 +600,7 @@ mod tests {
             assert!(!turned.dissipative, "{}", turned.verdict);
             assert!(turned.relative_gap > 1e-3, "{}", turned.verdict);
             assert!(turned.verdict.contains("not opposite its slip"), "{}", turned.verdict);
+            eprintln!("{integrator}, force turned 10 degrees: {}", turned.verdict);
 
             // The link's lateral resistance with its sign flipped: it pushes along its slip.
             let flipped = judged(integrator, |m| {
@@ -611,6 +612,7 @@ mod tests {
             assert!(flipped.min_power_w.unwrap() < -1e-3, "{}", flipped.verdict);
             let (term, body, _) = flipped.min_at.clone().unwrap();
             assert_eq!((term.as_str(), body.as_str()), ("lateral", "link"));
+            eprintln!("{integrator}, link lateral sign flipped: {}", flipped.verdict);
 
             // Model B: its tracks' lateral resistance flipped.
             let lumped = judged(integrator, |m| {
@@ -626,6 +628,7 @@ mod tests {
             });
             assert!(!lumped_flipped.dissipative, "{}", lumped_flipped.verdict);
             assert_eq!(lumped_flipped.min_at.clone().unwrap().0, "lateral");
+            eprintln!("{integrator}, model B lateral sign flipped: {}", lumped_flipped.verdict);
         }
     }
 
