@@ -124,7 +124,7 @@ fn optimizer(c: &mut Criterion) {
     use ameoba::analysis::optimize::table2::table2;
     use ameoba::analysis::optimize::{Corner, Search, optimize};
     let corner = Corner {
-        robot: "prototype".into(),
+        robot: ameoba::spec::scene::RobotSpec::preset("prototype"),
         ground: ameoba::spec::scene::GroundKind::Patch,
         b1_m: 0.6,
         b2_m: 0.6,

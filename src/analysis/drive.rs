@@ -11,7 +11,7 @@ use crate::analysis::optimize::{Corner, Optimum, Search, optimize};
 use crate::data::corridor::Corridor;
 use crate::error::InputError;
 use crate::spec::angle::Angle;
-use crate::spec::scene::{ControlKind, ControlSpec, CornerPlanSpec, InitialSpec, SceneSpec};
+use crate::spec::scene::{ControlKind, ControlSpec, CornerPlanSpec, InitialSpec, RobotSpec, SceneSpec};
 use crate::spec::source::Source;
 
 /// The drive of a corridor, planned.
@@ -67,12 +67,12 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
                 "ameoba drive needs a segment-chain corridor with at least one corner",
             )
         })?;
-    let preset = spec.robot.preset.clone().ok_or_else(|| {
-        bad(
-            "robot.preset",
-            "ameoba drive optimises turns for a robot preset (prototype, paper-sim)",
-        )
-    })?;
+    // The scene's robot as every generated corner carries it: the preset as it stands,
+    // or (from a robot file or with fields changed) every field.
+    let robot_table = match &spec.robot.preset {
+        Some(p) if spec.robot == RobotSpec::preset(p) => spec.robot.clone(),
+        _ => crate::model::robot_spec_of(&model.robot),
+    };
     let ground = model.ground.kind;
     let v = spec.control.v_t_m_s.unwrap_or(1.0);
     let search = if quick {
@@ -100,7 +100,7 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
         .par_iter()
         .map(|k| {
             let corner = Corner {
-                robot: preset.clone(),
+                robot: robot_table.clone(),
                 ground,
                 b1_m: f64::from_bits(k.0),
                 b2_m: f64::from_bits(k.1),

@@ -370,7 +370,7 @@ mod tests {
     use super::*;
 
     fn prototype() -> Robot {
-        crate::analysis::scenes::robot_of("prototype", &[]).unwrap()
+        crate::analysis::scenes::robot_of(&crate::spec::scene::RobotSpec::preset("prototype"), &[]).unwrap()
     }
 
     #[test]

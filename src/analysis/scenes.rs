@@ -1,4 +1,4 @@
-//! Scenes built in code, as typed values compiled directly: the robot of a preset, the
+//! Scenes built in code, as typed values compiled directly: the robot of a preset or file, the
 //! turn manoeuvre of a corner case (what `validate` and the optimiser simulate, and what
 //! `optimize --write-scene` saves), the steady turns of the calibration and of the
 //! accuracy table. Generated numbers keep the rounding they had when these scenes were
@@ -32,15 +32,73 @@ pub fn constant(beta_rad: f64, v_t_m_s: f64) -> ControlSpec {
     }
 }
 
-/// The robot of a preset, with `robot.*` overrides (`path=value`).
-pub fn robot_of(preset: &str, overrides: &[String]) -> Result<Robot, InputError> {
-    let spec = SceneSpec::new(RobotSpec::preset(preset), constant(PI, 0.0));
-    Ok(compile_generated(&format!("--robot {preset}"), &spec, overrides)?.robot)
+/// The robot a robot table gives (a preset, a robot file or every field), with `robot.*`
+/// overrides (`path=value`), checked as a scene's `[robot]` is.
+pub fn robot_of(robot: &RobotSpec, overrides: &[String]) -> Result<Robot, InputError> {
+    let spec = SceneSpec::new(robot.clone(), constant(PI, 0.0));
+    Ok(compile_generated(&format!("--robot {}", robot_label(robot)), &spec, overrides)?.robot)
+}
+
+/// How a robot table is named to people: its preset, its file, or its name.
+pub fn robot_label(robot: &RobotSpec) -> String {
+    robot
+        .preset
+        .clone()
+        .or_else(|| robot.file.clone())
+        .or_else(|| robot.name.clone())
+        .unwrap_or_else(|| "custom".into())
+}
+
+/// A robot as a command takes it: `--robot` names a preset (`prototype`, `paper-sim`) or
+/// a robot file, and each `--set robot.FIELD=VALUE` changes a field, with the checks of a
+/// scene's `[robot]`. Returns the robot table every scene the command generates carries
+/// (the preset itself when nothing was changed; otherwise every field given, so that no
+/// scene depends on where the file was) and the robot.
+pub fn robot_choice(robot: &str, set: &[String]) -> Result<(RobotSpec, Robot), InputError> {
+    let cli = |flag: &str, message: String| InputError::Cli {
+        flag: flag.into(),
+        message,
+    };
+    if let Some(s) = set.iter().find(|s| !s.trim_start().starts_with("robot.")) {
+        return Err(cli(
+            "--set",
+            format!("`{s}`: this command takes robot fields only (robot.FIELD=VALUE)"),
+        ));
+    }
+    let names: Vec<&str> = crate::data::robot::PRESETS.iter().map(|(n, _)| *n).collect();
+    let is_preset = names.contains(&robot);
+    let base = if is_preset {
+        RobotSpec::preset(robot)
+    } else {
+        let path = std::path::Path::new(robot);
+        if !path.is_file() {
+            return Err(cli(
+                "--robot",
+                format!(
+                    "`{robot}` is neither a preset ({}) nor a robot file (no such file)",
+                    names.join(", ")
+                ),
+            ));
+        }
+        let abs = std::fs::canonicalize(path).map_err(|e| cli("--robot", format!("{robot}: {e}")))?;
+        RobotSpec {
+            file: Some(abs.to_string_lossy().into_owned()),
+            ..RobotSpec::default()
+        }
+    };
+    let spec = SceneSpec::new(base.clone(), constant(PI, 0.0));
+    let r = compile_generated(&format!("--robot {robot}"), &spec, set)?.robot;
+    let table = if is_preset && set.is_empty() {
+        base
+    } else {
+        crate::model::robot_spec_of(&r)
+    };
+    Ok((table, r))
 }
 
 /// The turn manoeuvre of `case`: a two-segment corridor long enough to settle before and
 /// after the corner, the closed-loop turn controller at 1 m/s, stopping when done.
-pub fn turn_scene(preset: &str, ground: GroundKind, case: &TurnCase, radius_model: Option<&str>) -> SceneSpec {
+pub fn turn_scene(robot: &RobotSpec, ground: GroundKind, case: &TurnCase, radius_model: Option<&str>) -> SceneSpec {
     let r = case.radius_m.max(0.3);
     let l1 = 2.5 + 2.0 * r;
     let l2 = 1.6 + 1.5 * r;
@@ -86,7 +144,7 @@ pub fn turn_scene(preset: &str, ground: GroundKind, case: &TurnCase, radius_mode
             ],
             ..CorridorSpec::default()
         }),
-        ..SceneSpec::new(RobotSpec::preset(preset), control)
+        ..SceneSpec::new(robot.clone(), control)
     }
 }
 
@@ -95,7 +153,7 @@ pub fn turn_scene(preset: &str, ground: GroundKind, case: &TurnCase, radius_mode
 /// the first contact (only a colliding candidate's verdict matters); a slower belt gets
 /// proportionally longer to finish.
 pub fn manoeuvre_scene(
-    preset: &str,
+    robot: &RobotSpec,
     ground: GroundKind,
     v_t_m_s: f64,
     case: &TurnCase,
@@ -103,7 +161,7 @@ pub fn manoeuvre_scene(
     turn_v2t_ratio: Option<f64>,
 ) -> SceneSpec {
     let slow = (1.0 / v_t_m_s).max(1.0);
-    let mut s = turn_scene(preset, ground, case, None);
+    let mut s = turn_scene(robot, ground, case, None);
     // Segment 2 reaches past the manoeuvre's exit gate (`EXIT_GATE_M` past the turn end,
     // where the objective ends, docs/MODEL.md section 8.3) by the stop margin, the
     // slow-down before the stop and 0.7 m more, whatever the angle: the gate is crossed at
@@ -132,7 +190,7 @@ pub fn manoeuvre_scene(
 
 /// A steady turn at `beta_rad`, both belts at `v_t_m_s`, for 16 s fitted over 6-16 s: one
 /// point of the radius calibration.
-pub fn calibration_scene(preset: &str, ground: GroundKind, v_t_m_s: f64, beta_rad: f64) -> SceneSpec {
+pub fn calibration_scene(robot: &RobotSpec, ground: GroundKind, v_t_m_s: f64, beta_rad: f64) -> SceneSpec {
     SceneSpec {
         ground: GroundSpec {
             model: Some(ground),
@@ -146,7 +204,7 @@ pub fn calibration_scene(preset: &str, ground: GroundKind, v_t_m_s: f64, beta_ra
             fit_from_s: Some(6.0),
             fit_to_s: None,
         },
-        ..SceneSpec::new(RobotSpec::preset(preset), constant(beta_rad, v_t_m_s))
+        ..SceneSpec::new(robot.clone(), constant(beta_rad, v_t_m_s))
     }
 }
 

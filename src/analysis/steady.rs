@@ -411,7 +411,7 @@ mod tests {
         // beta = pi, equal belts: no turn, each track's traction balances its rolling
         // resistance, mu_d (1 - exp(-k s / v_t)) = mu_x tanh(v / v_eps), with the slip
         // s = v_t - v the same at every element: solved here by bisection.
-        let robot = robot_of("prototype", &[]).unwrap();
+        let robot = robot_of(&crate::spec::scene::RobotSpec::preset("prototype"), &[]).unwrap();
         for kind in [GroundKind::Patch, GroundKind::Lumped] {
             let g = GroundParams {
                 kind,
@@ -442,7 +442,7 @@ mod tests {
 
     #[test]
     fn the_mirror_v_turns_the_other_way_on_the_same_circle() {
-        let robot = robot_of("paper-sim", &[]).unwrap();
+        let robot = robot_of(&crate::spec::scene::RobotSpec::preset("paper-sim"), &[]).unwrap();
         for kind in [GroundKind::Patch, GroundKind::Lumped] {
             let g = GroundParams {
                 kind,
@@ -482,7 +482,7 @@ mod tests {
     fn in_the_steady_state_the_ground_does_no_net_work() {
         // Kinetic energy is constant and ideal joints do no work, so the ground's power on
         // the three bodies sums to zero: the belts' input is all dissipated.
-        let robot = robot_of("paper-sim", &[]).unwrap();
+        let robot = robot_of(&crate::spec::scene::RobotSpec::preset("paper-sim"), &[]).unwrap();
         for kind in [GroundKind::Patch, GroundKind::Lumped] {
             let g = GroundParams {
                 kind,

@@ -16,7 +16,7 @@ use crate::error::InputError;
 use crate::model::{Model, compile_generated};
 use crate::run::run_model;
 use crate::sim::contact::ContactKind;
-use crate::spec::scene::GroundKind;
+use crate::spec::scene::{GroundKind, RobotSpec};
 
 /// What the simulated manoeuvre did.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -62,8 +62,8 @@ pub struct Row {
 }
 
 /// Simulates the manoeuvre of a case.
-pub fn simulate(preset: &str, ground: GroundKind, case: &TurnCase) -> SimOutcome {
-    let model: Model = match compile_generated("validate.toml", &turn_scene(preset, ground, case, None), &[]) {
+pub fn simulate(robot_table: &RobotSpec, ground: GroundKind, case: &TurnCase) -> SimOutcome {
+    let model: Model = match compile_generated("validate.toml", &turn_scene(robot_table, ground, case, None), &[]) {
         Ok(m) => m,
         Err(e) => return SimOutcome::not_run(&e.to_string()),
     };
@@ -126,7 +126,7 @@ impl Grid {
 }
 
 /// Runs the analysis and the simulation for every case, in parallel; rows in case order.
-pub fn validate(preset: &str, ground: GroundKind, robot: &Robot, cases: &[TurnCase]) -> Vec<Row> {
+pub fn validate(robot_table: &RobotSpec, ground: GroundKind, robot: &Robot, cases: &[TurnCase]) -> Vec<Row> {
     cases
         .par_iter()
         .map(|c| {
@@ -136,7 +136,7 @@ pub fn validate(preset: &str, ground: GroundKind, robot: &Robot, cases: &[TurnCa
             let sim = if !(robot.fits_in_line(c.d1_m, c.b1_m) && robot.fits_in_line(c.d2_m, c.b2_m)) {
                 SimOutcome::not_run("the robot does not fit at this offset in line configuration")
             } else {
-                simulate(preset, ground, c)
+                simulate(robot_table, ground, c)
             };
             Row { analysis, sim }
         })
@@ -237,10 +237,21 @@ pub fn csv(rows: &[Row]) -> String {
 }
 
 /// Steady-turn radii over a beta grid, in parallel: the calibration of the turn planner.
-pub fn calibrate(preset: &str, ground: GroundKind, v_t_m_s: f64, betas_rad: &[f64]) -> Result<Calibration, InputError> {
+pub fn calibrate(
+    robot_table: &RobotSpec,
+    ground: GroundKind,
+    v_t_m_s: f64,
+    betas_rad: &[f64],
+) -> Result<Calibration, InputError> {
     let models: Vec<Model> = betas_rad
         .iter()
-        .map(|b| compile_generated("calibrate.toml", &calibration_scene(preset, ground, v_t_m_s, *b), &[]))
+        .map(|b| {
+            compile_generated(
+                "calibrate.toml",
+                &calibration_scene(robot_table, ground, v_t_m_s, *b),
+                &[],
+            )
+        })
         .collect::<Result<_, _>>()?;
     let radii: Vec<Result<f64, String>> = models
         .into_par_iter()
@@ -265,7 +276,7 @@ pub fn calibrate(preset: &str, ground: GroundKind, v_t_m_s: f64, betas_rad: &[f6
             message: m,
         })?;
     Ok(Calibration {
-        robot: preset.to_owned(),
+        robot: crate::analysis::scenes::robot_label(robot_table),
         ground: ground.as_str().to_owned(),
         v_t_m_s,
         beta_rad: betas_rad.to_vec(),

@@ -190,7 +190,7 @@ pub fn cells() -> Vec<(f64, usize)> {
 /// The corner of one cell, simulated with `setup`.
 fn cell_corner(b_m: f64, k: usize, setup: &Setup) -> Corner {
     Corner {
-        robot: "prototype".into(),
+        robot: crate::spec::scene::RobotSpec::preset("prototype"),
         ground: GroundKind::Patch,
         b1_m: b_m,
         b2_m: b_m,
@@ -206,7 +206,7 @@ fn cell_corner(b_m: f64, k: usize, setup: &Setup) -> Corner {
 pub fn winners() -> Result<Vec<Option<Evaluation>>, InputError> {
     let sim = REFERENCE.sim();
     let table = table2_cells(
-        "prototype",
+        &crate::spec::scene::RobotSpec::preset("prototype"),
         GroundKind::Patch,
         1.0,
         None,
@@ -221,7 +221,7 @@ pub fn winners() -> Result<Vec<Option<Evaluation>>, InputError> {
 /// no longer safe); where the reference found no safe turn, the whole search (`None`
 /// if it finds none either).
 fn cells_of(setup: &Setup, winners: &[Option<Evaluation>]) -> Result<Vec<Option<(f64, f64)>>, InputError> {
-    let robot = crate::analysis::scenes::robot_of("prototype", &[])?;
+    let robot = crate::analysis::scenes::robot_of(&crate::spec::scene::RobotSpec::preset("prototype"), &[])?;
     cells()
         .par_iter()
         .zip(winners)

@@ -10,9 +10,8 @@ use crate::output::files::write_atomic;
 /// `ameoba calibrate`.
 #[derive(Debug, clap::Args)]
 pub struct CalibrateArgs {
-    /// Robot preset.
-    #[arg(long, default_value = "prototype")]
-    pub robot: String,
+    #[command(flatten)]
+    pub robot: crate::cli::RobotArgs,
     /// Ground model.
     #[arg(long, default_value = "patch")]
     pub ground: String,
@@ -28,7 +27,7 @@ pub struct CalibrateArgs {
 }
 
 pub(crate) fn cmd_calibrate(args: &CalibrateArgs) -> Result<ExitCode, Error> {
-    let _ = crate::analysis::scenes::robot_of(&args.robot, &[])?;
+    let (robot_table, _) = args.robot.resolve()?;
     let ground = crate::cli::ground_kind(&args.ground)?;
     if !(args.v_t.is_finite() && args.v_t > 0.0 && args.v_t <= 10.0) {
         return Err(InputError::Cli {
@@ -38,7 +37,7 @@ pub(crate) fn cmd_calibrate(args: &CalibrateArgs) -> Result<ExitCode, Error> {
         .into());
     }
     let betas = parse_in("--betas", &args.betas, (0.0, std::f64::consts::PI), false)?;
-    let cal = crate::analysis::validate::calibrate(&args.robot, ground, args.v_t, &betas)?;
+    let cal = crate::analysis::validate::calibrate(&robot_table, ground, args.v_t, &betas)?;
     crate::interrupt::check(&args.out.display().to_string())?;
     let text = toml::to_string(&cal).map_err(|e| InputError::Io {
         path: args.out.clone(),

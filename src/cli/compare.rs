@@ -7,9 +7,8 @@ use crate::error::{Error, InputError};
 /// `ameoba compare`.
 #[derive(Debug, clap::Args)]
 pub struct CompareArgs {
-    /// Robot preset.
-    #[arg(long, default_value = "prototype")]
-    pub robot: String,
+    #[command(flatten)]
+    pub robot: crate::cli::RobotArgs,
     /// Width before the corner (m).
     #[arg(long)]
     pub b1: f64,
@@ -36,7 +35,7 @@ pub(crate) fn cmd_compare(args: &CompareArgs) -> Result<ExitCode, Error> {
         flag: flag.into(),
         message: m,
     };
-    let robot = crate::analysis::scenes::robot_of(&args.robot, &[])?;
+    let (robot_table, robot) = args.robot.resolve()?;
     let b2 = args.b2.unwrap_or(args.b1);
     let min_w = robot.track_width_m.max(robot.link_width_m);
     for (flag, w) in [("--b1", args.b1), ("--b2", b2)] {
@@ -56,7 +55,7 @@ pub(crate) fn cmd_compare(args: &CompareArgs) -> Result<ExitCode, Error> {
         return Err(bad("--v2-ratio", format!("{}: allowed [-1, 1]", args.v2_ratio)).into());
     }
     let corner = crate::analysis::optimize::Corner {
-        robot: args.robot.clone(),
+        robot: robot_table.clone(),
         ground: crate::spec::scene::GroundKind::Patch,
         b1_m: args.b1,
         b2_m: b2,

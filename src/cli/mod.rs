@@ -88,6 +88,37 @@ pub(crate) fn bad(flag: &str, message: String) -> InputError {
     }
 }
 
+/// The robot a command simulates: a preset or a robot file, and fields changed one by one.
+#[derive(clap::Args, Clone, Debug)]
+pub struct RobotArgs {
+    /// Robot: a preset (`prototype`, `paper-sim`) or a robot file (TOML with the fields
+    /// of a scene's `[robot]`, docs/SCENES.md).
+    #[arg(long, default_value = "prototype", value_name = "PRESET|FILE")]
+    pub robot: String,
+    /// Change a robot field, checked as in a scene, e.g. `--set robot.track_length_m=0.5`
+    /// (repeatable).
+    #[arg(long = "set", value_name = "robot.FIELD=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl RobotArgs {
+    /// The robot table every generated scene carries, and the robot
+    /// (`analysis::scenes::robot_choice`).
+    pub fn resolve(&self) -> Result<(crate::spec::scene::RobotSpec, crate::data::robot::Robot), InputError> {
+        crate::analysis::scenes::robot_choice(&self.robot, &self.set)
+    }
+
+    /// How the command's output names the robot: the preset or the file, with the
+    /// fields changed.
+    pub fn label(&self) -> String {
+        if self.set.is_empty() {
+            self.robot.clone()
+        } else {
+            format!("{} ({})", self.robot, self.set.join(", "))
+        }
+    }
+}
+
 /// Parses `lo:hi:step` (inclusive) or `a,b,c`; items are numbers or pi multiples.
 pub fn parse_values(flag: &str, text: &str) -> Result<Vec<f64>, InputError> {
     let bad = |m: String| InputError::Cli {

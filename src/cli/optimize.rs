@@ -10,9 +10,8 @@ use crate::output::files::write_atomic;
 /// `ameoba optimize`.
 #[derive(Debug, clap::Args)]
 pub struct OptimizeArgs {
-    /// Robot preset.
-    #[arg(long, default_value = "prototype")]
-    pub robot: String,
+    #[command(flatten)]
+    pub robot: crate::cli::RobotArgs,
     /// Ground model of the simulations.
     #[arg(long, default_value = "patch")]
     pub ground: String,
@@ -88,7 +87,7 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
         flag: flag.into(),
         message: m,
     };
-    let robot = crate::analysis::scenes::robot_of(&args.robot, &[])?;
+    let (robot_table, robot) = args.robot.resolve()?;
     let ground = crate::cli::ground_kind(&args.ground)?;
     let tuning = crate::analysis::scenes::tuning_of(&args.tuning)?;
     let speeds = crate::cli::parse_in("--v-t", &args.v_t, (0.0, 10.0), false)?;
@@ -115,7 +114,7 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     };
     let min_w = robot.track_width_m.max(robot.link_width_m);
     let corner = |b1: f64, b2: f64, alpha: f64| Corner {
-        robot: args.robot.clone(),
+        robot: robot_table.clone(),
         ground,
         b1_m: b1,
         b2_m: b2,
@@ -180,7 +179,7 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     }
     // Table 2.
     let t0 = std::time::Instant::now();
-    let cells = crate::analysis::optimize::table2::table2(&args.robot, ground, v_t, tuning.as_ref(), &search)?;
+    let cells = crate::analysis::optimize::table2::table2(&robot_table, ground, v_t, tuning.as_ref(), &search)?;
     crate::interrupt::check("Table 2")?;
     let total_s = t0.elapsed().as_secs_f64();
     let a = crate::analysis::optimize::table2::agreement(&cells, crate::analysis::optimize::table2::Objective::Eq30);

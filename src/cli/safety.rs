@@ -7,12 +7,8 @@ use crate::error::{Error, InputError};
 /// `ameoba safety`.
 #[derive(Debug, clap::Args)]
 pub struct SafetyArgs {
-    /// Robot preset.
-    #[arg(long, default_value = "prototype")]
-    pub robot: String,
-    /// Override a robot field, e.g. `--set robot.track_width_m=0.15`.
-    #[arg(long = "set", value_name = "PATH=VALUE")]
-    pub set: Vec<String>,
+    #[command(flatten)]
+    pub robot: crate::cli::RobotArgs,
     /// Width of segment 1, B1 (m).
     #[arg(long)]
     pub b1: f64,
@@ -40,7 +36,7 @@ pub struct SafetyArgs {
 }
 
 pub(crate) fn cmd_safety(args: &SafetyArgs) -> Result<ExitCode, Error> {
-    let robot = crate::analysis::scenes::robot_of(&args.robot, &args.set)?;
+    let (_, robot) = args.robot.resolve()?;
     let bad = |flag: &str, m: String| InputError::Cli {
         flag: flag.into(),
         message: m,

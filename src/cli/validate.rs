@@ -10,9 +10,8 @@ use crate::output::files::write_atomic;
 /// `ameoba validate`.
 #[derive(Debug, clap::Args)]
 pub struct ValidateArgs {
-    /// Robot preset.
-    #[arg(long, default_value = "prototype")]
-    pub robot: String,
+    #[command(flatten)]
+    pub robot: crate::cli::RobotArgs,
     /// Ground model of the simulations.
     #[arg(long, default_value = "patch")]
     pub ground: String,
@@ -40,7 +39,7 @@ pub struct ValidateArgs {
 }
 
 pub(crate) fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
-    let robot = crate::analysis::scenes::robot_of(&args.robot, &[])?;
+    let (robot_table, robot) = args.robot.resolve()?;
     let ground = crate::cli::ground_kind(&args.ground)?;
     let pi = std::f64::consts::PI;
     let min_w = robot.track_width_m.max(robot.link_width_m);
@@ -53,7 +52,7 @@ pub(crate) fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
     let cases = grid.cases(&robot);
     let t0 = std::time::Instant::now();
     let pool = crate::batch::par::thread_pool(args.threads)?;
-    let rows = pool.install(|| crate::analysis::validate::validate(&args.robot, ground, &robot, &cases));
+    let rows = pool.install(|| crate::analysis::validate::validate(&robot_table, ground, &robot, &cases));
     let secs = t0.elapsed().as_secs_f64();
     use crate::analysis::validate::Confusion;
     let paper = Confusion::of(rows.iter().map(|r| (r.analysis.paper.safe, r.sim.safe)));
@@ -66,7 +65,7 @@ pub(crate) fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
         grid.alphas_rad.len(),
         grid.betas_rad.len(),
         grid.d1_fracs.len(),
-        args.robot,
+        args.robot.label(),
         args.ground,
         secs,
         pool.current_num_threads()

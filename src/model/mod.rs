@@ -28,7 +28,7 @@ use control::compile_control;
 use corridor::compile_corridor;
 use expect::compile_expect;
 use robot::{compile_ground, compile_robot};
-pub use robot::{dt_limits, preset};
+pub use robot::{dt_limits, preset, robot_spec_of};
 
 /// Simulation settings.
 #[derive(Clone, Debug, PartialEq)]

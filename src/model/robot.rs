@@ -348,3 +348,37 @@ pub fn dt_limits(robot: &Robot, g: &GroundParams, integrator: Integrator) -> Vec
     }
     out
 }
+
+/// The robot as a robot table with every field given (no preset, no file): compiled
+/// again, it gives the same robot. What a generated scene carries when the robot came from
+/// a file or was changed field by field, and what a robot file written for a design holds.
+pub fn robot_spec_of(r: &Robot) -> RobotSpec {
+    RobotSpec {
+        preset: None,
+        file: None,
+        name: Some(r.name.clone()),
+        track_length_m: Some(r.track_length_m),
+        track_width_m: Some(r.track_width_m),
+        pitch_length_m: Some(r.pitch_length_m),
+        joint_spacing_m: Some(r.joint_spacing_m),
+        link_width_m: Some(r.link_width_m),
+        arm_width_m: Some(r.arm_width_m),
+        drive_mass_kg: Some(r.drive_mass_kg),
+        link_mass_kg: Some(r.link_mass_kg),
+        drive_inertia_kg_m2: Some(r.drive_inertia_kg_m2),
+        link_inertia_kg_m2: Some(r.link_inertia_kg_m2),
+        joint: Some(crate::spec::scene::JointSpec {
+            kp_nm_rad: Some(r.joint.kp_nm_rad),
+            kd_nm_s_rad: Some(r.joint.kd_nm_s_rad),
+            ki_nm_rad_s: Some(r.joint.ki_nm_rad_s),
+            max_torque_nm: Some(r.joint.max_torque_nm),
+            limit: Some(crate::spec::angle::Angle::from_rad(r.joint.limit_rad)),
+            max_fold_rate_rad_s: Some(r.joint.max_fold_rate_rad_s),
+        }),
+        drive: Some(crate::spec::scene::DriveSpec {
+            efficiency: Some(r.drive.efficiency),
+            internal_loss_torque_nm: Some(r.drive.internal_loss_torque_nm),
+            sprocket_radius_m: Some(r.drive.sprocket_radius_m),
+        }),
+    }
+}

@@ -268,6 +268,11 @@ pub fn to_toml(spec: &SceneSpec) -> Result<String, String> {
     toml::to_string(spec).map_err(|e| e.to_string())
 }
 
+/// A robot table as a robot file's TOML text (`robot.file` or `--robot FILE` loads it).
+pub fn robot_to_toml(robot: &crate::spec::scene::RobotSpec) -> Result<String, String> {
+    toml::to_string(robot).map_err(|e| e.to_string())
+}
+
 /// A `--set` value: TOML if it parses as a TOML value (`0.3`, `true`, `"x"`, `[1, 2]`),
 /// otherwise the bare text as a string (`prototype`, `0.5pi`).
 fn parse_value(text: &str) -> toml::Value {

@@ -231,7 +231,7 @@ fn calibrated_radius_model_plans_the_turn() {
     let c: ameoba::data::plan::Calibration = toml::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
     assert_eq!(c.radius_m.len(), 3);
     // The measured radii exceed the kinematic ones (slip), by under 15%.
-    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let robot = ameoba::analysis::scenes::robot_of(&ameoba::spec::scene::RobotSpec::preset("prototype"), &[]).unwrap();
     for (b, r) in c.beta_rad.iter().zip(&c.radius_m) {
         let r0 = robot.kinematic_radius_m(*b);
         assert!(*r > r0 && *r < 1.15 * r0, "beta {b}: {r} vs r0 {r0}");

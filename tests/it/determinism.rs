@@ -26,7 +26,7 @@ fn the_optimiser_gives_the_same_candidates_on_one_and_two_threads() {
     use ameoba::data::plan::FoldMode;
     use std::f64::consts::PI;
     let corner = Corner {
-        robot: "prototype".into(),
+        robot: ameoba::spec::scene::RobotSpec::preset("prototype"),
         ground: ameoba::spec::scene::GroundKind::Patch,
         b1_m: 0.6,
         b2_m: 0.6,

@@ -313,7 +313,7 @@ fn the_table2_discussion_quotes_the_generated_table_and_a_fresh_run() {
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let o: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let robot = ameoba::analysis::scenes::robot_of(&ameoba::spec::scene::RobotSpec::preset("prototype"), &[]).unwrap();
     let mut checked = 0;
     for e in o["evaluated"].as_array().unwrap() {
         let beta = e["beta_rad"].as_f64().unwrap();

@@ -21,6 +21,7 @@ mod properties;
 mod radius;
 mod readme;
 mod record;
+mod robots;
 mod schedule;
 mod schema;
 mod signs;

@@ -11,7 +11,7 @@ use crate::common::run;
 /// model A at 1 m/s.
 fn prototype_corner(b_m: f64, alpha_rad: f64) -> Corner {
     Corner {
-        robot: "prototype".into(),
+        robot: ameoba::spec::scene::RobotSpec::preset("prototype"),
         ground: ameoba::spec::scene::GroundKind::Patch,
         b1_m: b_m,
         b2_m: b_m,
@@ -133,7 +133,7 @@ fn optimizer_winner_replays_without_contact_and_impossible_corner_says_why() {
     // scene run directly and judged by this test (no wall contact, the manoeuvre done).
     // The optimiser's winner costs no more than the cheapest of them (its refinement can
     // only find less).
-    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let robot = ameoba::analysis::scenes::robot_of(&ameoba::spec::scene::RobotSpec::preset("prototype"), &[]).unwrap();
     let mut cheapest = f64::INFINITY;
     for &fold in &search.fold_modes {
         for &beta in &search.betas_rad {
@@ -286,7 +286,7 @@ fn a_sample_of_the_table2_winners_replays_without_contact() {
     assert_eq!(rows.len(), 48);
     let winners: Vec<&Vec<String>> = rows.iter().filter(|r| !r[col("beta_pi")].is_empty()).collect();
     assert!(winners.len() >= 20, "{} feasible cells", winners.len());
-    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let robot = ameoba::analysis::scenes::robot_of(&ameoba::spec::scene::RobotSpec::preset("prototype"), &[]).unwrap();
     let sample: Vec<&&Vec<String>> = winners.iter().step_by(4).collect();
     let jobs: Vec<String> = sample
         .iter()
@@ -362,7 +362,7 @@ fn a_free_belt_speed_is_searched_and_the_winner_replays_at_its_speed() {
     assert_eq!(best.total_j, least, "{per_speed:?}");
     assert_eq!(o.corner.v_t_m_s, best.v_t_m_s);
     // The winner replays at its own speed: same energy.
-    let robot = ameoba::analysis::scenes::robot_of("prototype", &[]).unwrap();
+    let robot = ameoba::analysis::scenes::robot_of(&ameoba::spec::scene::RobotSpec::preset("prototype"), &[]).unwrap();
     let case = ameoba::analysis::optimize::turn_case(&robot, &o.corner, best.beta_rad, best.d1_m, best.d2_m);
     let text = ameoba::spec::source::to_toml(&ameoba::analysis::optimize::manoeuvre_scene(
         &o.corner, &case, best.fold, None,

@@ -26,7 +26,7 @@ use crate::error::InputError;
 use crate::model::compile_generated;
 use crate::run::run_model;
 use crate::sim::contact::ContactKind;
-use crate::spec::scene::{GroundKind, SceneSpec, SimSpec, TuningSpec};
+use crate::spec::scene::{GroundKind, RobotSpec, SceneSpec, SimSpec, TuningSpec};
 
 pub mod compare;
 pub mod table2;
@@ -34,8 +34,9 @@ pub mod table2;
 /// One corner to turn through.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Corner {
-    /// Robot preset.
-    pub robot: String,
+    /// The robot: a preset, a robot file or every field (`analysis::scenes::robot_choice`).
+    #[serde(serialize_with = "crate::analysis::optimize::serialize_robot")]
+    pub robot: RobotSpec,
     /// Ground model.
     pub ground: GroundKind,
     /// Width before the corner (m).
@@ -54,6 +55,15 @@ pub struct Corner {
     /// iterations), if not the defaults: what `ameoba accuracy` varies.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sim: Option<SimSpec>,
+}
+
+/// A corner's robot in JSON: the preset's name when it is a preset as it stands, else the
+/// whole robot table.
+pub fn serialize_robot<S: serde::Serializer>(robot: &RobotSpec, s: S) -> Result<S::Ok, S::Error> {
+    match &robot.preset {
+        Some(p) if *robot == RobotSpec::preset(p) => s.serialize_str(p),
+        _ => robot.serialize(s),
+    }
 }
 
 /// One simulated candidate.

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::analysis::optimize::{Corner, Evaluation, Optimum, Search, optimize};
 use crate::data::plan::FoldMode;
 use crate::error::InputError;
-use crate::spec::scene::{GroundKind, SimSpec, TuningSpec};
+use crate::spec::scene::{GroundKind, RobotSpec, SimSpec, TuningSpec};
 
 /// The paper's Table 2 (`assets/paper/table2.csv`): optimal beta in units of pi per
 /// width and turn angle; `None` = no safe turn.
@@ -106,7 +106,7 @@ impl Objective {
 
 /// Runs the optimiser over every Table 2 cell (in parallel; results in table order).
 pub fn table2(
-    robot: &str,
+    robot: &RobotSpec,
     ground: GroundKind,
     v_t_m_s: f64,
     tuning: Option<&TuningSpec>,
@@ -122,7 +122,7 @@ pub fn table2(
 /// [`table2`] for the cells `(B, alpha index)` only, each candidate's scene with the
 /// simulation settings `sim` (if given).
 pub fn table2_cells(
-    robot: &str,
+    robot: &RobotSpec,
     ground: GroundKind,
     v_t_m_s: f64,
     tuning: Option<&TuningSpec>,
@@ -136,7 +136,7 @@ pub fn table2_cells(
         .map(|&(b, k)| {
             let t = std::time::Instant::now();
             let corner = Corner {
-                robot: robot.to_owned(),
+                robot: robot.clone(),
                 ground,
                 b1_m: b,
                 b2_m: b,

@@ -35,7 +35,7 @@ pub(super) fn conclusions(
     let r_v = &pts8[0];
     let (rv_lo, rv_hi) = span(r_v);
     let corner = crate::analysis::optimize::Corner {
-        robot: "prototype".into(),
+        robot: crate::spec::scene::RobotSpec::preset("prototype"),
         ground: GroundKind::Patch,
         b1_m: 1.0,
         b2_m: 1.0,
@@ -183,7 +183,7 @@ pub(super) fn table2(doc: &mut Doc, table2: bool) -> Result<Option<f64>, Error> 
     }
     let t = std::time::Instant::now();
     let cells = crate::analysis::optimize::table2::table2(
-        "prototype",
+        &crate::spec::scene::RobotSpec::preset("prototype"),
         GroundKind::Patch,
         1.0,
         None,

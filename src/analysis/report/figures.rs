@@ -43,7 +43,10 @@ pub(super) fn fig7(doc: &mut Doc, fig7: &Done, robot_sim: &Robot) -> Result<Poin
     }
     s7.push(Series {
         name: "kinematic r0 (no slip)".into(),
-        points: r0_curve("paper-sim", (0..=90).map(|k| k as f64 * 0.01 * PI))?,
+        points: r0_curve(
+            &crate::spec::scene::RobotSpec::preset("paper-sim"),
+            (0..=90).map(|k| k as f64 * 0.01 * PI),
+        )?,
         mark: Mark::Dashed,
         color: None,
     });
@@ -407,7 +410,7 @@ pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
     let files = &mut doc.files;
     // Fig. 10.
     let measured = [(0.9 * PI, 2.46), (0.5 * PI, 0.56), (0.0, 0.29)];
-    let robot_p = crate::analysis::scenes::robot_of("prototype", &[])?;
+    let robot_p = crate::analysis::scenes::robot_of(&crate::spec::scene::RobotSpec::preset("prototype"), &[])?;
     let mut s10 = Vec::new();
     let mut pts10 = Vec::new();
     for m in MODELS {
@@ -423,7 +426,10 @@ pub(super) fn fig10(doc: &mut Doc, fig10: &Done) -> Result<(), InputError> {
     }
     s10.push(Series {
         name: "kinematic r0 (prototype)".into(),
-        points: r0_curve("prototype", (0..=92).map(|k| k as f64 * 0.01 * PI))?,
+        points: r0_curve(
+            &crate::spec::scene::RobotSpec::preset("prototype"),
+            (0..=92).map(|k| k as f64 * 0.01 * PI),
+        )?,
         mark: Mark::Dashed,
         color: None,
     });

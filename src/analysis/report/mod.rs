@@ -142,7 +142,10 @@ fn save(fig: &Figure, out: &Path, stem: &str, files: &mut Vec<PathBuf>) -> Resul
     Ok(())
 }
 
-fn r0_curve(robot: &str, betas: impl Iterator<Item = f64>) -> Result<Vec<(f64, f64)>, InputError> {
+fn r0_curve(
+    robot: &crate::spec::scene::RobotSpec,
+    betas: impl Iterator<Item = f64>,
+) -> Result<Vec<(f64, f64)>, InputError> {
     let r = crate::analysis::scenes::robot_of(robot, &[])?;
     Ok(betas.map(|b| (b / PI, r.kinematic_radius_m(b))).collect())
 }
@@ -217,7 +220,7 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
         sweeps_dir.display()
     );
 
-    let robot_sim = crate::analysis::scenes::robot_of("paper-sim", &[])?;
+    let robot_sim = crate::analysis::scenes::robot_of(&crate::spec::scene::RobotSpec::preset("paper-sim"), &[])?;
     let pts7 = figures::fig7(&mut doc, &fig7, &robot_sim)?;
     let pts8 = figures::fig8(&mut doc, &fig8, &robot_sim)?;
     figures::fig9(&mut doc, &fig9, &robot_sim)?;
@@ -325,7 +328,8 @@ mod tests {
     #[test]
     fn fig7_verdicts_flip_when_the_radius_falls_with_beta() {
         let out = temp("fig7");
-        let robot = crate::analysis::scenes::robot_of("paper-sim", &[]).unwrap();
+        let robot =
+            crate::analysis::scenes::robot_of(&crate::spec::scene::RobotSpec::preset("paper-sim"), &[]).unwrap();
         let section = |radius: &dyn Fn(f64) -> f64| {
             let d = done(
                 bundled("fig7"),
@@ -391,7 +395,8 @@ mod tests {
     #[test]
     fn fig8_spiral_verdict_flips_without_a_centre_drift_at_4_m_s() {
         let out = temp("fig8");
-        let robot = crate::analysis::scenes::robot_of("paper-sim", &[]).unwrap();
+        let robot =
+            crate::analysis::scenes::robot_of(&crate::spec::scene::RobotSpec::preset("paper-sim"), &[]).unwrap();
         let section = |drift_at: &dyn Fn(f64) -> f64| {
             let d = done(bundled("fig8"), |x, m| match m {
                 "turn.radius_m" => 1.0 - 0.1 * x[1],
@@ -442,7 +447,7 @@ mod tests {
         for (b, row) in paper_table() {
             for (k, paper) in row.iter().enumerate() {
                 let corner = Corner {
-                    robot: "prototype".into(),
+                    robot: crate::spec::scene::RobotSpec::preset("prototype"),
                     ground: GroundKind::Patch,
                     b1_m: b,
                     b2_m: b,
