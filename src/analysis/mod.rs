@@ -7,6 +7,7 @@
 
 pub mod accuracy;
 pub mod bench;
+pub mod design;
 pub mod drive;
 pub mod optimize;
 pub mod report;
