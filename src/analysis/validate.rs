@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::analysis::safety::{Analysis, TurnCase, analyse};
 use crate::analysis::scenes::{calibration_scene, turn_scene};
-use crate::data::plan::Calibration;
+use crate::data::plan::{Calibration, FoldMode};
 use crate::data::robot::Robot;
 use crate::error::InputError;
 use crate::model::{Model, compile_generated};
@@ -61,9 +61,13 @@ pub struct Row {
     pub sim: SimOutcome,
 }
 
-/// Simulates the manoeuvre of a case.
-pub fn simulate(robot_table: &RobotSpec, ground: GroundKind, case: &TurnCase) -> SimOutcome {
-    let model: Model = match compile_generated("validate.toml", &turn_scene(robot_table, ground, case, None), &[]) {
+/// Simulates the manoeuvre of a case, folding as `fold` says.
+pub fn simulate(robot_table: &RobotSpec, ground: GroundKind, case: &TurnCase, fold: FoldMode) -> SimOutcome {
+    let mut scene = turn_scene(robot_table, ground, case, None);
+    if fold == FoldMode::Driving {
+        scene.control.fold = Some(fold.as_str().to_owned());
+    }
+    let model: Model = match compile_generated("validate.toml", &scene, &[]) {
         Ok(m) => m,
         Err(e) => return SimOutcome::not_run(&e.to_string()),
     };
@@ -126,7 +130,13 @@ impl Grid {
 }
 
 /// Runs the analysis and the simulation for every case, in parallel; rows in case order.
-pub fn validate(robot_table: &RobotSpec, ground: GroundKind, robot: &Robot, cases: &[TurnCase]) -> Vec<Row> {
+pub fn validate(
+    robot_table: &RobotSpec,
+    ground: GroundKind,
+    robot: &Robot,
+    cases: &[TurnCase],
+    fold: FoldMode,
+) -> Vec<Row> {
     cases
         .par_iter()
         .map(|c| {
@@ -136,7 +146,7 @@ pub fn validate(robot_table: &RobotSpec, ground: GroundKind, robot: &Robot, case
             let sim = if !(robot.fits_in_line(c.d1_m, c.b1_m) && robot.fits_in_line(c.d2_m, c.b2_m)) {
                 SimOutcome::not_run("the robot does not fit at this offset in line configuration")
             } else {
-                simulate(robot_table, ground, c)
+                simulate(robot_table, ground, c, fold)
             };
             Row { analysis, sim }
         })

@@ -14,6 +14,7 @@ mod bench;
 mod calibrate;
 mod check;
 mod compare;
+mod design;
 mod drive;
 mod optimize;
 mod plot;
@@ -56,6 +57,8 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Drive a multi-corner corridor end to end, each corner planned by the optimiser.
     Drive(drive::DriveArgs),
+    /// A design study: the Pareto front of robot geometries over the corridors they must pass.
+    Design(design::DesignArgs),
     /// Run a parameter sweep (a base scene and a grid) to one CSV row per run.
     Sweep(sweep::SweepArgs),
     /// Join the shard CSVs of a sweep into the file an unsharded run writes.
@@ -186,6 +189,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Calibrate(a) => calibrate::cmd_calibrate(a),
         Command::Optimize(a) => optimize::cmd_optimize(a),
         Command::Compare(a) => compare::cmd_compare(a),
+        Command::Design(a) => design::cmd_design(a),
         Command::Drive(a) => drive::cmd_drive(a),
         Command::Sweep(a) => sweep::cmd_sweep(a),
         Command::Merge(a) => sweep::cmd_merge(a),

@@ -27,6 +27,9 @@ pub struct ValidateArgs {
     /// Offsets d1 = d2 as fractions of the width: range or list.
     #[arg(long, default_value = "0.5")]
     pub d1_fracs: String,
+    /// How the simulated manoeuvre folds: `stopped` (the paper's sequence) or `driving`.
+    #[arg(long, default_value = "stopped")]
+    pub fold: String,
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -39,6 +42,13 @@ pub struct ValidateArgs {
 }
 
 pub(crate) fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
+    let fold = match args.fold.as_str() {
+        "stopped" => crate::data::plan::FoldMode::Stopped,
+        "driving" => crate::data::plan::FoldMode::Driving,
+        o => {
+            return Err(crate::cli::bad("--fold", format!("`{o}`: allowed stopped, driving")).into());
+        }
+    };
     let (robot_table, robot) = args.robot.resolve()?;
     let ground = crate::cli::ground_kind(&args.ground)?;
     let pi = std::f64::consts::PI;
@@ -52,7 +62,7 @@ pub(crate) fn cmd_validate(args: &ValidateArgs) -> Result<ExitCode, Error> {
     let cases = grid.cases(&robot);
     let t0 = std::time::Instant::now();
     let pool = crate::batch::par::thread_pool(args.threads)?;
-    let rows = pool.install(|| crate::analysis::validate::validate(&robot_table, ground, &robot, &cases));
+    let rows = pool.install(|| crate::analysis::validate::validate(&robot_table, ground, &robot, &cases, fold));
     let secs = t0.elapsed().as_secs_f64();
     use crate::analysis::validate::Confusion;
     let paper = Confusion::of(rows.iter().map(|r| (r.analysis.paper.safe, r.sim.safe)));

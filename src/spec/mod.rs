@@ -7,6 +7,7 @@
 
 pub mod angle;
 pub mod corridor;
+pub mod design;
 pub mod reference;
 pub mod scene;
 pub mod schema;

@@ -369,7 +369,7 @@ fn walk(root: &Value, def: &str, obj: &Value, header: &str, prefix: &str, out: &
     }
 }
 
-/// The tables of the format `kind` (`scene`, `robot`, `sweep`), the top level first.
+/// The tables of the format `kind` (`scene`, `robot`, `sweep`, `design`), the top level first.
 pub fn tables(kind: &str) -> Option<Vec<TableDoc>> {
     let root = schema(kind)?;
     let mut out = Vec::new();
@@ -398,11 +398,16 @@ pub fn markdown() -> String {
         ("scene", "Scene files"),
         ("robot", "Robot files"),
         ("sweep", "Sweep files"),
+        ("design", "Design study files"),
     ] {
         o.push_str(&format!("### {title}\n\n"));
         for t in tables(kind).unwrap_or_default() {
             if kind == "robot" && t.header != "a robot file (or `[robot]`)" {
                 // The robot's nested tables are the scene's [robot.joint] and [robot.drive].
+                continue;
+            }
+            if kind == "design" && t.header.contains("robot") {
+                // A study's [robot] is a scene's (above).
                 continue;
             }
             o.push_str(&format!("#### {}\n\n", t.header));

@@ -1,4 +1,5 @@
-//! JSON Schemas of the three file formats people write (scene, robot, sweep), generated
+//! JSON Schemas of the four file formats people write (scene, robot, sweep, design
+//! study), generated
 //! from the spec types the parser reads them into, for editors with a TOML language
 //! server (taplo, Even Better TOML): completion and checking as people type. The angle
 //! grammar is a `pattern`; the ranges the compile step checks without context are
@@ -8,9 +9,9 @@
 use serde_json::Value;
 
 /// The file formats with a schema.
-pub const KINDS: [&str; 3] = ["scene", "robot", "sweep"];
+pub const KINDS: [&str; 4] = ["scene", "robot", "sweep", "design"];
 
-/// The schema of `kind` (`scene`, `robot`, `sweep`), or `None` for another name.
+/// The schema of `kind` (`scene`, `robot`, `sweep`, `design`), or `None` for another name.
 pub fn schema(kind: &str) -> Option<Value> {
     let (mut s, title) = match kind {
         "scene" => (
@@ -24,6 +25,10 @@ pub fn schema(kind: &str) -> Option<Value> {
         "sweep" => (
             schemars::schema_for!(crate::spec::sweep::SweepSpec),
             "ameoba sweep file",
+        ),
+        "design" => (
+            schemars::schema_for!(crate::spec::design::DesignSpec),
+            "ameoba design study file",
         ),
         _ => return None,
     };

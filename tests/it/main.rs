@@ -5,6 +5,7 @@ mod check;
 mod cli;
 mod common;
 mod corridor;
+mod design;
 mod determinism;
 mod docs;
 mod energy;

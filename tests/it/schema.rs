@@ -48,7 +48,7 @@ fn the_committed_schemas_are_the_commands_output() {
     let d = temp_dir("schema-out");
     let out = ameoba(&["schema", "--out", d.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(0));
-    for kind in ["scene", "robot", "sweep"] {
+    for kind in ["scene", "robot", "sweep", "design"] {
         let fresh = std::fs::read_to_string(d.join(format!("{kind}.schema.json"))).unwrap();
         let committed = std::fs::read_to_string(format!("assets/schemas/{kind}.schema.json")).unwrap();
         assert_eq!(
@@ -67,6 +67,7 @@ fn bundled() -> Vec<(PathBuf, &'static str)> {
         ("scenes/regression", "scene"),
         ("scenes/sweeps", ""),
         ("assets/robots", "robot"),
+        ("scenes/design", "design"),
     ] {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();

@@ -4,4 +4,7 @@
 //! search is a multi-objective evolutionary one ([`nsga`]) whose every candidate is
 //! judged by simulation through the optimiser.
 
+pub mod evaluate;
 pub mod nsga;
+pub mod run;
+pub mod study;

@@ -385,7 +385,11 @@ fn hv(points: &[&[f64]], reference: &[f64]) -> f64 {
     sorted.sort_by(|a, b| a[d - 1].total_cmp(&b[d - 1]));
     let mut total = 0.0;
     for i in 0..sorted.len() {
-        let top = if i + 1 < sorted.len() { sorted[i + 1][d - 1] } else { reference[d - 1] };
+        let top = if i + 1 < sorted.len() {
+            sorted[i + 1][d - 1]
+        } else {
+            reference[d - 1]
+        };
         let depth = top - sorted[i][d - 1];
         if depth > 0.0 {
             let slab: Vec<&[f64]> = sorted[..=i].iter().map(|p| &p[..d - 1]).collect();
@@ -403,7 +407,11 @@ mod tests {
         let n = x.len() as f64;
         let f1 = x[0];
         let g = 1.0 + 9.0 * x[1..].iter().sum::<f64>() / (n - 1.0);
-        let h = if second { 1.0 - (f1 / g).powi(2) } else { 1.0 - (f1 / g).sqrt() };
+        let h = if second {
+            1.0 - (f1 / g).powi(2)
+        } else {
+            1.0 - (f1 / g).sqrt()
+        };
         vec![f1, g * h]
     }
 
@@ -440,8 +448,16 @@ mod tests {
         let settings = Settings::new(200, 300, 7);
         for (second, truth) in [(false, 0.1 + 2.0 / 3.0 + 0.11), (true, 0.1 + 1.0 / 3.0 + 0.11)] {
             let got = front_hv(second, &settings);
-            eprintln!("ZDT{}: hypervolume {got:.5} of {truth:.5} ({:.4})", 1 + second as u8, got / truth);
-            assert!(got >= 0.99 * truth && got <= truth + 1e-9, "ZDT{}: {got} of {truth}", 1 + second as u8);
+            eprintln!(
+                "ZDT{}: hypervolume {got:.5} of {truth:.5} ({:.4})",
+                1 + second as u8,
+                got / truth
+            );
+            assert!(
+                got >= 0.99 * truth && got <= truth + 1e-9,
+                "ZDT{}: {got} of {truth}",
+                1 + second as u8
+            );
         }
         // A search too short to converge falls short: the criterion can fail.
         let short = front_hv(false, &Settings::new(20, 5, 7));
@@ -499,6 +515,9 @@ mod tests {
             violation: 0.0,
         };
         assert!(!dominates(&a, &b) && !dominates(&b, &a));
-        assert_eq!(fronts(&[&o(2.0, 0.0), &a, &b, &o(0.5, 1.0)]), vec![vec![1, 2], vec![0], vec![3]]);
+        assert_eq!(
+            fronts(&[&o(2.0, 0.0), &a, &b, &o(0.5, 1.0)]),
+            vec![vec![1, 2], vec![0], vec![3]]
+        );
     }
 }

@@ -1,0 +1,193 @@
+//! Design studies: the study's robots, the physics of its objectives against independent
+//! routes to the same numbers, the cache, and bad study files.
+
+use std::f64::consts::PI;
+
+use ameoba::analysis::design::evaluate::{Cache, WIDTH_TOL_M, corner, min_width_m, passable_search};
+use ameoba::analysis::design::study::{StudyCorner, compile, load};
+use ameoba::spec::design::DesignSpec;
+
+use crate::common::ameoba;
+
+const BUNDLED: &str = "scenes/design/prototype-corridors.toml";
+
+/// A design at the base robot's values is the base robot, and its turn through a Table 2
+/// corner is that cell of docs/table2/table2.csv (the same optimiser run).
+#[test]
+fn a_design_at_the_base_robots_values_reproduces_its_table2_cells() {
+    let study = load(std::path::Path::new(BUNDLED)).unwrap();
+    let (_, robot) = study.robot(&study.base_x()).unwrap();
+    assert_eq!(robot, study.base);
+    let cache = Cache::memory();
+    let csv = std::fs::read_to_string("docs/table2/table2.csv").unwrap();
+    let mut checked = 0;
+    for c in &study.corners {
+        let got = corner(&cache, &study.robot(&study.base_x()).unwrap().0, c).unwrap();
+        let line = csv
+            .lines()
+            .find(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                f[0].parse::<f64>().is_ok_and(|b| (b - c.b1_m).abs() < 1e-9)
+                    && f[1].parse::<f64>().is_ok_and(|a| (a - c.alpha_rad).abs() < 1e-9)
+            })
+            .unwrap();
+        let f: Vec<&str> = line.split(',').collect();
+        let want: f64 = f[8].parse().unwrap();
+        let got = got.total_j.unwrap();
+        assert!(
+            (got - want).abs() <= 1e-9 * want,
+            "B = {} alpha = {}: {got} vs {want}",
+            c.b1_m,
+            c.alpha_rad
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+}
+
+/// The narrowest corridor agrees with a bisection by hand: `ameoba optimize` with the
+/// same quick search finds a safe turn at that width and none 5 mm narrower; and
+/// `ameoba validate` at that width simulates a safe turn for one of the search's betas.
+#[test]
+fn min_width_agrees_with_optimize_either_side_and_with_validate() {
+    let study = load(std::path::Path::new(BUNDLED)).unwrap();
+    let (table, robot) = study.robot(&study.base_x()).unwrap();
+    let w = min_width_m(&Cache::memory(), &table, &robot, 0.5 * PI)
+        .unwrap()
+        .unwrap();
+    let s = passable_search();
+    let betas: Vec<String> = s.betas_rad.iter().map(|b| format!("{}", b)).collect();
+    let betas = betas.join(",");
+    let safe_at = |b: f64| -> bool {
+        let out = ameoba(&[
+            "optimize",
+            "--b1",
+            &format!("{b}"),
+            "--alpha",
+            "pi/2",
+            "--betas",
+            &betas,
+            "--offsets",
+            "0.5",
+            "--refine",
+            "0",
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        !v["best"].is_null()
+    };
+    assert!(safe_at(w), "no safe turn at the min width {w} m");
+    assert!(
+        !safe_at(w - WIDTH_TOL_M),
+        "a safe turn {WIDTH_TOL_M} m below the min width {w} m"
+    );
+    // The paper's Table 2 and ours: infeasible at 0.40 m, feasible at 0.45 m (pi/2).
+    assert!(w > 0.40 && w <= 0.45, "{w}");
+    let csv = std::env::temp_dir().join(format!("ameoba-design-validate-{}.csv", std::process::id()));
+    // validate simulates one fold mode at a time: both, as the search tries both.
+    let mut text = String::new();
+    for fold in ["stopped", "driving"] {
+        let out = ameoba(&[
+            "validate",
+            "--widths",
+            &format!("{w}"),
+            "--alphas",
+            "pi/2",
+            "--betas",
+            &betas,
+            "--d1-fracs",
+            "0.5",
+            "--fold",
+            fold,
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        text.push_str(&std::fs::read_to_string(&csv).unwrap());
+    }
+    std::fs::remove_file(&csv).unwrap();
+    let header: Vec<&str> = text
+        .lines()
+        .find(|l| l.contains("sim_safe"))
+        .unwrap()
+        .split(',')
+        .collect();
+    let k = header.iter().position(|c| *c == "sim_safe").unwrap();
+    let safe_rows = text
+        .lines()
+        .filter(|l| l.split(',').count() == header.len())
+        .filter(|l| l.split(',').nth(k) == Some("true"))
+        .count();
+    assert!(safe_rows >= 1, "validate at {w} m: no simulated safe turn\n{text}");
+}
+
+/// The cache: a second run of the same designs simulates nothing.
+#[test]
+fn a_cached_answer_is_not_simulated_again() {
+    let dir = std::env::temp_dir().join(format!("ameoba-design-cache-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("cache.jsonl");
+    let study = load(std::path::Path::new(BUNDLED)).unwrap();
+    let table = study.robot(&study.base_x()).unwrap().0;
+    let c = StudyCorner {
+        b1_m: 0.5,
+        b2_m: 0.5,
+        alpha_rad: PI / 3.0,
+    };
+    let first = {
+        let cache = Cache::journal(&path).unwrap();
+        let r = corner(&cache, &table, &c).unwrap();
+        assert_eq!(cache.simulated.load(std::sync::atomic::Ordering::Relaxed), 1);
+        r
+    };
+    let cache = Cache::journal(&path).unwrap();
+    assert_eq!(corner(&cache, &table, &c).unwrap(), first);
+    assert_eq!(cache.simulated.load(std::sync::atomic::Ordering::Relaxed), 0);
+    // A line cut short by a kill is ignored, and the answer simulated again.
+    std::fs::write(&path, "{\"key\": \"cut").unwrap();
+    let cache = Cache::journal(&path).unwrap();
+    assert!(cache.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Bad study files: exit 2 naming the file and the field.
+#[test]
+fn bad_studies_name_the_file_and_the_field() {
+    let base = std::fs::read_to_string(BUNDLED).unwrap();
+    let spec: DesignSpec = toml::from_str(&base).unwrap();
+    let path = std::path::Path::new("study.toml");
+    let check = |f: &dyn Fn(&mut DesignSpec), want: &[&str]| {
+        let mut s = spec.clone();
+        f(&mut s);
+        let e = compile(&s, path).unwrap_err().to_string();
+        for w in want {
+            assert!(e.contains(w), "`{w}` not in {e}");
+        }
+    };
+    check(
+        &|s| s.variable[0].field = "wheel_m".into(),
+        &["study.toml", "variable[0].field", "allowed track_length_m"],
+    );
+    check(
+        &|s| s.variable[0].max = 1e-3,
+        &["variable[0].max", "allowed 0 < min < max"],
+    );
+    check(
+        &|s| s.variable[0].max = 9.0,
+        &["variable[0].max", "robot.track_length_m", "[0.05, 3] m"],
+    );
+    check(&|s| s.objective.truncate(1), &["objective", "allowed 2 to 4"]);
+    check(
+        &|s| s.objective[0].name = "speed".into(),
+        &["objective[0].name", "allowed min_width_m"],
+    );
+    check(&|s| s.corner[0].alpha.rad = 4.0, &["corner[0].alpha", "(0, pi)"]);
+    check(
+        &|s| s.search.as_mut().unwrap().population = Some(7),
+        &["search.population", "even number in [4, 1000]"],
+    );
+    let out = ameoba(&["design", "no-such-study.toml", "--out", "/tmp/never"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no-such-study.toml"));
+}
