@@ -168,11 +168,15 @@ pub fn discover(paths: &[PathBuf]) -> Result<(Vec<PathBuf>, NotScenes), InputErr
     Ok((scenes, sweeps))
 }
 
-/// Why `path` is a sweep file rather than a scene, if it is one: a table with `axis`
-/// entries or a `base` scene, as `ameoba sweep` reads them.
+/// Why `path` is a sweep file or a design study rather than a scene, if it is one: a
+/// table with `axis` entries or a `base` scene, as `ameoba sweep` reads them, or with
+/// `variable` entries, as `ameoba design` reads them.
 fn sweep_file(path: &Path) -> Option<String> {
     let text = crate::spec::source::read_input(path).ok()?;
     let table: toml::Table = toml::from_str(&text).ok()?;
+    if table.contains_key("variable") {
+        return Some("a design study (`ameoba design` runs it), not a scene".to_owned());
+    }
     (table.contains_key("axis") || table.contains_key("base"))
         .then(|| "a sweep file (`ameoba sweep` runs it), not a scene".to_owned())
 }

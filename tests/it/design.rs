@@ -191,3 +191,92 @@ fn bad_studies_name_the_file_and_the_field() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no-such-study.toml"));
 }
+
+fn design_run(out: &std::path::Path, threads: &str) -> (String, String) {
+    let o = ameoba(&[
+        "design",
+        "tests/data/design-tiny.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        threads,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (
+        String::from_utf8(o.stdout).unwrap(),
+        std::fs::read_to_string(out.join("front.csv")).unwrap(),
+    )
+}
+
+/// Deterministic whatever the thread count; a rerun simulates nothing and writes the same
+/// front; a run killed (SIGKILL) part way and run again gives the front an uninterrupted
+/// run gives, simulating only what the killed one had not.
+#[test]
+fn the_front_is_the_same_on_one_and_two_threads_after_a_rerun_and_after_a_kill() {
+    let base = std::env::temp_dir().join(format!("ameoba-design-runs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let (one, two, killed) = (base.join("one"), base.join("two"), base.join("killed"));
+    let (text, front1) = design_run(&one, "1");
+    let (_, front2) = design_run(&two, "2");
+    assert_eq!(front1, front2);
+    assert!(front1.lines().count() >= 3, "{front1}");
+    let total: usize = std::fs::read_to_string(one.join("cache.jsonl"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(
+        text.contains(&format!("({total} answers simulated, 0 were cached)")),
+        "{text}"
+    );
+    let (again, front) = design_run(&one, "1");
+    assert_eq!(front, front1);
+    assert!(
+        again.contains(&format!("(0 answers simulated, {total} were cached)")),
+        "{again}"
+    );
+
+    // Killed once the cache holds two answers.
+    std::fs::create_dir_all(&killed).unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_ameoba"))
+        .env_remove("CI")
+        .args([
+            "design",
+            "tests/data/design-tiny.toml",
+            "--out",
+            killed.to_str().unwrap(),
+            "--threads",
+            "1",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    loop {
+        let n = std::fs::read_to_string(killed.join("cache.jsonl")).map_or(0, |t| t.lines().count());
+        if n >= 2 || t0.elapsed().as_secs() > 120 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(
+        !killed.join("front.csv").exists(),
+        "the killed run finished before the kill"
+    );
+    // Complete lines only: the kill may cut the last one short.
+    let kept = std::fs::read_to_string(killed.join("cache.jsonl"))
+        .unwrap()
+        .split_inclusive('\n')
+        .filter(|l| l.ends_with('\n'))
+        .count();
+    let (resumed, front) = design_run(&killed, "1");
+    assert_eq!(front, front1);
+    assert!(kept >= 2 && kept < total, "{kept} of {total}");
+    assert!(
+        resumed.contains(&format!("({} answers simulated, {kept} were cached)", total - kept)),
+        "{resumed}"
+    );
+    std::fs::remove_dir_all(&base).unwrap();
+}
