@@ -96,7 +96,7 @@ pub struct DesignSpec {
     /// The corners every design must pass.
     #[serde(default)]
     pub corner: Vec<CornerSpec>,
-    /// The objectives (two to four).
+    /// The objectives (two or three).
     #[serde(default)]
     pub objective: Vec<ObjectiveSpec>,
     /// Bounds on objectives.

@@ -177,7 +177,7 @@ fn bad_studies_name_the_file_and_the_field() {
         &|s| s.variable[0].max = 9.0,
         &["variable[0].max", "robot.track_length_m", "[0.05, 3] m"],
     );
-    check(&|s| s.objective.truncate(1), &["objective", "allowed 2 to 4"]);
+    check(&|s| s.objective.truncate(1), &["objective", "allowed 2 or 3"]);
     check(
         &|s| s.objective[0].name = "speed".into(),
         &["objective[0].name", "allowed min_width_m"],
@@ -279,4 +279,147 @@ fn the_front_is_the_same_on_one_and_two_threads_after_a_rerun_and_after_a_kill()
         "{resumed}"
     );
     std::fs::remove_dir_all(&base).unwrap();
+}
+
+/// docs/design/ is `ameoba design scenes/design/prototype-corridors.toml --out docs/design`:
+/// its first front member, measured again now, gives the numbers its front.csv row holds,
+/// and its robot file is that design's robot. (A snapshot of the bundled study's result,
+/// re-measured for one member: the whole study takes minutes.)
+#[test]
+fn the_committed_front_is_a_fresh_measurement() {
+    let study = load(std::path::Path::new(BUNDLED)).unwrap();
+    let csv = std::fs::read_to_string("docs/design/front.csv").unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv
+        .lines()
+        .find(|l| l.starts_with("front-0,"))
+        .unwrap()
+        .split(',')
+        .collect();
+    let x: Vec<f64> = study
+        .variables
+        .iter()
+        .map(|(f, _, _)| row[header.iter().position(|h| h == f).unwrap()].parse().unwrap())
+        .collect();
+    let m = ameoba::analysis::design::evaluate::measure(&study, &Cache::memory(), &x).unwrap();
+    for o in &study.objectives {
+        let k = header.iter().position(|h| *h == o.column()).unwrap();
+        let want: f64 = row[k].parse().unwrap();
+        let got = m.values[&o.column()].unwrap();
+        assert_eq!(got, want, "{}", o.column());
+    }
+    let (_, robot) = study.robot(&x).unwrap();
+    let (_, from_file) = ameoba::analysis::scenes::robot_choice("docs/design/robots/front-0.toml", &[]).unwrap();
+    assert_eq!(
+        ameoba::model::robot_spec_of(&from_file).track_length_m,
+        ameoba::model::robot_spec_of(&robot).track_length_m
+    );
+    let mut named = robot.clone();
+    named.name = from_file.name.clone();
+    assert_eq!(from_file, named);
+}
+
+/// The README quotes docs/design/design.md: the base robot's place and one member's lead.
+#[test]
+fn the_readme_quotes_the_committed_design_result() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let md = std::fs::read_to_string("docs/design/design.md").unwrap();
+    let quoted: Vec<&str> = readme
+        .lines()
+        .filter(|l| l.starts_with("> The base robot") || l.starts_with("> - front-"))
+        .map(|l| l.trim_start_matches("> "))
+        .collect();
+    assert_eq!(quoted.len(), 2, "{quoted:?}");
+    for q in quoted {
+        assert!(md.lines().any(|l| l == q), "docs/design/design.md lacks `{q}`");
+    }
+    let first = md.lines().nth(2).unwrap();
+    let designs = first.split_whitespace().next().unwrap();
+    assert!(
+        readme.contains(&format!("{designs} designs judged by simulation")),
+        "{first}"
+    );
+}
+
+/// Against brute force: the tiny two-variable study evaluated on a full 7 x 7 grid gives a
+/// front whose hypervolume the search (20 designs x 15 generations, 320 designs)
+/// matches within 2%, and no grid design dominates a search front member. Hypervolumes in
+/// the objectives normalised over both sets, reference 1.1.
+#[test]
+fn the_search_matches_a_brute_force_grid_on_two_variables() {
+    use ameoba::analysis::design::nsga::{dominates, hypervolume};
+    use ameoba::analysis::design::run::{Evaluated, front_of, run};
+    let mut study = load(std::path::Path::new("tests/data/design-tiny.toml")).unwrap();
+    study.search.population = 20;
+    study.search.generations = 15;
+    let cache = Cache::memory();
+    let searched = run(&study, &cache).unwrap();
+    let bounds = study.bounds();
+    let n = 7;
+    let grid: Vec<Evaluated> = (0..n * n)
+        .map(|k| {
+            let x: Vec<f64> = [(k / n), (k % n)]
+                .iter()
+                .zip(&bounds)
+                .map(|(&i, &(lo, hi))| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+                .collect();
+            let measured = ameoba::analysis::design::evaluate::measure(&study, &cache, &x).unwrap();
+            Evaluated {
+                generation: 0,
+                outcome: measured.outcome(&study),
+                measured,
+            }
+        })
+        .collect();
+    let grid_front = front_of(&grid);
+    let search_front: Vec<&Evaluated> = searched.front.iter().map(|&i| &searched.evaluated[i]).collect();
+    let all: Vec<&Vec<f64>> = grid_front
+        .iter()
+        .map(|&i| &grid[i].outcome.objectives)
+        .chain(search_front.iter().map(|e| &e.outcome.objectives))
+        .collect();
+    let lo: Vec<f64> = (0..2)
+        .map(|k| all.iter().map(|o| o[k]).fold(f64::INFINITY, f64::min))
+        .collect();
+    let hi: Vec<f64> = (0..2)
+        .map(|k| all.iter().map(|o| o[k]).fold(f64::NEG_INFINITY, f64::max))
+        .collect();
+    let norm = |o: &Vec<f64>| -> Vec<f64> { (0..2).map(|k| (o[k] - lo[k]) / (hi[k] - lo[k])).collect() };
+    let hv_grid = hypervolume(
+        &grid_front
+            .iter()
+            .map(|&i| norm(&grid[i].outcome.objectives))
+            .collect::<Vec<_>>(),
+        &[1.1, 1.1],
+    );
+    let hv_search = hypervolume(
+        &search_front
+            .iter()
+            .map(|e| norm(&e.outcome.objectives))
+            .collect::<Vec<_>>(),
+        &[1.1, 1.1],
+    );
+    eprintln!(
+        "grid {} designs, front {}, hypervolume {hv_grid:.4}; search {} designs, front {}, hypervolume {hv_search:.4}",
+        grid.len(),
+        grid_front.len(),
+        searched.evaluated.len(),
+        search_front.len()
+    );
+    assert!(hv_search >= 0.98 * hv_grid, "search {hv_search} against grid {hv_grid}");
+    let dominated: Vec<String> = search_front
+        .iter()
+        .filter_map(|e| {
+            let g = grid.iter().find(|g| dominates(&g.outcome, &e.outcome))?;
+            Some(format!(
+                "{:?} {:?} by grid {:?} {:?}",
+                e.measured.x, e.outcome.objectives, g.measured.x, g.outcome.objectives
+            ))
+        })
+        .collect();
+    assert!(
+        dominated.is_empty(),
+        "grid designs dominate search front members:\n{}",
+        dominated.join("\n")
+    );
 }

@@ -90,6 +90,9 @@ pub struct Settings {
     pub mutation_prob: Option<f64>,
     /// Polynomial mutation distribution index.
     pub eta_m: f64,
+    /// Designs placed in the initial population before the uniform random ones (at most
+    /// the population; clamped to the bounds).
+    pub seeds: Vec<Vec<f64>>,
 }
 
 impl Settings {
@@ -103,6 +106,7 @@ impl Settings {
             eta_c: 15.0,
             mutation_prob: None,
             eta_m: 20.0,
+            seeds: Vec::new(),
         }
     }
 }
@@ -280,9 +284,15 @@ pub fn nsga2(
     let nv = bounds.len();
     let pm = settings.mutation_prob.unwrap_or(1.0 / nv.max(1) as f64);
     let mut rng = Rng::new(settings.seed);
-    let xs: Vec<Vec<f64>> = (0..n)
-        .map(|_| bounds.iter().map(|&(lo, hi)| lo + rng.uniform() * (hi - lo)).collect())
+    let mut xs: Vec<Vec<f64>> = settings
+        .seeds
+        .iter()
+        .take(n)
+        .map(|s| s.iter().zip(bounds).map(|(v, &(lo, hi))| v.clamp(lo, hi)).collect())
         .collect();
+    while xs.len() < n {
+        xs.push(bounds.iter().map(|&(lo, hi)| lo + rng.uniform() * (hi - lo)).collect());
+    }
     let outs = evaluate(&xs);
     let mut pop: Vec<Individual> = xs
         .into_iter()

@@ -55,9 +55,27 @@ pub fn run(study: &Study, cache: &Cache) -> Result<StudyResult, InputError> {
     let mut generation = 0;
     let mut error: Option<InputError> = None;
     let mut fronts_per_gen: Vec<Vec<Vec<f64>>> = Vec::new();
+    // The initial population starts with the base robot and, when they fit in half of it,
+    // the corners of the variables' box: a front often lies on the bounds, which
+    // crossover and mutation reach only slowly from inside.
+    let mut settings = study.search.clone();
+    let bounds = study.bounds();
+    settings.seeds.push(study.base_x());
+    let corners = 1usize << bounds.len();
+    if corners <= settings.population / 2 {
+        for c in 0..corners {
+            settings.seeds.push(
+                bounds
+                    .iter()
+                    .enumerate()
+                    .map(|(v, &(lo, hi))| if c >> v & 1 == 1 { hi } else { lo })
+                    .collect(),
+            );
+        }
+    }
     nsga2(
-        &study.search,
-        &study.bounds(),
+        &settings,
+        &bounds,
         &mut |xs| {
             let results: Vec<Result<Measured, InputError>> = xs.par_iter().map(|x| measure(study, cache, x)).collect();
             let mut outs = Vec::with_capacity(xs.len());
@@ -255,6 +273,8 @@ pub fn write(study: &Study, result: &StudyResult, out: &Path) -> Result<Vec<Path
         write_atomic(&path, |w| w.write_all(text.as_bytes()))?;
         files.push(path);
     }
+    files.extend(plots(study, result, out)?);
+    files.extend(recordings(study, result, out)?);
     let path = out.join("design.md");
     let md = markdown(study, result);
     write_atomic(&path, |w| w.write_all(md.as_bytes()))?;
@@ -311,14 +331,16 @@ pub fn base_place(study: &Study, result: &StudyResult) -> String {
 fn markdown(study: &Study, result: &StudyResult) -> String {
     let mut s = format!(
         "# Design study `{}`\n\n{} designs evaluated ({} generations of {}, seed {}), {} answers simulated \
-         (the rest from the cache), {:.1} s.\n\n",
+         (the rest from the cache), {:.1} s: {:.2} s per design, {:.3} s per simulated answer.\n\n",
         study.name,
         result.evaluated.len(),
         study.search.generations,
         study.search.population,
         study.search.seed,
         result.simulated,
-        result.wall_s
+        result.wall_s,
+        result.wall_s / result.evaluated.len().max(1) as f64,
+        result.wall_s / result.simulated.max(1) as f64
     );
     let h = header(study);
     let _ = writeln!(s, "| design | {} |", h.join(" | "));
@@ -329,10 +351,21 @@ fn markdown(study: &Study, result: &StudyResult) -> String {
             .collect::<Vec<_>>()
             .join(" | ")
     };
-    for (k, &i) in result.front.iter().enumerate() {
-        let _ = writeln!(s, "| front-{k} | {} |", fmt(row(study, &result.evaluated[i].measured)));
+    for (label, k) in chosen(study, result) {
+        let i = result.front[k];
+        let _ = writeln!(
+            s,
+            "| front-{k} ({label}) | {} |",
+            fmt(row(study, &result.evaluated[i].measured))
+        );
     }
     let _ = writeln!(s, "| **base** | {} |", fmt(row(study, &result.base.measured)));
+    let _ = writeln!(
+        s,
+        "\nThe extremes of each objective and the knee (the member nearest the ideal point, every objective\n\
+         normalised over the front) of the {} front members; all of them are in `front.csv`.",
+        result.front.len()
+    );
     let _ = writeln!(s, "\n{}\n", base_place(study, result));
     let by_gen: BTreeMap<usize, f64> = result.hypervolume.iter().copied().enumerate().collect();
     let _ = writeln!(
@@ -345,4 +378,210 @@ fn markdown(study: &Study, result: &StudyResult) -> String {
             .join(", ")
     );
     s
+}
+
+/// One Pareto plot per pair of objectives (PNG and SVG): every feasible design evaluated,
+/// the front highlighted, the base robot marked.
+fn plots(study: &Study, result: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, InputError> {
+    use crate::output::plot::{Figure, Legend, Mark, Series, render};
+    let value = |e: &Evaluated, k: usize| -> f64 {
+        let o = &study.objectives[k];
+        e.measured
+            .values
+            .get(&o.column())
+            .copied()
+            .flatten()
+            .unwrap_or(f64::NAN)
+    };
+    let mut files = Vec::new();
+    let m = study.objectives.len();
+    for a in 0..m {
+        for b in (a + 1)..m {
+            let pts = |es: &mut dyn Iterator<Item = &Evaluated>| -> Vec<(f64, f64)> {
+                es.map(|e| (value(e, a), value(e, b))).collect()
+            };
+            let mut front: Vec<(f64, f64)> = pts(&mut result.front.iter().map(|&i| &result.evaluated[i]));
+            front.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.total_cmp(&q.1)));
+            let goal = |k: usize| if study.objectives[k].maximise { "max" } else { "min" };
+            // The legend in the corner with the fewest points.
+            let all: Vec<(f64, f64)> = pts(&mut result.evaluated.iter().chain(std::iter::once(&result.base)))
+                .into_iter()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            let (x0, x1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.0), hi.max(p.0))
+            });
+            let (y0, y1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.1), hi.max(p.1))
+            });
+            let count = |fx: &dyn Fn(f64) -> bool, fy: &dyn Fn(f64) -> bool| {
+                all.iter()
+                    .filter(|p| fx((p.0 - x0) / (x1 - x0).max(1e-12)) && fy((p.1 - y0) / (y1 - y0).max(1e-12)))
+                    .count()
+            };
+            let legend = [
+                (count(&|x| x > 0.55, &|y| y > 0.7), Legend::UpperRight),
+                (count(&|x| x < 0.45, &|y| y > 0.7), Legend::UpperLeft),
+                (count(&|x| x > 0.55, &|y| y < 0.3), Legend::LowerRight),
+            ]
+            .into_iter()
+            .min_by_key(|c| c.0)
+            .map_or(Legend::UpperRight, |c| c.1);
+            let fig = Figure {
+                title: format!(
+                    "{}: {} against {}",
+                    study.name,
+                    study.objectives[b].column(),
+                    study.objectives[a].column()
+                ),
+                x_label: format!("{} ({})", study.objectives[a].column(), goal(a)),
+                y_label: format!("{} ({})", study.objectives[b].column(), goal(b)),
+                series: vec![
+                    Series {
+                        name: "feasible designs evaluated".into(),
+                        points: pts(&mut result.evaluated.iter().filter(|e| e.outcome.feasible())),
+                        mark: Mark::Points,
+                        color: Some(7),
+                    },
+                    Series {
+                        name: "front".into(),
+                        points: front,
+                        mark: Mark::Points,
+                        color: Some(1),
+                    },
+                    Series {
+                        name: "base robot".into(),
+                        points: vec![(value(&result.base, a), value(&result.base, b))],
+                        mark: Mark::Crosses,
+                        color: Some(0),
+                    },
+                ],
+                equal_aspect: false,
+                y_range: None,
+                legend,
+            };
+            for ext in ["png", "svg"] {
+                let path = out.join(format!(
+                    "pareto-{}-{}.{ext}",
+                    study.objectives[a].column().replace('@', "-at-"),
+                    study.objectives[b].column().replace('@', "-at-")
+                ));
+                render(&fig, &path)?;
+                files.push(path);
+            }
+        }
+    }
+    Ok(files)
+}
+
+/// The front members worth naming: the best in each objective and the knee, the member
+/// nearest the ideal point with every objective normalised over the front. Indices into
+/// `result.front`, each once, with what it is.
+pub fn chosen(study: &Study, result: &StudyResult) -> Vec<(String, usize)> {
+    let f: Vec<&Vec<f64>> = result
+        .front
+        .iter()
+        .map(|&i| &result.evaluated[i].outcome.objectives)
+        .collect();
+    if f.is_empty() {
+        return Vec::new();
+    }
+    let m = study.objectives.len();
+    let mut out: Vec<(String, usize)> = Vec::new();
+    for k in 0..m {
+        let best = (0..f.len())
+            .min_by(|&a, &b| f[a][k].total_cmp(&f[b][k]).then(a.cmp(&b)))
+            .unwrap_or(0);
+        let label = format!("best {}", study.objectives[k].column());
+        match out.iter_mut().find(|(_, j)| *j == best) {
+            Some(e) => e.0 = format!("{}, {label}", e.0),
+            None => out.push((label, best)),
+        }
+    }
+    let lo: Vec<f64> = (0..m)
+        .map(|k| f.iter().map(|o| o[k]).fold(f64::INFINITY, f64::min))
+        .collect();
+    let hi: Vec<f64> = (0..m)
+        .map(|k| f.iter().map(|o| o[k]).fold(f64::NEG_INFINITY, f64::max))
+        .collect();
+    let dist = |o: &[f64]| -> f64 {
+        (0..m)
+            .map(|k| {
+                let span = hi[k] - lo[k];
+                if span > 0.0 {
+                    ((o[k] - lo[k]) / span).powi(2)
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    };
+    let knee = (0..f.len())
+        .min_by(|&a, &b| dist(f[a]).total_cmp(&dist(f[b])).then(a.cmp(&b)))
+        .unwrap_or(0);
+    match out.iter_mut().find(|(_, j)| *j == knee) {
+        Some(e) => e.0 = format!("{}, knee", e.0),
+        None => out.push(("knee".into(), knee)),
+    }
+    out
+}
+
+/// The chosen front members ([`chosen`]) turning through the study's first corner, each
+/// the optimiser's winner for it: a scene that `ameoba run` replays
+/// (`turns/front-K.toml`) and its Rerun recording (`turns/front-K.rrd`); open them
+/// together with `rerun turns/*.rrd`.
+fn recordings(study: &Study, result: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, InputError> {
+    let Some(c) = study.corners.first() else {
+        return Ok(Vec::new());
+    };
+    let dir = out.join("turns");
+    std::fs::create_dir_all(&dir).map_err(|e| InputError::Io {
+        path: dir.clone(),
+        message: format!("cannot create: {e}"),
+    })?;
+    let mut files = Vec::new();
+    for (label, k) in chosen(study, result) {
+        let x = &result.evaluated[result.front[k]].measured.x;
+        let Ok((mut table, robot)) = study.robot(x) else {
+            continue;
+        };
+        table.name = Some(format!("{}-front-{k}", study.name));
+        let corner = crate::analysis::optimize::Corner {
+            robot: table,
+            ground: crate::spec::scene::GroundKind::Patch,
+            b1_m: c.b1_m,
+            b2_m: c.b2_m,
+            alpha_rad: c.alpha_rad,
+            v_t_m_s: 1.0,
+            tuning: None,
+            sim: None,
+        };
+        let o = crate::analysis::optimize::optimize(&corner, &crate::analysis::optimize::Search::default())?;
+        let Some(b) = o.best else { continue };
+        let case = crate::analysis::optimize::turn_case(&robot, &corner, b.beta_rad, b.d1_m, b.d2_m);
+        let mut scene = crate::analysis::optimize::manoeuvre_scene(&corner, &case, b.fold, None);
+        scene.name = Some(format!("{} front-{k} ({label})", study.name));
+        let text = format!(
+            "# Front member {k} of design study `{}` ({label}): its energy-optimal turn through B1 = {} m, B2 = {} m, alpha = {:.4} rad.\n{}",
+            study.name,
+            c.b1_m,
+            c.b2_m,
+            c.alpha_rad,
+            crate::spec::source::to_toml(&scene).map_err(|m| InputError::Cli {
+                flag: "design".into(),
+                message: m,
+            })?
+        );
+        let path = dir.join(format!("front-{k}.toml"));
+        write_atomic(&path, |w| w.write_all(text.as_bytes()))?;
+        files.push(path);
+        let model = crate::model::compile_generated(&format!("front-{k}.toml"), &scene, &[])?;
+        let rrd = dir.join(format!("front-{k}.rrd"));
+        let mut rec =
+            crate::output::record::Recorder::start(&model, &crate::output::record::RecordOptions::file(&rrd))?;
+        let run = crate::run::run_model_with(model, &mut rec);
+        rec.finish(run.fault.as_ref())?;
+        files.push(rrd);
+    }
+    Ok(files)
 }

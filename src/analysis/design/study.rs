@@ -281,10 +281,13 @@ pub fn compile(spec: &DesignSpec, path: &Path) -> Result<Study, InputError> {
         }
         objectives.push(ob);
     }
-    if !(2..=4).contains(&objectives.len()) {
+    if !(2..=3).contains(&objectives.len()) {
         return Err(bad(
             "objective",
-            format!("{} objectives: allowed 2 to 4", objectives.len()),
+            format!(
+                "{} objectives: allowed 2 or 3 (NSGA-II's crowding loses its spread beyond three)",
+                objectives.len()
+            ),
         ));
     }
     let needs_corners = objectives
