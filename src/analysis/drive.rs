@@ -75,16 +75,7 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
     };
     let ground = model.ground.kind;
     let v = spec.control.v_t_m_s.unwrap_or(1.0);
-    let search = if quick {
-        Search {
-            betas_rad: (1..=9).map(|k| k as f64 * 0.1 * PI).collect(),
-            offset_fracs: vec![0.5],
-            refine_steps: 0,
-            ..Search::default()
-        }
-    } else {
-        Search::default()
-    };
+    let search = if quick { Search::quick() } else { Search::default() };
     // One optimisation per distinct corner geometry.
     let key = |k: usize| {
         (

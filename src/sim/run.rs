@@ -74,6 +74,8 @@ struct Recorder<'a> {
     gate: Option<(crate::data::corridor::Segment, f64)>,
     gate_last: Option<(f64, Ledger, f64)>,
     crossing: Option<GateCrossing>,
+    /// Whether the fold has begun (the gate counts only crossings after it).
+    fold_seen: bool,
     extra: &'a mut dyn Observer,
 }
 
@@ -94,23 +96,19 @@ impl Observer for Recorder<'_> {
         }
         // The exit gate, once the fold has begun.
         if let (Some((seg, gate)), None) = (self.gate, self.crossing) {
-            if self.phases.iter().any(|p| p.1 == "fold") {
-                let along = seg.along_m(info.bodies[2].pos);
-                if let Some((prev, ledger, t)) = self.gate_last {
-                    if prev < gate && along >= gate {
-                        let fraction = ((gate - prev) / (along - prev)).clamp(0.0, 1.0);
-                        self.crossing = Some(GateCrossing {
-                            before: ledger,
-                            after: info.ledger,
-                            fraction,
-                            time_s: t + fraction * (info.time_s - t),
-                        });
-                    }
+            let along = seg.along_m(info.bodies[2].pos);
+            if let (true, Some((prev, ledger, t))) = (self.fold_seen, self.gate_last) {
+                if prev < gate && along >= gate {
+                    let fraction = ((gate - prev) / (along - prev)).clamp(0.0, 1.0);
+                    self.crossing = Some(GateCrossing {
+                        before: ledger,
+                        after: info.ledger,
+                        fraction,
+                        time_s: t + fraction * (info.time_s - t),
+                    });
                 }
-                self.gate_last = Some((along, info.ledger, info.time_s));
-            } else {
-                self.gate_last = Some((seg.along_m(info.bodies[2].pos), info.ledger, info.time_s));
             }
+            self.gate_last = Some((along, info.ledger, info.time_s));
         }
         self.ledger = info.ledger;
         for k in 0..2 {
@@ -127,6 +125,7 @@ impl Observer for Recorder<'_> {
     }
 
     fn phase(&mut self, time_s: f64, name: &str) {
+        self.fold_seen |= name == "fold";
         self.phases.push((time_s, name.to_owned()));
         self.phase_ledgers.push(self.ledger);
         self.extra.phase(time_s, name);
@@ -176,6 +175,7 @@ pub fn run_until(
         gate: model.control.exit_gate(),
         gate_last: None,
         crossing: None,
+        fold_seen: false,
         every: model.sim.record_every,
         samples: vec![first],
         phases: Vec::new(),

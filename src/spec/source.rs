@@ -321,16 +321,22 @@ fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(
 }
 
 fn toml_error(source: &Source, e: &toml::de::Error) -> InputError {
-    let (line, col) = e.span().map_or((0, 0), |s| line_col(&source.text, s.start));
+    syntax_error(&source.path, &source.text, e)
+}
+
+/// A TOML parse error of the file `path` (text `text`) as the error a person reads: its
+/// line and column, and the field the error sits in when the message does not name it.
+pub fn syntax_error(path: &Path, text: &str, e: &toml::de::Error) -> InputError {
+    let (line, col) = e.span().map_or((0, 0), |s| line_col(text, s.start));
     let message = e.message().trim().to_owned();
-    let message = match e.span().and_then(|s| field_at(&source.text, s.start)) {
+    let message = match e.span().and_then(|s| field_at(text, s.start)) {
         Some(field) if !message.contains(&format!("`{field}`")) => {
             format!("field `{field}`: {message}")
         }
         _ => message,
     };
     InputError::Syntax {
-        path: source.path.clone(),
+        path: path.to_owned(),
         line,
         col,
         message,

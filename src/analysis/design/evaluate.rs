@@ -13,7 +13,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::design::study::{Measure, Study, StudyCorner};
 use crate::analysis::optimize::{Corner, Search, optimize};
-use crate::data::plan::FoldMode;
 use crate::data::robot::Robot;
 use crate::error::InputError;
 use crate::spec::scene::{GroundKind, RobotSpec};
@@ -114,11 +113,11 @@ impl Cache {
         self.len() == 0
     }
 
-    fn get_or(&self, key: String, f: impl FnOnce() -> Answer) -> Result<Answer, InputError> {
+    fn get_or(&self, key: String, f: impl FnOnce() -> Result<Answer, InputError>) -> Result<Answer, InputError> {
         if let Some(a) = self.map.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return Ok(a);
         }
-        let a = f();
+        let a = f()?;
         self.simulated.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         if let Some(j) = &self.journal {
             let line = serde_json::to_string(&Line {
@@ -159,37 +158,22 @@ fn corner_of(robot: &RobotSpec, b1_m: f64, b2_m: f64, alpha_rad: f64) -> Corner 
     }
 }
 
-/// The quick search that judges whether a width is passable: beta 0.1pi to 0.9pi by
-/// 0.1pi, centred, both fold modes, no refinement.
+/// The search that judges whether a width is passable: [`Search::quick`].
 pub fn passable_search() -> Search {
-    Search {
-        betas_rad: (1..=9).map(|k| k as f64 * 0.1 * PI).collect(),
-        offset_fracs: vec![0.5],
-        refine_steps: 0,
-        fold_modes: vec![FoldMode::Stopped, FoldMode::Driving],
-    }
+    Search::quick()
 }
 
 /// One corner's energy-optimal turn (the optimiser's default search), cached.
 pub fn corner(cache: &Cache, robot: &RobotSpec, c: &StudyCorner) -> Result<CornerResult, InputError> {
     let q = format!("corner {} {} {}", c.b1_m, c.b2_m, c.alpha_rad);
-    let mut err = None;
     let a = cache.get_or(key(robot, &q), || {
-        match optimize(&corner_of(robot, c.b1_m, c.b2_m, c.alpha_rad), &Search::default()) {
-            Ok(o) => Answer::Corner(CornerResult {
-                total_j: o.best.as_ref().map(|b| b.total_j),
-                time_s: o.best.as_ref().map(|b| b.time_s),
-                beta_rad: o.best.as_ref().map(|b| b.beta_rad),
-            }),
-            Err(e) => {
-                err = Some(e);
-                Answer::Passable { passable: false }
-            }
-        }
+        let o = optimize(&corner_of(robot, c.b1_m, c.b2_m, c.alpha_rad), &Search::default())?;
+        Ok(Answer::Corner(CornerResult {
+            total_j: o.best.as_ref().map(|b| b.total_j),
+            time_s: o.best.as_ref().map(|b| b.time_s),
+            beta_rad: o.best.as_ref().map(|b| b.beta_rad),
+        }))
     })?;
-    if let Some(e) = err {
-        return Err(e);
-    }
     match a {
         Answer::Corner(r) => Ok(r),
         Answer::Passable { .. } => Ok(CornerResult {
@@ -204,21 +188,12 @@ pub fn corner(cache: &Cache, robot: &RobotSpec, c: &StudyCorner) -> Result<Corne
 /// with no wall contact ([`passable_search`]), cached.
 pub fn passable(cache: &Cache, robot: &RobotSpec, b_m: f64, alpha_rad: f64) -> Result<bool, InputError> {
     let q = format!("passable {b_m} {alpha_rad}");
-    let mut err = None;
     let a = cache.get_or(key(robot, &q), || {
-        match optimize(&corner_of(robot, b_m, b_m, alpha_rad), &passable_search()) {
-            Ok(o) => Answer::Passable {
-                passable: o.best.is_some(),
-            },
-            Err(e) => {
-                err = Some(e);
-                Answer::Passable { passable: false }
-            }
-        }
+        let o = optimize(&corner_of(robot, b_m, b_m, alpha_rad), &passable_search())?;
+        Ok(Answer::Passable {
+            passable: o.best.is_some(),
+        })
     })?;
-    if let Some(e) = err {
-        return Err(e);
-    }
     Ok(matches!(a, Answer::Passable { passable: true }))
 }
 

@@ -121,29 +121,13 @@ pub struct Study {
     pub search: Settings,
 }
 
-fn syntax(path: &Path, text: &str, e: &toml::de::Error) -> InputError {
-    let (line, col) = e.span().map_or((0, 0), |s| {
-        let before = &text[..s.start];
-        (
-            before.matches('\n').count() + 1,
-            before.rsplit('\n').next().map_or(0, str::len) + 1,
-        )
-    });
-    InputError::Syntax {
-        path: path.to_owned(),
-        line,
-        col,
-        message: e.message().trim().to_owned(),
-    }
-}
-
 /// Reads and checks a study file.
 pub fn load(path: &Path) -> Result<Study, InputError> {
     let text = crate::spec::source::read_input(path).map_err(|e| InputError::Io {
         path: path.to_owned(),
         message: format!("cannot read the design study: {e}"),
     })?;
-    let spec: DesignSpec = toml::from_str(&text).map_err(|e| syntax(path, &text, &e))?;
+    let spec: DesignSpec = toml::from_str(&text).map_err(|e| crate::spec::source::syntax_error(path, &text, &e))?;
     compile(&spec, path)
 }
 

@@ -136,6 +136,19 @@ pub struct Search {
     pub fold_modes: Vec<FoldMode>,
 }
 
+impl Search {
+    /// A quick search: beta 0.1pi to 0.9pi by 0.1pi, centred, both fold modes, no
+    /// refinement (`ameoba drive --quick`, and whether a design study's width is passable).
+    pub fn quick() -> Self {
+        Self {
+            betas_rad: (1..=9).map(|k| k as f64 * 0.1 * PI).collect(),
+            offset_fracs: vec![0.5],
+            refine_steps: 0,
+            ..Self::default()
+        }
+    }
+}
+
 impl Default for Search {
     fn default() -> Self {
         Self {
