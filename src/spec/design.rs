@@ -117,6 +117,10 @@ pub struct VariableSpec {
     pub min: f64,
     /// Upper bound (m), above `min` and within the field's range.
     pub max: f64,
+    /// Resolution (m), for a length that comes in steps (a belt's pitch, a stock
+    /// length): the variable takes only `min + k step`, and `max - min` must be a whole
+    /// number of steps. Without it the variable is continuous.
+    pub step: Option<f64>,
 }
 
 /// How masses and inertias follow the geometry.

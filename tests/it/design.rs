@@ -187,6 +187,14 @@ fn bad_studies_name_the_file_and_the_field() {
         &|s| s.search.as_mut().unwrap().population = Some(7),
         &["search.population", "even number in [4, 1000]"],
     );
+    check(
+        &|s| s.variable[0].step = Some(0.03),
+        &["variable[0].step", "whole number of steps"],
+    );
+    check(
+        &|s| s.variable[0].step = Some(-0.01),
+        &["variable[0].step", "allowed > 0"],
+    );
     let out = ameoba(&["design", "no-such-study.toml", "--out", "/tmp/never"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no-such-study.toml"));
@@ -339,4 +347,263 @@ fn the_readme_quotes_the_committed_design_result() {
         readme.contains(&format!("{designs} designs judged by simulation")),
         "{first}"
     );
+}
+
+/// Against brute force: the tiny two-variable study evaluated on a full 7 x 7 grid gives a
+/// front whose hypervolume the search (20 designs x 15 generations, 320 designs) matches
+/// within 2%, and no grid design dominates a search front member by more than 1% of the
+/// fronts' range in every objective. Hypervolumes in the objectives normalised over both
+/// fronts, reference 1.1.
+///
+/// Why a margin: this study's front lies on two faces of the box (the shortest track,
+/// the longest link), where the grid's designs sit exactly. A search design a few
+/// millimetres inside a face is dominated by face designs in a window a few millimetres
+/// wide; whether a grid point falls in that window is chance (this seed leaves six such
+/// designs, the largest lead 0.33% of the range; seed 1 leaves none).
+#[test]
+fn the_search_matches_a_brute_force_grid_on_two_variables() {
+    use ameoba::analysis::design::nsga::{dominates, hypervolume};
+    use ameoba::analysis::design::run::{Evaluated, front_of, run};
+    let mut study = load(std::path::Path::new("tests/data/design-tiny.toml")).unwrap();
+    study.search.population = 20;
+    study.search.generations = 15;
+    let cache = Cache::memory();
+    let searched = run(&study, &cache).unwrap();
+    let bounds = study.bounds();
+    let n = 7;
+    let grid: Vec<Evaluated> = (0..n * n)
+        .map(|k| {
+            let x: Vec<f64> = [(k / n), (k % n)]
+                .iter()
+                .zip(&bounds)
+                .map(|(&i, &(lo, hi))| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+                .collect();
+            let measured = ameoba::analysis::design::evaluate::measure(&study, &cache, &x).unwrap();
+            Evaluated {
+                generation: 0,
+                outcome: measured.outcome(&study),
+                measured,
+            }
+        })
+        .collect();
+    let grid_front = front_of(&grid);
+    let search_front: Vec<&Evaluated> = searched.front.iter().map(|&i| &searched.evaluated[i]).collect();
+    let all: Vec<&Vec<f64>> = grid_front
+        .iter()
+        .map(|&i| &grid[i].outcome.objectives)
+        .chain(search_front.iter().map(|e| &e.outcome.objectives))
+        .collect();
+    let lo: Vec<f64> = (0..2)
+        .map(|k| all.iter().map(|o| o[k]).fold(f64::INFINITY, f64::min))
+        .collect();
+    let hi: Vec<f64> = (0..2)
+        .map(|k| all.iter().map(|o| o[k]).fold(f64::NEG_INFINITY, f64::max))
+        .collect();
+    let norm = |o: &Vec<f64>| -> Vec<f64> { (0..2).map(|k| (o[k] - lo[k]) / (hi[k] - lo[k])).collect() };
+    let hv_grid = hypervolume(
+        &grid_front
+            .iter()
+            .map(|&i| norm(&grid[i].outcome.objectives))
+            .collect::<Vec<_>>(),
+        &[1.1, 1.1],
+    );
+    let hv_search = hypervolume(
+        &search_front
+            .iter()
+            .map(|e| norm(&e.outcome.objectives))
+            .collect::<Vec<_>>(),
+        &[1.1, 1.1],
+    );
+    // How far each search front member is dominated by the grid: the smallest of the
+    // per-objective leads (normalised) of the best dominating grid design.
+    let margins: Vec<(f64, String)> = search_front
+        .iter()
+        .filter_map(|e| {
+            let (m, g) = grid
+                .iter()
+                .filter(|g| dominates(&g.outcome, &e.outcome))
+                .map(|g| {
+                    let lead = (0..2)
+                        .map(|k| (e.outcome.objectives[k] - g.outcome.objectives[k]) / (hi[k] - lo[k]))
+                        .fold(f64::INFINITY, f64::min);
+                    (lead, g)
+                })
+                .max_by(|a, b| a.0.total_cmp(&b.0))?;
+            Some((
+                m,
+                format!(
+                    "{:?} {:?} by grid {:?} {:?} (lead {:.2}% of the range)",
+                    e.measured.x,
+                    e.outcome.objectives,
+                    g.measured.x,
+                    g.outcome.objectives,
+                    100.0 * m
+                ),
+            ))
+        })
+        .collect();
+    let worst = margins.iter().map(|m| m.0).fold(0.0, f64::max);
+    eprintln!(
+        "grid {} designs, front {}, hypervolume {hv_grid:.4}; search {} designs, front {}, hypervolume {hv_search:.4}; \
+         {} search front members dominated by a grid design, the largest lead {:.2}% of the range",
+        grid.len(),
+        grid_front.len(),
+        searched.evaluated.len(),
+        search_front.len(),
+        margins.len(),
+        100.0 * worst
+    );
+    for (_, m) in &margins {
+        eprintln!("  {m}");
+    }
+    assert!(hv_search >= 0.98 * hv_grid, "search {hv_search} against grid {hv_grid}");
+    assert!(
+        worst < 0.01,
+        "a grid design dominates a search front member by {:.2}%",
+        100.0 * worst
+    );
+    // The criterion can fail: the initial population alone (generation 0, 20 designs) is
+    // dominated by more.
+    let first: Vec<Evaluated> = searched
+        .evaluated
+        .iter()
+        .filter(|e| e.generation == 0)
+        .cloned()
+        .collect();
+    let first_worst = front_of(&first)
+        .iter()
+        .filter_map(|&i| {
+            grid.iter()
+                .filter(|g| dominates(&g.outcome, &first[i].outcome))
+                .map(|g| {
+                    (0..2)
+                        .map(|k| (first[i].outcome.objectives[k] - g.outcome.objectives[k]) / (hi[k] - lo[k]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .reduce(f64::max)
+        })
+        .fold(0.0, f64::max);
+    eprintln!(
+        "the initial population's front: largest lead {:.2}%",
+        100.0 * first_worst
+    );
+    assert!(first_worst >= 0.01, "{first_worst}");
+}
+
+/// A sampled study cut into three shards (run as three processes, as a job array runs
+/// them) and merged gives byte for byte the front, evaluations and hypervolume of one
+/// unsharded run; the merge simulates nothing, and refuses a missing shard, a shard given
+/// twice and a shard of another study.
+#[test]
+fn three_shards_merged_give_the_unsharded_sample() {
+    let dir = std::env::temp_dir().join(format!("ameoba-design-shards-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = |n: &str| dir.join(n).to_str().unwrap().to_owned();
+    let study = "tests/data/design-tiny.toml";
+    let run = |args: &[&str]| {
+        let o = ameoba(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    run(&["design", study, "--sample", "10", "--out", &d("whole")]);
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        let out = run(&[
+            "design",
+            study,
+            "--sample",
+            "10",
+            "--shard",
+            &shard,
+            "--out",
+            &d(&format!("s{i}")),
+        ]);
+        assert!(out.contains(&format!("shard {shard} of a sample of 10")), "{out}");
+    }
+    let merged = run(&[
+        "design",
+        "merge",
+        study,
+        &d("s2"),
+        &d("s0"),
+        &d("s1"),
+        "--out",
+        &d("merged"),
+    ]);
+    assert!(
+        merged.contains("10 designs evaluated") && merged.contains("0 answers simulated"),
+        "{merged}"
+    );
+    for f in ["front.csv", "evaluations.csv", "hypervolume.csv"] {
+        let a = std::fs::read_to_string(dir.join("whole").join(f)).unwrap();
+        let b = std::fs::read_to_string(dir.join("merged").join(f)).unwrap();
+        assert_eq!(a, b, "{f}");
+    }
+    // The shards' designs are disjoint and together the sample's.
+    let rows = |n: &str| -> Vec<String> {
+        std::fs::read_to_string(dir.join(n).join("evaluations.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(str::to_owned)
+            .collect()
+    };
+    let mut parts: Vec<String> = (0..3).flat_map(|i| rows(&format!("s{i}"))).collect();
+    let mut whole = rows("whole");
+    parts.sort();
+    whole.sort();
+    assert_eq!(parts, whole);
+    let fail = |args: &[&str], want: &str| {
+        let o = ameoba(args);
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(e.contains(want), "`{want}` not in {e}");
+    };
+    fail(
+        &["design", "merge", study, &d("s0"), &d("s2"), "--out", &d("m")],
+        "missing shards: 1/3",
+    );
+    fail(
+        &[
+            "design",
+            "merge",
+            study,
+            &d("s0"),
+            &d("s1"),
+            &d("s1"),
+            &d("s2"),
+            "--out",
+            &d("m"),
+        ],
+        "shard 1/3 is given twice",
+    );
+    fail(
+        &[
+            "design",
+            "merge",
+            BUNDLED,
+            &d("s0"),
+            &d("s1"),
+            &d("s2"),
+            "--out",
+            &d("m"),
+        ],
+        "ran a different study file",
+    );
+    // A shard cut short (its cache emptied) leaves a question no shard answers.
+    std::fs::write(dir.join("s1").join("cache.jsonl"), "").unwrap();
+    fail(
+        &[
+            "design",
+            "merge",
+            study,
+            &d("s0"),
+            &d("s1"),
+            &d("s2"),
+            "--out",
+            &d("m2"),
+        ],
+        "no shard holds the answer",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

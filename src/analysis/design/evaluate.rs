@@ -48,6 +48,9 @@ pub struct Cache {
     path: Option<PathBuf>,
     /// Answers simulated in this run (not found in the cache).
     pub simulated: std::sync::atomic::AtomicUsize,
+    /// A frozen cache answers from what it holds only: a question it has no answer to is
+    /// an error (a merge of shards never simulates).
+    pub frozen: bool,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -64,6 +67,7 @@ impl Cache {
             journal: None,
             path: None,
             simulated: 0.into(),
+            frozen: false,
         }
     }
 
@@ -100,25 +104,33 @@ impl Cache {
             journal: Some(Mutex::new(file)),
             path: Some(path.to_owned()),
             simulated: 0.into(),
+            frozen: false,
         })
     }
 
-    /// Answers held.
-    pub fn len(&self) -> usize {
-        self.map.lock().map_or(0, |m| m.len())
-    }
-
-    /// Whether it holds nothing.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    fn get_or(&self, key: String, f: impl FnOnce() -> Result<Answer, InputError>) -> Result<Answer, InputError> {
-        if let Some(a) = self.map.lock().ok().and_then(|m| m.get(&key).cloned()) {
-            return Ok(a);
+    /// Adds the answers of another run's cache file (a shard's) that this one lacks, to
+    /// memory and to the journal. Returns how many were added. A last line cut short is
+    /// ignored, as when a cache is opened.
+    pub fn import(&self, path: &Path) -> Result<usize, InputError> {
+        let text = crate::spec::source::read_input(path).map_err(|e| InputError::Io {
+            path: path.to_owned(),
+            message: format!("cannot read the evaluation cache: {e}"),
+        })?;
+        let mut added = 0;
+        for line in text.split_inclusive('\n').filter(|l| l.ends_with('\n')) {
+            let Ok(l) = serde_json::from_str::<Line>(line.trim_end()) else {
+                continue;
+            };
+            let fresh = self.map.lock().map_or(false, |m| !m.contains_key(&l.key));
+            if fresh {
+                self.store(l.key, l.answer)?;
+                added += 1;
+            }
         }
-        let a = f()?;
-        self.simulated.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(added)
+    }
+
+    fn store(&self, key: String, a: Answer) -> Result<(), InputError> {
         if let Some(j) = &self.journal {
             let line = serde_json::to_string(&Line {
                 key: key.clone(),
@@ -135,8 +147,37 @@ impl Cache {
             })?;
         }
         if let Ok(mut m) = self.map.lock() {
-            m.insert(key, a.clone());
+            m.insert(key, a);
         }
+        Ok(())
+    }
+
+    /// Answers held.
+    pub fn len(&self) -> usize {
+        self.map.lock().map_or(0, |m| m.len())
+    }
+
+    /// Whether it holds nothing.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn get_or(&self, key: String, f: impl FnOnce() -> Result<Answer, InputError>) -> Result<Answer, InputError> {
+        if let Some(a) = self.map.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return Ok(a);
+        }
+        if self.frozen {
+            return Err(InputError::Cli {
+                flag: "merge".into(),
+                message: format!(
+                    "no shard holds the answer to `{}`: a shard is missing or was cut short (run it again with its --shard)",
+                    key.rsplit('|').next().unwrap_or(&key)
+                ),
+            });
+        }
+        let a = f()?;
+        self.simulated.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.store(key, a.clone())?;
         Ok(a)
     }
 }

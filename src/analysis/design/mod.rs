@@ -7,4 +7,5 @@
 pub mod evaluate;
 pub mod nsga;
 pub mod run;
+pub mod sample;
 pub mod study;

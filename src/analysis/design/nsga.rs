@@ -6,6 +6,13 @@
 //! polynomial mutation (the bounded forms of Deb's reference code), survivors by fast
 //! non-dominated sorting and crowding.
 //!
+//! One addition to Deb's operators: a mutated variable is, with a small probability
+//! (`boundary_prob`), moved onto its nearer bound instead. Engineering fronts often lie
+//! on a variable's bound (the shortest link allowed, the longest track), and the bounded
+//! SBX and polynomial mutation only approach a bound, never reach it. Once one design
+//! sits on a bound, crossover keeps the value (equal parents' values are not crossed),
+//! so the search goes on along that face of the box.
+//!
 //! Deterministic for a seed: the random stream is this module's own (SplitMix64), it is
 //! drawn in a fixed order, evaluation is handed whole generations (the caller may
 //! evaluate them in parallel, in any order, as long as it returns them in order), and
@@ -90,13 +97,20 @@ pub struct Settings {
     pub mutation_prob: Option<f64>,
     /// Polynomial mutation distribution index.
     pub eta_m: f64,
+    /// Probability that a mutated variable moves onto its nearer bound instead of by
+    /// polynomial mutation.
+    pub boundary_prob: f64,
     /// Designs placed in the initial population before the uniform random ones (at most
     /// the population; clamped to the bounds).
     pub seeds: Vec<Vec<f64>>,
+    /// Each variable's resolution, or `None` for a continuous one: a variable with a step
+    /// takes only the values `lo + k step` (its range a whole number of steps).
+    pub steps: Vec<Option<f64>>,
 }
 
 impl Settings {
-    /// Deb's usual settings: crossover 0.9 with index 15, mutation 1/n with index 20.
+    /// Deb's usual settings (crossover 0.9 with index 15, mutation 1/n with index 20),
+    /// and one mutation in five onto the nearer bound.
     pub fn new(population: usize, generations: usize, seed: u64) -> Self {
         Self {
             population,
@@ -106,7 +120,9 @@ impl Settings {
             eta_c: 15.0,
             mutation_prob: None,
             eta_m: 20.0,
+            boundary_prob: 0.2,
             seeds: Vec::new(),
+            steps: Vec::new(),
         }
     }
 }
@@ -271,6 +287,22 @@ fn mutate(rng: &mut Rng, y: f64, lo: f64, hi: f64, eta: f64) -> f64 {
     (y + dq * (hi - lo)).clamp(lo, hi)
 }
 
+/// `y` on its variable's lattice `lo + k step` within `[lo, hi]` (the nearest point).
+pub fn on_lattice(y: f64, lo: f64, hi: f64, step: Option<f64>) -> f64 {
+    match step {
+        Some(step) if step > 0.0 => {
+            let last = ((hi - lo) / step).round();
+            let k = ((y - lo) / step).round().clamp(0.0, last);
+            if k == last { hi } else { lo + k * step }
+        }
+        _ => y.clamp(lo, hi),
+    }
+}
+
+/// Tries to give a child equal to a design made before (in any generation) a value of its
+/// own, by further mutations.
+const DUPLICATE_TRIES: usize = 20;
+
 /// Runs NSGA-II. `evaluate` gets each generation's new designs and returns their
 /// outcomes in the same order; `on_generation(k, population)` sees the population after
 /// generation `k` (0 = the initial one). Returns the final population, ranked.
@@ -284,15 +316,23 @@ pub fn nsga2(
     let nv = bounds.len();
     let pm = settings.mutation_prob.unwrap_or(1.0 / nv.max(1) as f64);
     let mut rng = Rng::new(settings.seed);
-    let mut xs: Vec<Vec<f64>> = settings
-        .seeds
-        .iter()
-        .take(n)
-        .map(|s| s.iter().zip(bounds).map(|(v, &(lo, hi))| v.clamp(lo, hi)).collect())
-        .collect();
+    let step = |v: usize| settings.steps.get(v).copied().flatten();
+    let snap = |x: Vec<f64>| -> Vec<f64> {
+        x.into_iter()
+            .zip(bounds)
+            .enumerate()
+            .map(|(v, (y, &(lo, hi)))| on_lattice(y, lo, hi, step(v)))
+            .collect()
+    };
+    let key = |x: &[f64]| -> Vec<u64> { x.iter().map(|v| v.to_bits()).collect() };
+    let mut xs: Vec<Vec<f64>> = settings.seeds.iter().take(n).map(|s| snap(s.clone())).collect();
     while xs.len() < n {
-        xs.push(bounds.iter().map(|&(lo, hi)| lo + rng.uniform() * (hi - lo)).collect());
+        xs.push(snap(
+            bounds.iter().map(|&(lo, hi)| lo + rng.uniform() * (hi - lo)).collect(),
+        ));
     }
+    // Every design made so far: a child equal to one of them is mutated further.
+    let mut seen: std::collections::BTreeSet<Vec<u64>> = xs.iter().map(|x| key(x)).collect();
     let outs = evaluate(&xs);
     let mut pop: Vec<Individual> = xs
         .into_iter()
@@ -325,15 +365,50 @@ pub fn nsga2(
                     }
                 }
             }
-            for c in [&mut c1, &mut c2] {
+            let mutate_var = |rng: &mut Rng, c: &mut Vec<f64>, v: usize| {
+                let (lo, hi) = bounds[v];
+                c[v] = if rng.uniform() < settings.boundary_prob {
+                    if c[v] - lo <= hi - c[v] { lo } else { hi }
+                } else {
+                    mutate(rng, c[v], lo, hi, settings.eta_m)
+                };
+            };
+            for mut c in [c1, c2] {
                 for v in 0..nv {
                     if rng.uniform() < pm {
-                        c[v] = mutate(&mut rng, c[v], bounds[v].0, bounds[v].1, settings.eta_m);
+                        mutate_var(&mut rng, &mut c, v);
                     }
                 }
+                c = snap(c);
+                // A duplicate would spend a generation's slot on a known design and crowd
+                // the population: mutate it further, one random variable at a time.
+                let mut tries = 0;
+                // A variable in steps moves by one step (a polynomial mutation would mostly
+                // round back to where it was).
+                while nv > 0 && seen.contains(&key(&c)) && tries < DUPLICATE_TRIES {
+                    let v = rng.below(nv);
+                    let (lo, hi) = bounds[v];
+                    match step(v) {
+                        Some(h) => {
+                            let up = if c[v] + h > hi + 1e-12 {
+                                false
+                            } else if c[v] - h < lo - 1e-12 {
+                                true
+                            } else {
+                                rng.uniform() < 0.5
+                            };
+                            c[v] += if up { h } else { -h };
+                        }
+                        None => mutate_var(&mut rng, &mut c, v),
+                    }
+                    c = snap(c);
+                    tries += 1;
+                }
+                seen.insert(key(&c));
+                if children.len() < n {
+                    children.push(c);
+                }
             }
-            children.push(c1);
-            children.push(c2);
         }
         let outs = evaluate(&children);
         let mut all = pop;
@@ -493,6 +568,40 @@ mod tests {
         };
         assert_eq!(run(3), run(3));
         assert_ne!(run(3), run(4));
+    }
+
+    /// Variables in steps: every design made lies on the lattice, bounds included, and no
+    /// design is made twice while the lattice has designs left (4 x 5 = 20 designs, a
+    /// population of 4 over 3 generations makes 16).
+    #[test]
+    fn variables_in_steps_stay_on_the_lattice_and_are_not_repeated() {
+        let mut settings = Settings::new(4, 3, 5);
+        settings.steps = vec![Some(0.25), Some(0.5)];
+        let bounds = [(0.0, 0.75), (1.0, 3.0)];
+        let mut made: Vec<Vec<f64>> = Vec::new();
+        nsga2(
+            &settings,
+            &bounds,
+            &mut |xs| {
+                made.extend(xs.iter().cloned());
+                xs.iter()
+                    .map(|x| Outcome {
+                        objectives: vec![x[0], (x[1] - 2.0).abs() - x[0]],
+                        violation: 0.0,
+                    })
+                    .collect()
+            },
+            &mut |_, _| {},
+        );
+        assert_eq!(made.len(), 16);
+        for x in &made {
+            assert!([0.0, 0.25, 0.5, 0.75].contains(&x[0]), "{x:?}");
+            assert!([1.0, 1.5, 2.0, 2.5, 3.0].contains(&x[1]), "{x:?}");
+        }
+        let mut keys: Vec<(u64, u64)> = made.iter().map(|x| (x[0].to_bits(), x[1].to_bits())).collect();
+        keys.sort_unstable();
+        keys.dedup();
+        assert_eq!(keys.len(), 16, "{made:?}");
     }
 
     #[test]

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use crate::analysis::design::evaluate::{Cache, Measured, measure};
-use crate::analysis::design::nsga::{Individual, Outcome, dominates, hypervolume, nsga2};
+use crate::analysis::design::nsga::{Individual, Outcome, dominates, hypervolume, nsga2, on_lattice};
+use crate::analysis::design::sample::{Shard, sobol};
 use crate::analysis::design::study::Study;
 use crate::error::InputError;
 use crate::output::files::write_atomic;
@@ -39,6 +40,22 @@ pub struct StudyResult {
     pub simulated: usize,
     /// Wall time (s).
     pub wall_s: f64,
+    /// How the designs were chosen.
+    pub plan: Plan,
+}
+
+/// How a run chose its designs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Plan {
+    /// The evolutionary search of the study's `[search]`.
+    Search,
+    /// A space-filling sample of `points` designs, or one shard of it.
+    Sample {
+        /// Points in the whole sample.
+        points: usize,
+        /// The shard this run evaluated.
+        shard: Shard,
+    },
 }
 
 /// Runs a study: the base robot and the search, every design measured through `cache`.
@@ -114,12 +131,86 @@ pub fn run(study: &Study, cache: &Cache) -> Result<StudyResult, InputError> {
     if let Some(e) = error {
         return Err(e);
     }
+    let hypervolume = hypervolumes(study, &evaluated, &base, &fronts_per_gen);
+    Ok(StudyResult {
+        front: front_of(&evaluated),
+        evaluated,
+        base,
+        hypervolume,
+        simulated: cache.simulated.load(std::sync::atomic::Ordering::Relaxed) - start,
+        wall_s: t0.elapsed().as_secs_f64(),
+        plan: Plan::Search,
+    })
+}
+
+/// Evaluates a study's space-filling sample (docs/DESIGN.md): the first `points` points of
+/// its seeded Sobol sequence scaled to the variables' box (and put on the lattice of
+/// variables in steps), or only those of `shard`. Every point is generation 0; the front
+/// of a shard is the front of its points alone, and merging the shards' caches gives the
+/// whole sample's.
+pub fn run_sample(study: &Study, cache: &Cache, points: usize, shard: Shard) -> Result<StudyResult, InputError> {
+    let t0 = std::time::Instant::now();
+    let start = cache.simulated.load(std::sync::atomic::Ordering::Relaxed);
+    let base_m = measure(study, cache, &study.base_x())?;
+    let base = Evaluated {
+        generation: 0,
+        outcome: base_m.outcome(study),
+        measured: base_m,
+    };
+    let xs = sample_points(study, points);
+    let mine: Vec<&Vec<f64>> = xs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| shard.owns(*k))
+        .map(|(_, x)| x)
+        .collect();
+    let measured: Vec<Result<Measured, InputError>> = mine.par_iter().map(|x| measure(study, cache, x)).collect();
+    let mut evaluated = Vec::with_capacity(mine.len());
+    for m in measured {
+        let m = m?;
+        evaluated.push(Evaluated {
+            generation: 0,
+            outcome: m.outcome(study),
+            measured: m,
+        });
+    }
     let front = front_of(&evaluated);
-    // Hypervolume per generation, in objectives normalised over every feasible design
-    // evaluated (the base robot included), reference 1.1 in each.
+    let fronts = vec![front.iter().map(|&i| evaluated[i].outcome.objectives.clone()).collect()];
+    let hypervolume = hypervolumes(study, &evaluated, &base, &fronts);
+    Ok(StudyResult {
+        front,
+        evaluated,
+        base,
+        hypervolume,
+        simulated: cache.simulated.load(std::sync::atomic::Ordering::Relaxed) - start,
+        wall_s: t0.elapsed().as_secs_f64(),
+        plan: Plan::Sample { points, shard },
+    })
+}
+
+/// The study's sample: Sobol points (seeded by the study's seed) in its variables' box.
+pub fn sample_points(study: &Study, points: usize) -> Vec<Vec<f64>> {
+    let bounds = study.bounds();
+    sobol(points, bounds.len(), study.search.seed)
+        .into_iter()
+        .map(|u| {
+            u.iter()
+                .zip(&bounds)
+                .enumerate()
+                .map(|(v, (&u, &(lo, hi)))| {
+                    on_lattice(lo + u * (hi - lo), lo, hi, study.search.steps.get(v).copied().flatten())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The hypervolume of each of `fronts`, in objectives normalised over every feasible
+/// design evaluated (the base robot included), reference 1.1 in each.
+fn hypervolumes(study: &Study, evaluated: &[Evaluated], base: &Evaluated, fronts: &[Vec<Vec<f64>>]) -> Vec<f64> {
     let feasible: Vec<&Vec<f64>> = evaluated
         .iter()
-        .chain(std::iter::once(&base))
+        .chain(std::iter::once(base))
         .filter(|e| e.outcome.feasible())
         .map(|e| &e.outcome.objectives)
         .collect();
@@ -139,18 +230,10 @@ pub fn run(study: &Study, cache: &Cache) -> Result<StudyResult, InputError> {
             .collect()
     };
     let reference = vec![1.1; m];
-    let hypervolume = fronts_per_gen
+    fronts
         .iter()
         .map(|f| hypervolume(&f.iter().map(|o| norm(o)).collect::<Vec<_>>(), &reference))
-        .collect();
-    Ok(StudyResult {
-        evaluated,
-        front,
-        base,
-        hypervolume,
-        simulated: cache.simulated.load(std::sync::atomic::Ordering::Relaxed) - start,
-        wall_s: t0.elapsed().as_secs_f64(),
-    })
+        .collect()
 }
 
 /// The feasible designs no other evaluated design dominates (the first of equal ones).
@@ -329,14 +412,25 @@ pub fn base_place(study: &Study, result: &StudyResult) -> String {
 }
 
 fn markdown(study: &Study, result: &StudyResult) -> String {
+    let how = match result.plan {
+        Plan::Search => format!(
+            "{} generations of {}, seed {}",
+            study.search.generations, study.search.population, study.search.seed
+        ),
+        Plan::Sample { points, shard } if shard.count == 1 => {
+            format!("a Sobol sample of {points}, seed {}", study.search.seed)
+        }
+        Plan::Sample { points, shard } => format!(
+            "shard {shard} of a Sobol sample of {points}, seed {}: the front of this shard's designs only; \
+             `ameoba design merge` gives the whole sample's",
+            study.search.seed
+        ),
+    };
     let mut s = format!(
-        "# Design study `{}`\n\n{} designs evaluated ({} generations of {}, seed {}), {} answers simulated \
+        "# Design study `{}`\n\n{} designs evaluated ({how}), {} answers simulated \
          (the rest from the cache), {:.1} s: {:.2} s per design, {:.3} s per simulated answer.\n\n",
         study.name,
         result.evaluated.len(),
-        study.search.generations,
-        study.search.population,
-        study.search.seed,
         result.simulated,
         result.wall_s,
         result.wall_s / result.evaluated.len().max(1) as f64,
@@ -370,7 +464,7 @@ fn markdown(study: &Study, result: &StudyResult) -> String {
     let by_gen: BTreeMap<usize, f64> = result.hypervolume.iter().copied().enumerate().collect();
     let _ = writeln!(
         s,
-        "Hypervolume of each generation's front (objectives normalised over every feasible design, reference 1.1): {}.",
+        "Hypervolume of each generation's front (for a sample, of the whole sample's; objectives normalised over every feasible design, reference 1.1): {}.",
         by_gen
             .values()
             .map(|v| format!("{v:.4}"))

@@ -161,6 +161,7 @@ pub fn compile(spec: &DesignSpec, path: &Path) -> Result<Study, InputError> {
         ));
     }
     let mut variables = Vec::new();
+    let mut steps = Vec::new();
     for (k, v) in spec.variable.iter().enumerate() {
         let f = format!("variable[{k}]");
         if !VARIABLE_FIELDS.contains(&v.field.as_str()) {
@@ -190,6 +191,19 @@ pub fn compile(spec: &DesignSpec, path: &Path) -> Result<Study, InputError> {
                 return Err(bad(&format!("{f}.{end}"), format!("{value} m: {e}")));
             }
         }
+        if let Some(step) = v.step {
+            let k = (v.max - v.min) / step;
+            if !(step.is_finite() && step > 0.0 && k >= 1.0 && (k - k.round()).abs() <= 1e-6 * k.max(1.0)) {
+                return Err(bad(
+                    &format!("{f}.step"),
+                    format!(
+                        "{step} m: allowed > 0 and dividing max - min = {} m into a whole number of steps",
+                        v.max - v.min
+                    ),
+                ));
+            }
+        }
+        steps.push(v.step);
         variables.push((v.field.clone(), v.min, v.max));
     }
     let scaling = spec.scaling.clone().unwrap_or_default();
@@ -334,7 +348,10 @@ pub fn compile(spec: &DesignSpec, path: &Path) -> Result<Study, InputError> {
         corners,
         objectives,
         constraints,
-        search: Settings::new(population as usize, generations as usize, seed as u64),
+        search: Settings {
+            steps,
+            ..Settings::new(population as usize, generations as usize, seed as u64)
+        },
     })
 }
 
