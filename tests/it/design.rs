@@ -236,6 +236,7 @@ fn the_front_is_the_same_on_one_and_two_threads_after_a_rerun_and_after_a_kill()
         text.contains(&format!("({total} answers simulated, 0 were cached)")),
         "{text}"
     );
+    chosen_recording_holds_the_chosen_designs(&one);
     let (again, front) = design_run(&one, "1");
     assert_eq!(front, front1);
     assert!(
@@ -606,4 +607,29 @@ fn three_shards_merged_give_the_unsharded_sample() {
         "no shard holds the answer",
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The study's one recording holds the chosen front members (the ones design.md lists),
+/// each with its robot's outline over time and its corridor's walls.
+fn chosen_recording_holds_the_chosen_designs(out: &std::path::Path) {
+    let md = std::fs::read_to_string(out.join("design.md")).unwrap();
+    let chosen: std::collections::BTreeSet<String> = md
+        .lines()
+        .filter_map(|l| l.strip_prefix("| front-"))
+        .map(|l| format!("front-{}", l.split_whitespace().next().unwrap()))
+        .collect();
+    assert!(chosen.len() >= 2, "{md}");
+    let mut robots = std::collections::BTreeSet::new();
+    let mut walls: Vec<String> = Vec::new();
+    for chunk in crate::common::recording_chunks(&out.join("turns").join("chosen.rrd")) {
+        let path = chunk.entity_path().to_string();
+        if let Some(label) = path.strip_prefix("/world/runs/").and_then(|p| p.strip_suffix("/robot")) {
+            robots.insert(label.to_owned());
+        }
+        if path.ends_with("/walls") {
+            walls.push(path);
+        }
+    }
+    assert_eq!(robots, chosen);
+    assert_eq!(walls.len(), chosen.len(), "{walls:?}");
 }

@@ -622,8 +622,8 @@ pub fn chosen(study: &Study, result: &StudyResult) -> Vec<(String, usize)> {
 
 /// The chosen front members ([`chosen`]) turning through the study's first corner, each
 /// the optimiser's winner for it: a scene that `ameoba run` replays
-/// (`turns/front-K.toml`) and its Rerun recording (`turns/front-K.rrd`); open them
-/// together with `rerun turns/*.rrd`.
+/// (`turns/front-K.toml`), and one Rerun recording of them all on the same corner
+/// (`turns/chosen.rrd`).
 fn recordings(study: &Study, result: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, InputError> {
     let Some(c) = study.corners.first() else {
         return Ok(Vec::new());
@@ -634,6 +634,12 @@ fn recordings(study: &Study, result: &StudyResult, out: &Path) -> Result<Vec<Pat
         message: format!("cannot create: {e}"),
     })?;
     let mut files = Vec::new();
+    let mut tracks = Vec::new();
+    let mut about = format!(
+        "# Design study `{}`: chosen front members\n\nEach one's energy-optimal turn through B1 = {} m, B2 = {} m, alpha = {:.4} rad \
+         (the study's first corner), simulated; every robot in its own colour on the same corner.\n\n",
+        study.name, c.b1_m, c.b2_m, c.alpha_rad
+    );
     for (label, k) in chosen(study, result) {
         let x = &result.evaluated[result.front[k]].measured.x;
         let Ok((mut table, robot)) = study.robot(x) else {
@@ -670,12 +676,26 @@ fn recordings(study: &Study, result: &StudyResult, out: &Path) -> Result<Vec<Pat
         write_atomic(&path, |w| w.write_all(text.as_bytes()))?;
         files.push(path);
         let model = crate::model::compile_generated(&format!("front-{k}.toml"), &scene, &[])?;
-        let rrd = dir.join(format!("front-{k}.rrd"));
-        let mut rec =
-            crate::output::record::Recorder::start(&model, &crate::output::record::RecordOptions::file(&rrd))?;
-        let run = crate::run::run_model_with(model, &mut rec);
-        rec.finish(run.fault.as_ref())?;
-        files.push(rrd);
+        let mut track = crate::output::record::overlay::Track::new(&format!("front-{k}"), &model);
+        let run = crate::run::run_model_with(model, &mut track);
+        let _ = writeln!(
+            about,
+            "- **front-{k}** ({label}): beta {:.3}pi, {}{}",
+            b.beta_rad / std::f64::consts::PI,
+            study
+                .variables
+                .iter()
+                .zip(x)
+                .map(|((f, _, _), v)| format!("{f} = {v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            run.fault.as_ref().map_or(String::new(), |e| format!("; stopped: {e}"))
+        );
+        tracks.push(track);
+    }
+    if !tracks.is_empty() {
+        let rrd = dir.join("chosen.rrd");
+        files.push(crate::output::record::overlay::write_overlay(&rrd, &tracks, &about)?);
     }
     Ok(files)
 }

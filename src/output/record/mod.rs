@@ -51,6 +51,7 @@ use crate::sim::{Observer, Simulation, StepInfo};
 
 mod frames;
 mod layout;
+pub mod overlay;
 mod sink;
 
 use frames::Frames;
