@@ -13,6 +13,10 @@
 //! - `optimizer_cell`: one Table 2 cell (B = 0.6 m, alpha = pi/2), the default search.
 //! - `table2`: the whole Table 2 (48 cells); slow, run it alone with
 //!   `cargo bench --bench sim -- table2`.
+//! - `design/prototype_base`: one design of the bundled design study judged from
+//!   nothing (an empty cache): the prototype's three corners optimised and its narrowest
+//!   right-angle corridor bisected, as the study does for every new design.
+//! - `design/min_width_pi2`: that bisection alone.
 
 use std::hint::black_box;
 
@@ -223,6 +227,29 @@ fn ground_eval(c: &mut Criterion) {
     });
 }
 
+fn design(c: &mut Criterion) {
+    use ameoba::analysis::design::evaluate::{Cache, measure, min_width_m};
+    use ameoba::analysis::design::study::load;
+    let study = load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/design/prototype-corridors.toml"
+    )))
+    .expect("the bundled study loads");
+    let x = study.base_x();
+    let mut g = c.benchmark_group("design");
+    g.sample_size(10);
+    g.bench_function("prototype_base", |b| {
+        b.iter(|| black_box(measure(&study, &Cache::memory(), &x).expect("measures").values.len()))
+    });
+    let (table, robot) = study.robot(&x).expect("the base robot");
+    g.bench_function("min_width_pi2", |b| {
+        b.iter(|| {
+            black_box(min_width_m(&Cache::memory(), &table, &robot, std::f64::consts::FRAC_PI_2).expect("bisects"))
+        })
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
     steady_turn,
@@ -230,6 +257,7 @@ criterion_group!(
     recording_overhead,
     ground_eval,
     sweep_scaling,
-    optimizer
+    optimizer,
+    design
 );
 criterion_main!(benches);

@@ -21,6 +21,8 @@
 //! b1_m = 0.45
 //! alpha = "pi/2"
 //!
+//! corridor = ["../regression/drive-three-corners.toml"]   # and every corner of these
+//!
 //! [[objective]]
 //! name = "min_width_m"         # see OBJECTIVES
 //! alpha = "pi/2"
@@ -96,7 +98,12 @@ pub struct DesignSpec {
     /// The corners every design must pass.
     #[serde(default)]
     pub corner: Vec<CornerSpec>,
-    /// The objectives (two or three).
+    /// Scene files (relative to the study file) with a segment-chain corridor every design
+    /// must pass: each of its corners (the widths before and after, the angle) is a corner
+    /// of the study, after the `[[corner]]` ones.
+    #[serde(default)]
+    pub corridor: Vec<String>,
+    /// The objectives (two to five; NSGA-III searches when there are more than three).
     #[serde(default)]
     pub objective: Vec<ObjectiveSpec>,
     /// Bounds on objectives.

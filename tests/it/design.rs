@@ -177,7 +177,7 @@ fn bad_studies_name_the_file_and_the_field() {
         &|s| s.variable[0].max = 9.0,
         &["variable[0].max", "robot.track_length_m", "[0.05, 3] m"],
     );
-    check(&|s| s.objective.truncate(1), &["objective", "allowed 2 or 3"]);
+    check(&|s| s.objective.truncate(1), &["objective", "allowed 2 to 5"]);
     check(
         &|s| s.objective[0].name = "speed".into(),
         &["objective[0].name", "allowed min_width_m"],
@@ -632,4 +632,110 @@ fn chosen_recording_holds_the_chosen_designs(out: &std::path::Path) {
     }
     assert_eq!(robots, chosen);
     assert_eq!(walls.len(), chosen.len(), "{walls:?}");
+}
+
+/// A study's corridor scene file contributes each of its corners, with the widths and
+/// angles its `[[corridor.segment]]`s give (read here from the scene's TOML itself); a
+/// scene without a segment chain is refused naming the field.
+#[test]
+fn a_corridor_file_gives_the_study_its_corners() {
+    let scene = "scenes/regression/drive-three-corners.toml";
+    let text = std::fs::read_to_string(scene).unwrap();
+    let table: toml::Table = toml::from_str(&text).unwrap();
+    let segments = table["corridor"]["segment"].as_array().unwrap();
+    let turn = |v: &toml::Value| -> f64 {
+        // "pi/2", "-pi/3", "2pi/3": a pi multiple.
+        let s = v.as_str().unwrap().trim_start_matches('-');
+        let (k, d) = s.split_once("pi").unwrap();
+        let k: f64 = if k.is_empty() { 1.0 } else { k.parse().unwrap() };
+        let d: f64 = d.strip_prefix('/').map_or(1.0, |d| d.parse().unwrap());
+        k * PI / d
+    };
+    let want: Vec<(f64, f64, f64)> = segments
+        .windows(2)
+        .map(|w| {
+            (
+                w[0]["width_m"].as_float().unwrap(),
+                w[1]["width_m"].as_float().unwrap(),
+                turn(&w[1]["turn"]),
+            )
+        })
+        .collect();
+    assert_eq!(want.len(), 3);
+    let mut spec: DesignSpec =
+        toml::from_str(&std::fs::read_to_string("tests/data/design-tiny.toml").unwrap()).unwrap();
+    spec.corridor = vec!["../../".to_owned() + scene];
+    let study = compile(&spec, std::path::Path::new("tests/data/design-tiny.toml")).unwrap();
+    let got: Vec<(f64, f64, f64)> = study.corners[1..]
+        .iter()
+        .map(|c| (c.b1_m, c.b2_m, c.alpha_rad))
+        .collect();
+    assert_eq!(got.len(), 3);
+    for (g, w) in got.iter().zip(&want) {
+        assert!(
+            (g.0 - w.0).abs() < 1e-12 && (g.1 - w.1).abs() < 1e-12 && (g.2 - w.2).abs() < 1e-9,
+            "{got:?} vs {want:?}"
+        );
+    }
+    spec.corridor = vec!["../../scenes/prototype-straight.toml".into()];
+    let e = compile(&spec, std::path::Path::new("tests/data/design-tiny.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("corridor[0]") && e.contains("segment-chain"), "{e}");
+}
+
+/// Four objectives: the tiny study with turn time and mass added searches by NSGA-III
+/// (8 designs over 2 generations); no evaluated design dominates a front member (checked
+/// here, objective by objective, on `evaluations.csv` against `front.csv`), and each
+/// generation's hypervolume estimate never falls.
+#[test]
+fn a_four_objective_study_searches_by_nsga3() {
+    let mut spec: DesignSpec =
+        toml::from_str(&std::fs::read_to_string("tests/data/design-tiny.toml").unwrap()).unwrap();
+    for name in ["turn_time_s", "mass_kg"] {
+        let mut o = spec.objective[0].clone();
+        o.name = name.into();
+        spec.objective.push(o);
+    }
+    let s = spec.search.as_mut().unwrap();
+    s.population = Some(8);
+    s.generations = Some(2);
+    let path = std::path::Path::new("tests/data/design-tiny.toml");
+    let study = compile(&spec, path).unwrap();
+    let cache = Cache::memory();
+    let result = ameoba::analysis::design::run::run(&study, &cache).unwrap();
+    assert_eq!(result.evaluated.len(), 8 * 3);
+    let signs: Vec<f64> = study
+        .objectives
+        .iter()
+        .map(|o| if o.maximise { -1.0 } else { 1.0 })
+        .collect();
+    let value = |e: &ameoba::analysis::design::run::Evaluated| -> Vec<f64> {
+        study
+            .objectives
+            .iter()
+            .zip(&signs)
+            .map(|(o, s)| s * e.measured.values[&o.column()].unwrap())
+            .collect()
+    };
+    for &i in &result.front {
+        let f = value(&result.evaluated[i]);
+        for e in result.evaluated.iter().filter(|e| e.outcome.feasible()) {
+            let g = value(e);
+            let dominated = g.iter().zip(&f).all(|(a, b)| a <= b) && g.iter().zip(&f).any(|(a, b)| a < b);
+            assert!(!dominated, "{:?} dominated by {:?}", f, g);
+        }
+    }
+    assert!(
+        result.hypervolume.windows(2).all(|w| w[1] >= w[0] - 0.01),
+        "{:?}",
+        result.hypervolume
+    );
+    for alpha in ["pi/2", "pi/3"] {
+        let o: ameoba::spec::design::ObjectiveSpec =
+            toml::from_str(&format!("name = \"min_width_m\"\nalpha = \"{alpha}\"")).unwrap();
+        spec.objective.push(o);
+    }
+    let e = compile(&spec, path).unwrap_err().to_string();
+    assert!(e.contains("6 objectives: allowed 2 to 5"), "{e}");
 }

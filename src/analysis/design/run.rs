@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use crate::analysis::design::evaluate::{Cache, Measured, measure};
-use crate::analysis::design::nsga::{Individual, Outcome, dominates, hypervolume, nsga2, on_lattice};
+use crate::analysis::design::nsga::{
+    Individual, Outcome, dominates, hypervolume, hypervolume_estimate, nsga2, on_lattice,
+};
 use crate::analysis::design::sample::{Shard, sobol};
 use crate::analysis::design::study::Study;
 use crate::error::InputError;
@@ -34,7 +36,8 @@ pub struct StudyResult {
     pub front: Vec<usize>,
     /// The base robot, measured.
     pub base: Evaluated,
-    /// The hypervolume of each generation's front (normalised objectives, reference 1.1).
+    /// The hypervolume of the front of every design evaluated up to each generation
+    /// (normalised objectives, reference 1.1).
     pub hypervolume: Vec<f64>,
     /// Answers simulated in this run (the rest came from the cache).
     pub simulated: usize,
@@ -71,7 +74,6 @@ pub fn run(study: &Study, cache: &Cache) -> Result<StudyResult, InputError> {
     let mut evaluated: Vec<Evaluated> = Vec::new();
     let mut generation = 0;
     let mut error: Option<InputError> = None;
-    let mut fronts_per_gen: Vec<Vec<Vec<f64>>> = Vec::new();
     // The initial population starts with the base robot and, when they fit in half of it,
     // the corners of the variables' box: a front often lies on the bounds, which
     // crossover and mutation reach only slowly from inside.
@@ -119,18 +121,22 @@ pub fn run(study: &Study, cache: &Cache) -> Result<StudyResult, InputError> {
             generation += 1;
             outs
         },
-        &mut |_, pop: &[Individual]| {
-            fronts_per_gen.push(
-                pop.iter()
-                    .filter(|i| i.rank == 0 && i.outcome.feasible())
-                    .map(|i| i.outcome.objectives.clone())
-                    .collect(),
-            );
-        },
+        &mut |_, _: &[Individual]| {},
     );
     if let Some(e) = error {
         return Err(e);
     }
+    // The front of every design evaluated up to each generation: what the search had
+    // found by then (never smaller than the generation before).
+    let fronts_per_gen: Vec<Vec<Vec<f64>>> = (0..generation)
+        .map(|g| {
+            let upto: Vec<Evaluated> = evaluated.iter().filter(|e| e.generation <= g).cloned().collect();
+            front_of(&upto)
+                .into_iter()
+                .map(|i| upto[i].outcome.objectives.clone())
+                .collect()
+        })
+        .collect();
     let hypervolume = hypervolumes(study, &evaluated, &base, &fronts_per_gen);
     Ok(StudyResult {
         front: front_of(&evaluated),
@@ -205,6 +211,10 @@ pub fn sample_points(study: &Study, points: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Samples of the hypervolume's Monte Carlo estimate with four or five objectives
+/// (standard error at most 0.11% of the reference box).
+pub const HV_SAMPLES: usize = 200_000;
+
 /// The hypervolume of each of `fronts`, in objectives normalised over every feasible
 /// design evaluated (the base robot included), reference 1.1 in each.
 fn hypervolumes(study: &Study, evaluated: &[Evaluated], base: &Evaluated, fronts: &[Vec<Vec<f64>>]) -> Vec<f64> {
@@ -232,7 +242,14 @@ fn hypervolumes(study: &Study, evaluated: &[Evaluated], base: &Evaluated, fronts
     let reference = vec![1.1; m];
     fronts
         .iter()
-        .map(|f| hypervolume(&f.iter().map(|o| norm(o)).collect::<Vec<_>>(), &reference))
+        .map(|f| {
+            let pts: Vec<Vec<f64>> = f.iter().map(|o| norm(o)).collect();
+            if m <= 3 {
+                hypervolume(&pts, &reference)
+            } else {
+                hypervolume_estimate(&pts, &reference, HV_SAMPLES, 1)
+            }
+        })
         .collect()
 }
 
@@ -297,6 +314,18 @@ pub fn write(study: &Study, result: &StudyResult, out: &Path) -> Result<Vec<Path
         message: format!("cannot write: {e}"),
     };
     std::fs::create_dir_all(out.join("robots")).map_err(|e| io(out, e))?;
+    // A rerun into the same directory may have a smaller front or choose other designs:
+    // the front files of an earlier run go first, so that every one left is this run's.
+    for sub in ["robots", "turns"] {
+        if let Ok(entries) = std::fs::read_dir(out.join(sub)) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.starts_with("front-") || name == "chosen.rrd" {
+                    std::fs::remove_file(e.path()).map_err(|err| io(&e.path(), err))?;
+                }
+            }
+        }
+    }
     let mut files = Vec::new();
     let h = header(study);
     let mut front = format!("design,{}\n", h.join(","));
@@ -464,7 +493,7 @@ fn markdown(study: &Study, result: &StudyResult) -> String {
     let by_gen: BTreeMap<usize, f64> = result.hypervolume.iter().copied().enumerate().collect();
     let _ = writeln!(
         s,
-        "Hypervolume of each generation's front (for a sample, of the whole sample's; objectives normalised over every feasible design, reference 1.1): {}.",
+        "Hypervolume of the front of every design evaluated up to each generation (for a sample, of the whole sample's; objectives normalised over every feasible design, reference 1.1): {}.",
         by_gen
             .values()
             .map(|v| format!("{v:.4}"))

@@ -131,6 +131,11 @@ pub fn load(path: &Path) -> Result<Study, InputError> {
     compile(&spec, path)
 }
 
+/// The most objectives a study may have: NSGA-III's reference points grow as
+/// `C(m + p - 1, p)`, and the exact hypervolume of the outputs as the front's size to the
+/// power `m - 1`.
+pub const MAX_OBJECTIVES: usize = 5;
+
 /// Checks a study and compiles it; `path` names it in errors and places its robot file.
 pub fn compile(spec: &DesignSpec, path: &Path) -> Result<Study, InputError> {
     let bad = |field: &str, message: String| InputError::Field {
@@ -240,6 +245,33 @@ pub fn compile(spec: &DesignSpec, path: &Path) -> Result<Study, InputError> {
             alpha_rad: c.alpha.rad,
         });
     }
+    for (k, file) in spec.corridor.iter().enumerate() {
+        let field = format!("corridor[{k}]");
+        let scene = path.parent().unwrap_or(Path::new("")).join(file);
+        let model = crate::model::load(&scene, &[]).map_err(|e| bad(&field, format!("`{file}`: {e}")))?;
+        let Some(c) = model.corridor.as_ref().filter(|c| !c.corners.is_empty()) else {
+            return Err(bad(
+                &field,
+                format!(
+                    "`{file}` has no segment-chain corridor with a corner: allowed a scene whose [corridor] is [[corridor.segment]]s"
+                ),
+            ));
+        };
+        for (i, corner) in c.corners.iter().enumerate() {
+            let alpha = corner.alpha_rad.abs();
+            if !(alpha > 0.0 && alpha < PI) {
+                return Err(bad(
+                    &field,
+                    format!("`{file}`: corner {} turns {alpha:.4} rad: allowed (0, pi)", i + 1),
+                ));
+            }
+            corners.push(StudyCorner {
+                b1_m: c.segments[i].width_m,
+                b2_m: c.segments[i + 1].width_m,
+                alpha_rad: alpha,
+            });
+        }
+    }
     let objective = |k: &str, name: &str, goal: Option<&str>, alpha: Option<f64>| -> Result<Objective, InputError> {
         let measure = Measure::parse(name).ok_or_else(|| {
             let names: Vec<&str> = OBJECTIVES.iter().map(|o| o.0).collect();
@@ -279,11 +311,11 @@ pub fn compile(spec: &DesignSpec, path: &Path) -> Result<Study, InputError> {
         }
         objectives.push(ob);
     }
-    if !(2..=3).contains(&objectives.len()) {
+    if !(2..=MAX_OBJECTIVES).contains(&objectives.len()) {
         return Err(bad(
             "objective",
             format!(
-                "{} objectives: allowed 2 or 3 (NSGA-II's crowding loses its spread beyond three)",
+                "{} objectives: allowed 2 to {MAX_OBJECTIVES} (NSGA-II for two or three, NSGA-III beyond)",
                 objectives.len()
             ),
         ));
