@@ -73,7 +73,7 @@ pub enum Command {
     Steady(steady::SteadyArgs),
     /// Steps per second, real-time factor and where a step's time goes, for a scene.
     Bench(bench::BenchArgs),
-    /// Write the JSON Schema of the scene, robot or sweep file format (for editors).
+    /// Write the JSON Schema of the scene, robot, sweep or design study file format (for editors).
     Schema(schema::SchemaArgs),
 }
 

@@ -10,13 +10,13 @@ use crate::spec::schema::{KINDS, schema_text};
 /// `ameoba schema`.
 #[derive(Debug, clap::Args)]
 pub struct SchemaArgs {
-    /// Which format: scene, robot or sweep (printed on stdout).
+    /// Which format: scene, robot, sweep or design (printed on stdout).
     #[arg(default_value = "scene")]
     pub kind: String,
-    /// Write all three, as DIR/{scene,robot,sweep}.schema.json, instead.
+    /// Write all four, as DIR/{scene,robot,sweep,design}.schema.json, instead.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Print the field reference of all three formats as Markdown tables (type, unit,
+    /// Print the field reference of all four formats as Markdown tables (type, unit,
     /// range, default, meaning), the tables of docs/SCENES.md.
     #[arg(long, conflicts_with = "out")]
     pub reference: bool,

@@ -189,3 +189,30 @@ fn a_run_that_does_not_turn_prints_no_centre_drift() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["turn"]["center_drift_m"].as_f64().unwrap() < 1e-3, "{}", v["turn"]);
 }
+
+/// Output into a pipe whose reader has gone (`ameoba schema --out DIR | true`, whose
+/// `wrote ...` lines are printed) ends the process by SIGPIPE, as Unix tools end, not by
+/// a panic in the printing.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    use std::os::fd::FromRawFd;
+    use std::os::unix::process::ExitStatusExt;
+    let mut fds = [0; 2];
+    // SAFETY: a fresh pipe; its read end closed at once, its write end handed to the child.
+    let stdout = unsafe {
+        assert_eq!(libc::pipe(fds.as_mut_ptr()), 0);
+        libc::close(fds[0]);
+        std::process::Stdio::from_raw_fd(fds[1])
+    };
+    let dir = std::env::temp_dir().join(format!("ameoba-pipe-{}", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ameoba"))
+        .args(["schema", "--out", dir.to_str().unwrap()])
+        .stdout(stdout)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}: {err}", out.status);
+    let _ = std::fs::remove_dir_all(&dir);
+}
