@@ -157,7 +157,7 @@ fn optimizer(c: &mut Criterion) {
         b.iter(|| {
             black_box(
                 table2(
-                    "prototype",
+                    &ameoba::spec::scene::RobotSpec::preset("prototype"),
                     ameoba::spec::scene::GroundKind::Patch,
                     1.0,
                     None,
