@@ -4,7 +4,7 @@
 //!   pi/2 (the default integrator, implicit at 5 ms; model A with a 20 x 4 patch per
 //!   track): 200 steps, including building the world.
 //! - `steady_turn_1s_{patch,lumped}_explicit_1ms`: the same with the explicit
-//!   integrator at 1 ms (1000 steps), the default before issue 17.
+//!   integrator at 1 ms (1000 steps), the default before the implicit integrator.
 //! - `steady_turn_1s_corridor`: the same inside a 3 m wide corridor ring of walls (contact
 //!   monitoring and clearance queries every step).
 //! - `ground_patch_eval_20x4` / `ground_lumped_eval`: one evaluation of a track's ground

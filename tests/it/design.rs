@@ -360,7 +360,7 @@ fn the_readme_quotes_the_committed_design_result() {
 /// the longest link), where the grid's designs sit exactly. A search design a few
 /// millimetres inside a face is dominated by face designs in a window a few millimetres
 /// wide; whether a grid point falls in that window is chance (this seed leaves six such
-/// designs, the largest lead 0.33% of the range; seed 1 leaves none).
+/// designs, the largest lead 0.33% of the range; seeds 1, 2 and 5 leave 2, 2 and 4).
 #[test]
 fn the_search_matches_a_brute_force_grid_on_two_variables() {
     use ameoba::analysis::design::nsga::{dominates, hypervolume};
