@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use crate::analysis::design::evaluate::Cache;
-use crate::analysis::design::run::{Plan, StudyResult, base_place, run, run_sample, write};
+use crate::analysis::design::outputs::{base_place, write};
+use crate::analysis::design::run::{Plan, StudyResult, run, run_sample};
 use crate::analysis::design::sample::Shard;
 use crate::analysis::design::study::Study;
 use crate::error::{Error, InputError};

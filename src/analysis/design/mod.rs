@@ -5,7 +5,10 @@
 //! judged by simulation through the optimiser.
 
 pub mod evaluate;
+pub mod hypervolume;
 pub mod nsga;
+pub mod nsga3;
+pub mod outputs;
 pub mod run;
 pub mod sample;
 pub mod study;

@@ -21,6 +21,10 @@
 
 use std::cmp::Ordering;
 
+pub use crate::analysis::design::hypervolume::{hypervolume, hypervolume_estimate};
+use crate::analysis::design::nsga3::niche_select;
+pub use crate::analysis::design::nsga3::{divisions, reference_points};
+
 /// SplitMix64 (Steele, Lea and Flood 2014): a small, fast generator whose stream depends
 /// on the seed alone.
 #[derive(Clone, Debug)]
@@ -304,159 +308,6 @@ pub fn on_lattice(y: f64, lo: f64, hi: f64, step: Option<f64>) -> f64 {
 /// own, by further mutations.
 const DUPLICATE_TRIES: usize = 20;
 
-/// Das and Dennis's structured reference points: every vector of `m` non-negative
-/// multiples of `1/p` summing to one.
-pub fn reference_points(m: usize, p: usize) -> Vec<Vec<f64>> {
-    fn fill(m: usize, left: usize, p: usize, cur: &mut Vec<usize>, out: &mut Vec<Vec<f64>>) {
-        if cur.len() + 1 == m {
-            cur.push(left);
-            out.push(cur.iter().map(|&k| k as f64 / p as f64).collect());
-            cur.pop();
-            return;
-        }
-        for k in (0..=left).rev() {
-            cur.push(k);
-            fill(m, left - k, p, cur, out);
-            cur.pop();
-        }
-    }
-    let mut out = Vec::new();
-    if m > 0 && p > 0 {
-        fill(m, p, p, &mut Vec::new(), &mut out);
-    }
-    out
-}
-
-/// Divisions for `m` objectives: the most whose reference points (`C(m + p - 1, p)`) do
-/// not outnumber the population, at least one.
-pub fn divisions(m: usize, population: usize) -> usize {
-    let count = |p: usize| -> usize {
-        let mut c = 1usize;
-        for i in 1..=p {
-            c = c * (m - 1 + i) / i;
-        }
-        c
-    };
-    let mut p = 1;
-    while p < 64 && count(p + 1) <= population {
-        p += 1;
-    }
-    p
-}
-
-/// NSGA-III's survivor selection (Deb and Jain 2014) from the last front that does not
-/// fit: objectives translated by the ideal point and divided by the intercepts of the
-/// hyperplane through the extreme points (the nadir where that plane is degenerate), each
-/// design associated with the nearest reference line, and `k` designs taken one at a time
-/// for the least crowded lines. `kept` are the designs already surviving; `last` the front
-/// to choose from.
-fn niche_select(outcomes: &[&Outcome], kept: &[usize], last: &[usize], k: usize, rng: &mut Rng) -> Vec<usize> {
-    let all: Vec<usize> = kept.iter().chain(last).copied().collect();
-    let m = outcomes[last[0]].objectives.len();
-    let ideal: Vec<f64> = (0..m)
-        .map(|j| {
-            all.iter()
-                .map(|&i| outcomes[i].objectives[j])
-                .fold(f64::INFINITY, f64::min)
-        })
-        .collect();
-    let translated = |i: usize| -> Vec<f64> { (0..m).map(|j| outcomes[i].objectives[j] - ideal[j]).collect() };
-    // Extreme points: for each axis the design minimising the achievement scalarising
-    // function with that axis's weight (the others 1e-6).
-    let extremes: Vec<Vec<f64>> = (0..m)
-        .map(|axis| {
-            let asf = |i: usize| {
-                let t = translated(i);
-                (0..m)
-                    .map(|j| t[j] / if j == axis { 1.0 } else { 1e-6 })
-                    .fold(f64::NEG_INFINITY, f64::max)
-            };
-            let best = all
-                .iter()
-                .copied()
-                .min_by(|&a, &b| asf(a).total_cmp(&asf(b)).then(a.cmp(&b)))
-                .unwrap_or(last[0]);
-            translated(best)
-        })
-        .collect();
-    let nadir: Vec<f64> = (0..m)
-        .map(|j| all.iter().map(|&i| translated(i)[j]).fold(0.0, f64::max))
-        .collect();
-    let e = nalgebra::DMatrix::from_fn(m, m, |r, c| extremes[r][c]);
-    let plane: Option<Vec<f64>> = e
-        .lu()
-        .solve(&nalgebra::DVector::from_element(m, 1.0))
-        .filter(|b| b.iter().all(|v| v.is_finite() && *v > 1e-12))
-        .map(|b| b.iter().map(|v| 1.0 / v).collect());
-    let scale: Vec<f64> = (0..m)
-        .map(|j| {
-            let a = plane.as_ref().map_or(0.0, |p| p[j]);
-            if a > 1e-12 && a.is_finite() {
-                a
-            } else if nadir[j] > 1e-12 {
-                nadir[j]
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    let refs = reference_points(m, divisions(m, kept.len() + k));
-    let associate = |i: usize| -> (usize, f64) {
-        let t = translated(i);
-        let x: Vec<f64> = (0..m).map(|j| t[j] / scale[j]).collect();
-        let mut best = (0, f64::INFINITY);
-        for (r, w) in refs.iter().enumerate() {
-            let ww: f64 = w.iter().map(|v| v * v).sum();
-            let along = x.iter().zip(w).map(|(a, b)| a * b).sum::<f64>() / ww;
-            let d = x
-                .iter()
-                .zip(w)
-                .map(|(a, b)| (a - along * b).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            if d < best.1 {
-                best = (r, d);
-            }
-        }
-        best
-    };
-    let mut niche = vec![0usize; refs.len()];
-    for &i in kept {
-        niche[associate(i).0] += 1;
-    }
-    let mut candidates: Vec<(usize, usize, f64)> = last
-        .iter()
-        .map(|&i| {
-            let (r, d) = associate(i);
-            (i, r, d)
-        })
-        .collect();
-    let mut open = vec![true; refs.len()];
-    let mut chosen = Vec::with_capacity(k);
-    while chosen.len() < k && !candidates.is_empty() {
-        let least = (0..refs.len()).filter(|&r| open[r]).map(|r| niche[r]).min();
-        let Some(least) = least else { break };
-        let lines: Vec<usize> = (0..refs.len()).filter(|&r| open[r] && niche[r] == least).collect();
-        let r = lines[rng.below(lines.len())];
-        let members: Vec<usize> = (0..candidates.len()).filter(|&c| candidates[c].1 == r).collect();
-        if members.is_empty() {
-            open[r] = false;
-            continue;
-        }
-        let pick = if niche[r] == 0 {
-            *members
-                .iter()
-                .min_by(|&&a, &&b| candidates[a].2.total_cmp(&candidates[b].2).then(a.cmp(&b)))
-                .unwrap_or(&members[0])
-        } else {
-            members[rng.below(members.len())]
-        };
-        chosen.push(candidates.remove(pick).0);
-        niche[r] += 1;
-    }
-    chosen
-}
-
 /// Runs NSGA-II; with more than three objectives NSGA-III (the last front that does not
 /// fit is cut by reference-point niching instead of crowding). `evaluate` gets each generation's new designs and returns their
 /// outcomes in the same order; `on_generation(k, population)` sees the population after
@@ -602,79 +453,6 @@ pub fn nsga2(
     pop
 }
 
-/// The hypervolume that `points` (objective vectors, minimised) dominate up to the
-/// reference point `reference` (points not strictly better than it in every objective
-/// add nothing). Exact, by slicing along the last objective (Zitzler's HSO): fine for the
-/// few hundred points and two to four objectives of a design study.
-pub fn hypervolume(points: &[Vec<f64>], reference: &[f64]) -> f64 {
-    let pts: Vec<&[f64]> = points
-        .iter()
-        .map(Vec::as_slice)
-        .filter(|p| p.iter().zip(reference).all(|(a, r)| a < r))
-        .collect();
-    hv(&pts, reference)
-}
-
-/// The hypervolume estimated by Monte Carlo: the share of `samples` points drawn uniformly
-/// (seeded) in the box between the points' ideal and `reference` that some point
-/// dominates, times the box's volume. Its standard error is at most
-/// `0.5 / sqrt(samples)` of the box. For four or five objectives, where the exact
-/// slicing grows as the front's size to the power `m - 1`.
-pub fn hypervolume_estimate(points: &[Vec<f64>], reference: &[f64], samples: usize, seed: u64) -> f64 {
-    let pts: Vec<&[f64]> = points
-        .iter()
-        .map(Vec::as_slice)
-        .filter(|p| p.iter().zip(reference).all(|(a, r)| a < r))
-        .collect();
-    if pts.is_empty() || samples == 0 {
-        return 0.0;
-    }
-    let m = reference.len();
-    let lo: Vec<f64> = (0..m)
-        .map(|j| pts.iter().map(|p| p[j]).fold(f64::INFINITY, f64::min))
-        .collect();
-    let volume: f64 = (0..m).map(|j| reference[j] - lo[j]).product();
-    let mut rng = Rng::new(seed);
-    let mut y = vec![0.0; m];
-    let mut hit = 0usize;
-    for _ in 0..samples {
-        for j in 0..m {
-            y[j] = lo[j] + rng.uniform() * (reference[j] - lo[j]);
-        }
-        if pts.iter().any(|p| p.iter().zip(&y).all(|(a, b)| a <= b)) {
-            hit += 1;
-        }
-    }
-    volume * hit as f64 / samples as f64
-}
-
-fn hv(points: &[&[f64]], reference: &[f64]) -> f64 {
-    let d = reference.len();
-    if points.is_empty() {
-        return 0.0;
-    }
-    if d == 1 {
-        let best = points.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
-        return reference[0] - best;
-    }
-    let mut sorted: Vec<&[f64]> = points.to_vec();
-    sorted.sort_by(|a, b| a[d - 1].total_cmp(&b[d - 1]));
-    let mut total = 0.0;
-    for i in 0..sorted.len() {
-        let top = if i + 1 < sorted.len() {
-            sorted[i + 1][d - 1]
-        } else {
-            reference[d - 1]
-        };
-        let depth = top - sorted[i][d - 1];
-        if depth > 0.0 {
-            let slab: Vec<&[f64]> = sorted[..=i].iter().map(|p| &p[..d - 1]).collect();
-            total += depth * hv(&slab, &reference[..d - 1]);
-        }
-    }
-    total
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -740,115 +518,6 @@ mod tests {
         assert!(short < 0.99 * (0.1 + 2.0 / 3.0 + 0.11), "{short}");
     }
 
-    fn dtlz2(x: &[f64], m: usize) -> Vec<f64> {
-        let g: f64 = x[m - 1..].iter().map(|v| (v - 0.5).powi(2)).sum();
-        let h = std::f64::consts::FRAC_PI_2;
-        (0..m)
-            .map(|i| {
-                let mut f = 1.0 + g;
-                for v in &x[..m - 1 - i] {
-                    f *= (v * h).cos();
-                }
-                if i > 0 {
-                    f *= (x[m - 1 - i] * h).sin();
-                }
-                f
-            })
-            .collect()
-    }
-
-    /// NSGA-III on DTLZ2 with four objectives (Deb, Thiele, Laumanns and Zitzler 2005; 13
-    /// variables): the true front is the positive part of the unit sphere. After 84 designs
-    /// over 400 generations the front lies within 1% of the sphere on average, and it covers
-    /// it: the mean distance from each reference direction's point on the sphere to the
-    /// nearest front member (the inverted generational distance) is under 0.1. Five
-    /// generations reach neither.
-    #[test]
-    fn on_dtlz2_with_four_objectives_nsga3_converges_and_spreads() {
-        let m = 4;
-        let run = |generations: usize| {
-            let pop = nsga2(
-                &Settings::new(84, generations, 3),
-                &vec![(0.0, 1.0); m + 9],
-                &mut |xs| {
-                    xs.iter()
-                        .map(|x| Outcome {
-                            objectives: dtlz2(x, m),
-                            violation: 0.0,
-                        })
-                        .collect()
-                },
-                &mut |_, _| {},
-            );
-            let front: Vec<Vec<f64>> = pop
-                .iter()
-                .filter(|i| i.rank == 0)
-                .map(|i| i.outcome.objectives.clone())
-                .collect();
-            let off = front
-                .iter()
-                .map(|f| (f.iter().map(|v| v * v).sum::<f64>().sqrt() - 1.0).abs())
-                .sum::<f64>()
-                / front.len() as f64;
-            let refs = reference_points(m, divisions(m, 84));
-            let igd = refs
-                .iter()
-                .map(|w| {
-                    let n = w.iter().map(|v| v * v).sum::<f64>().sqrt();
-                    front
-                        .iter()
-                        .map(|f| f.iter().zip(w).map(|(a, b)| (a - b / n).powi(2)).sum::<f64>().sqrt())
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .sum::<f64>()
-                / refs.len() as f64;
-            (off, igd, front.len())
-        };
-        let (off, igd, n) = run(400);
-        eprintln!("DTLZ2, 4 objectives: {n} front members, mean distance from the sphere {off:.4}, IGD {igd:.4}");
-        assert!(off < 0.01 && igd < 0.1, "{off} {igd}");
-        let (off, igd, _) = run(5);
-        assert!(off >= 0.01 || igd >= 0.1, "{off} {igd}");
-    }
-
-    /// The estimate agrees with the exact slicing within four standard errors, in three and
-    /// four dimensions.
-    #[test]
-    fn the_hypervolume_estimate_agrees_with_the_exact_one() {
-        let mut rng = Rng::new(9);
-        for m in [3usize, 4] {
-            let pts: Vec<Vec<f64>> = (0..40)
-                .map(|_| {
-                    let v: Vec<f64> = (0..m).map(|_| rng.uniform() + 1e-3).collect();
-                    let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
-                    v.iter().map(|a| a / n).collect()
-                })
-                .collect();
-            let reference = vec![1.1; m];
-            let exact = hypervolume(&pts, &reference);
-            let est = hypervolume_estimate(&pts, &reference, 200_000, 1);
-            let lo: Vec<f64> = (0..m)
-                .map(|j| pts.iter().map(|p| p[j]).fold(f64::INFINITY, f64::min))
-                .collect();
-            let box_v: f64 = (0..m).map(|j| 1.1 - lo[j]).product();
-            let se = 0.5 / (200_000f64).sqrt() * box_v;
-            eprintln!("{m} objectives: exact {exact:.5}, estimate {est:.5} (standard error at most {se:.5})");
-            assert!((exact - est).abs() < 4.0 * se, "{exact} {est} {se}");
-        }
-    }
-
-    #[test]
-    fn reference_points_fill_the_simplex() {
-        // C(4 + 6 - 1, 6) = 84 points for four objectives and six divisions, each summing
-        // to one; the most divisions whose points fit a population of 84 is six.
-        let r = reference_points(4, 6);
-        assert_eq!(r.len(), 84);
-        assert!(r.iter().all(|w| (w.iter().sum::<f64>() - 1.0).abs() < 1e-12));
-        assert_eq!(divisions(4, 84), 6);
-        assert_eq!(divisions(4, 83), 5);
-        assert_eq!(reference_points(3, 1).len(), 3);
-    }
-
     #[test]
     fn the_same_seed_gives_the_same_population() {
         let run = |seed| {
@@ -902,20 +571,6 @@ mod tests {
         keys.sort_unstable();
         keys.dedup();
         assert_eq!(keys.len(), 16, "{made:?}");
-    }
-
-    #[test]
-    fn hypervolume_of_boxes_is_their_union() {
-        // Two points against (4, 4): boxes 3 x 1 and 1 x 3 overlapping in 1 x 1.
-        assert!((hypervolume(&[vec![1.0, 3.0], vec![3.0, 1.0]], &[4.0, 4.0]) - 5.0).abs() < 1e-12);
-        // Three dimensions: a unit-corner point against (2, 2, 2) is the 1-cube... plus nothing.
-        assert!((hypervolume(&[vec![1.0, 1.0, 1.0]], &[2.0, 2.0, 2.0]) - 1.0).abs() < 1e-12);
-        // (0,1,1) and (1,0,1) and (1,1,0) against (2,2,2): 3 boxes of 2 x 1 x 1 ... by
-        // inclusion-exclusion 3 x 2 - 3 x 1 + 1 = 4.
-        let p = [vec![0.0, 1.0, 1.0], vec![1.0, 0.0, 1.0], vec![1.0, 1.0, 0.0]];
-        assert!((hypervolume(&p, &[2.0, 2.0, 2.0]) - 4.0).abs() < 1e-12);
-        // A point outside the reference adds nothing.
-        assert_eq!(hypervolume(&[vec![5.0, 0.0]], &[4.0, 4.0]), 0.0);
     }
 
     #[test]
