@@ -182,6 +182,7 @@ pub fn corner_corridor(case: &TurnCase, len_m: f64) -> Result<Corridor, String> 
                 ..*k
             })
             .collect(),
+        map: None,
     })
 }
 

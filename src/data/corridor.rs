@@ -89,6 +89,10 @@ pub struct Corridor {
     pub segments: Vec<Segment>,
     /// Corners of the chain: `corners[i]` joins `segments[i]` and `segments[i + 1]`.
     pub corners: Vec<Corner>,
+    /// The occupancy map the walls were traced from. A segment chain given with it is a
+    /// route over the map: its segments and corners guide the controller, its walls are
+    /// the map's.
+    pub map: Option<std::sync::Arc<crate::data::map::MapCorridor>>,
 }
 
 /// A corridor error: the field (dotted path) and the message.
@@ -256,6 +260,7 @@ impl Corridor {
             walls,
             segments,
             corners,
+            map: None,
         };
         c.check_self_intersection("corridor.segment")?;
         Ok(c)
@@ -291,6 +296,7 @@ impl Corridor {
             walls,
             segments: Vec::new(),
             corners: Vec::new(),
+            map: None,
         };
         c.check_self_intersection(field)?;
         Ok(c)
@@ -323,9 +329,9 @@ impl Corridor {
     }
 
     /// For a segment chain: whether `p` lies inside the corridor (the polygon of the two
-    /// side walls, closed across both ends). `None` for explicit walls.
+    /// side walls, closed across both ends). `None` for explicit walls and maps.
     pub fn contains(&self, p: Vector2<f64>) -> Option<bool> {
-        if self.segments.is_empty() || self.walls.len() < 2 {
+        if self.segments.is_empty() || self.walls.len() < 2 || self.map.is_some() {
             return None;
         }
         let poly: Vec<Vector2<f64>> = self.walls[0]

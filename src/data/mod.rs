@@ -8,6 +8,7 @@ pub mod corridor;
 pub mod footprint;
 pub mod golden;
 pub mod ground;
+pub mod map;
 pub mod plan;
 pub mod robot;
 pub mod state;

@@ -16,6 +16,12 @@ pub(super) fn compile_corridor(
 ) -> Result<crate::data::corridor::Corridor, InputError> {
     use crate::data::corridor::{Corridor, Wall};
     use nalgebra::Vector2;
+    if let Some(m) = &spec.map {
+        return compile_map(cx, spec, m, robot, scene_dir);
+    }
+    if spec.unknown.is_some() {
+        return Err(cx.err("corridor.unknown", "only used with corridor.map"));
+    }
     let kinds = [!spec.segment.is_empty(), !spec.wall.is_empty(), spec.file.is_some()];
     if kinds.iter().filter(|k| **k).count() != 1 {
         return Err(cx.err(
@@ -61,4 +67,65 @@ pub(super) fn compile_corridor(
         .map(|(i, w)| Wall::from_spec(w, i))
         .collect();
     Corridor::from_walls(walls, "corridor.wall").map_err(fail)
+}
+
+/// `[corridor] map = ...`: the map's walls, and a segment chain given with it as the
+/// route over the map.
+fn compile_map(
+    cx: &Ctx,
+    spec: &crate::spec::corridor::CorridorSpec,
+    map: &str,
+    robot: &Robot,
+    scene_dir: &Path,
+) -> Result<crate::data::corridor::Corridor, InputError> {
+    use crate::data::corridor::Corridor;
+    use crate::data::map::MapCorridor;
+    use crate::spec::corridor::UnknownCells;
+    if !spec.wall.is_empty() || spec.file.is_some() {
+        return Err(cx.err(
+            "corridor.map",
+            "a map gives the walls: drop [[corridor.wall]] and corridor.file",
+        ));
+    }
+    if spec.ends.is_some() {
+        return Err(cx.err(
+            "corridor.ends",
+            "a map's walls close the corridor; ends apply to segment chains without a map",
+        ));
+    }
+    let path = scene_dir.join(map);
+    let grid = crate::spec::occupancy::load(&path)?;
+    let map = MapCorridor::new(grid, path, spec.unknown == Some(UnknownCells::Free));
+    if map.blocked.iter().all(|b| *b) {
+        return Err(cx.err(
+            "corridor.map",
+            format!("{}: no free cell: nothing to drive through", map.path.display()),
+        ));
+    }
+    let walls = map.walls();
+    let mut corridor = if spec.segment.is_empty() {
+        if spec.start.is_some() || spec.heading.is_some() {
+            return Err(cx.err(
+                "corridor.start",
+                "start and heading place a route's segments; give [[corridor.segment]] or drop them",
+            ));
+        }
+        Corridor::default()
+    } else {
+        let start = spec.start.unwrap_or([0.0, 0.0]);
+        if !(start[0].is_finite() && start[1].is_finite()) {
+            return Err(cx.err("corridor.start", "must be two finite numbers [x, y] in metres"));
+        }
+        Corridor::chain(
+            nalgebra::Vector2::new(start[0], start[1]),
+            spec.heading.map_or(0.0, |a| a.rad),
+            &spec.segment,
+            crate::spec::corridor::Ends::Open,
+            robot.track_width_m.max(robot.link_width_m),
+        )
+        .map_err(|(field, msg)| cx.err(&field, msg))?
+    };
+    corridor.walls = walls;
+    corridor.map = Some(std::sync::Arc::new(map));
+    Ok(corridor)
 }

@@ -28,6 +28,23 @@ pub struct CorridorSpec {
     pub wall: Vec<WallSpec>,
     /// A wall file, relative to the scene file.
     pub file: Option<String>,
+    /// An occupancy map (the map_server YAML, relative to the scene file): its occupied
+    /// cells are the walls. Segments given with it are the route the controller follows
+    /// over the map; their walls are not built.
+    pub map: Option<String>,
+    /// With `map`: whether never-observed cells are `occupied` (default) or `free`.
+    pub unknown: Option<UnknownCells>,
+}
+
+/// How a map's unknown cells are treated.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum UnknownCells {
+    /// Unknown space blocks the robot, as an obstacle would.
+    #[default]
+    Occupied,
+    /// Unknown space is driven through.
+    Free,
 }
 
 /// Which ends of a segment chain are closed by a cap.

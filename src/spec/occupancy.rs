@@ -109,6 +109,49 @@ impl OccupancyGrid {
     }
 }
 
+impl OccupancyGrid {
+    /// The image as map_saver writes it: a binary PGM (P5), top row first, 0 for
+    /// occupied, 254 for free and 205 for unknown cells.
+    pub fn to_pgm(&self) -> Vec<u8> {
+        let mut out = format!(
+            "P5\n# CREATOR: ameoba {:.3} m/pix\n{} {}\n255\n",
+            self.meta.resolution_m, self.width, self.height
+        )
+        .into_bytes();
+        for row in (0..self.height).rev() {
+            out.extend(
+                self.cells[row * self.width..(row + 1) * self.width]
+                    .iter()
+                    .map(|c| match c {
+                        Cell::Occupied => 0u8,
+                        Cell::Free => 254,
+                        Cell::Unknown => 205,
+                    }),
+            );
+        }
+        out
+    }
+}
+
+impl MapMeta {
+    /// The YAML naming `image` (relative to the YAML), as map_saver writes it.
+    pub fn to_yaml(&self, image: &str) -> String {
+        let [x, y, yaw] = self.origin;
+        format!(
+            "image: {image}\nresolution: {}\norigin: [{x}, {y}, {yaw}]\nnegate: {}\noccupied_thresh: {}\nfree_thresh: {}\nmode: {}\n",
+            self.resolution_m,
+            u8::from(self.negate),
+            self.occupied_thresh,
+            self.free_thresh,
+            match self.mode {
+                Mode::Trinary => "trinary",
+                Mode::Scale => "scale",
+                Mode::Raw => "raw",
+            }
+        )
+    }
+}
+
 fn field_err(path: &Path, field: &str, message: String) -> InputError {
     InputError::Field {
         location: path.display().to_string(),
@@ -353,6 +396,10 @@ mod tests {
             [Cell::Occupied, Cell::Free, Cell::Unknown]
         );
         assert_eq!(g.counts(), [3, 2, 1]);
+        // Written back, the same bytes a map_saver image holds, and the YAML reads back.
+        assert_eq!(g.to_pgm()[g.to_pgm().len() - 6..], [0u8, 254, 205, 254, 254, 0]);
+        std::fs::write(d.join("again.yaml"), g.meta.to_yaml("m.pgm")).unwrap();
+        assert_eq!(read_meta(&d.join("again.yaml")).unwrap(), g.meta);
         // Cell (2, 1)'s centre: origin + (2.5, 1.5) cells of 5 cm.
         let c = g.center(2, 1);
         assert!(
