@@ -73,10 +73,51 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
         Some(p) if spec.robot == RobotSpec::preset(p) => spec.robot.clone(),
         _ => crate::model::robot_spec_of(&model.robot),
     };
-    let ground = model.ground.kind;
     let v = spec.control.v_t_m_s.unwrap_or(1.0);
+    let corners = plan_corners(corr, &robot_table, model.ground.kind, v, quick)?;
+    let (plans, stop) = (corners.plans, corners.stop);
+    spec.control = ControlSpec {
+        v_t_m_s: Some(v),
+        plan: plans.clone(),
+        stop_before_corner: stop.as_ref().map(|(k, _)| *k as i64),
+        ..ControlSpec::empty(ControlKind::Drive)
+    };
+    if spec.sim.duration_s.is_none() {
+        let length: f64 = corr.segments.iter().map(|s| (s.end - s.start).norm()).sum();
+        spec.sim.duration_s = Some(length / (0.5 * v) + 8.0 * corr.corners.len() as f64);
+    }
+    Ok(DrivePlan {
+        spec,
+        corridor: corr.clone(),
+        planned: plans.len(),
+        stop,
+        distinct_corners: corners.distinct,
+    })
+}
+
+/// Each corner's turn, chosen by the optimiser.
+pub struct CornerPlans {
+    /// The plans of the corners from the first up to the first impassable one.
+    pub plans: Vec<CornerPlanSpec>,
+    /// The first corner no manoeuvre gets through, and why.
+    pub stop: Option<(usize, String)>,
+    /// How many distinct corner geometries were optimised.
+    pub distinct: usize,
+    /// Each corner's optimum, in corner order (an impassable corner's too).
+    pub optima: Vec<Optimum>,
+}
+
+/// Plans every corner of the segment chain `corr` for the robot `robot_table` at belt
+/// speed `v`: one optimisation per distinct geometry (widths before and after, angle),
+/// in parallel; `quick`: the coarser search.
+pub fn plan_corners(
+    corr: &Corridor,
+    robot_table: &RobotSpec,
+    ground: crate::spec::scene::GroundKind,
+    v: f64,
+    quick: bool,
+) -> Result<CornerPlans, InputError> {
     let search = if quick { Search::quick() } else { Search::default() };
-    // One optimisation per distinct corner geometry.
     let key = |k: usize| {
         (
             corr.segments[k].width_m.to_bits(),
@@ -105,12 +146,17 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
         .collect::<Result<_, _>>()?;
     let mut plans = Vec::new();
     let mut stop: Option<(usize, String)> = None;
+    let mut per_corner = Vec::new();
     for k in 0..corr.corners.len() {
         let o = &optima
             .iter()
             .find(|(kk, _)| *kk == key(k))
             .expect("every corner optimised")
             .1;
+        per_corner.push(o.clone());
+        if stop.is_some() {
+            continue;
+        }
         match &o.best {
             Some(b) => plans.push(CornerPlanSpec {
                 beta: Angle::from_rad(b.beta_rad),
@@ -118,27 +164,13 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
                 d2_m: b.d2_m,
                 fold: Some(b.fold.to_string()),
             }),
-            None => {
-                stop = Some((k, o.why_none.clone().unwrap_or_else(|| "no safe manoeuvre".into())));
-                break;
-            }
+            None => stop = Some((k, o.why_none.clone().unwrap_or_else(|| "no safe manoeuvre".into()))),
         }
     }
-    spec.control = ControlSpec {
-        v_t_m_s: Some(v),
-        plan: plans.clone(),
-        stop_before_corner: stop.as_ref().map(|(k, _)| *k as i64),
-        ..ControlSpec::empty(ControlKind::Drive)
-    };
-    if spec.sim.duration_s.is_none() {
-        let length: f64 = corr.segments.iter().map(|s| (s.end - s.start).norm()).sum();
-        spec.sim.duration_s = Some(length / (0.5 * v) + 8.0 * corr.corners.len() as f64);
-    }
-    Ok(DrivePlan {
-        spec,
-        corridor: corr.clone(),
-        planned: plans.len(),
+    Ok(CornerPlans {
+        plans,
         stop,
-        distinct_corners: keys.len(),
+        distinct: keys.len(),
+        optima: per_corner,
     })
 }

@@ -11,6 +11,7 @@ pub mod design;
 pub mod drive;
 pub mod optimize;
 pub mod report;
+pub mod route;
 pub mod safety;
 pub mod scenes;
 pub mod steady;

@@ -19,6 +19,7 @@ mod drive;
 mod optimize;
 mod plot;
 mod reproduce;
+mod route;
 pub mod run;
 mod safety;
 mod schema;
@@ -57,6 +58,8 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Drive a multi-corner corridor end to end, each corner planned by the optimiser.
     Drive(drive::DriveArgs),
+    /// Plan a route through an occupancy map, choose each corner's turn and drive it.
+    Route(route::RouteArgs),
     /// A design study: the Pareto front of robot geometries over the corridors they must pass.
     Design(design::DesignArgs),
     /// Run a parameter sweep (a base scene and a grid) to one CSV row per run.
@@ -191,6 +194,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Compare(a) => compare::cmd_compare(a),
         Command::Design(a) => design::cmd_design(a),
         Command::Drive(a) => drive::cmd_drive(a),
+        Command::Route(a) => route::cmd_route(a),
         Command::Sweep(a) => sweep::cmd_sweep(a),
         Command::Merge(a) => sweep::cmd_merge(a),
         Command::Plot(a) => plot::cmd_plot(a),

@@ -231,11 +231,17 @@ pub(super) fn compile_drive(
         plans.push(plan);
     }
     let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
-    let stop = stop.map(|k| {
-        let seg = corr.segments[k];
-        let next_w = corr.segments[k + 1].width_m;
-        (seg, 0.5 * seg.width_m, half_length + 0.5 * next_w + 0.1)
-    });
+    let stop = match stop {
+        Some(k) => {
+            let seg = corr.segments[k];
+            let next_w = corr.segments[k + 1].width_m;
+            Some((seg, 0.5 * seg.width_m, half_length + 0.5 * next_w + 0.1))
+        }
+        // A chain of one segment: held along its middle to the stop margin before its end,
+        // as the last corner's departure would be.
+        None if n == 0 => Some((corr.segments[0], 0.5 * corr.segments[0].width_m, tuning.stop_margin_m)),
+        None => None,
+    };
     let seg0 = corr.segments[0];
     let (lat, _) = match plans.first() {
         Some(p) => (p.inner_side * (0.5 * seg0.width_m - p.d1_m), ()),

@@ -1,0 +1,335 @@
+//! A grid path reduced to straight legs and corners, measured on the map: the segment
+//! chain the drive controller follows over the map (docs/MODEL.md section 12.3).
+//!
+//! The path's cell centres are simplified (Douglas-Peucker within [`PATH_TOLERANCE_M`]
+//! or two cells), turns under [`MIN_TURN_RAD`] merged into straight legs, and each leg's
+//! direction fitted to the path's middle half (the first leg runs along the start
+//! heading, and the path holding steers the robot onto the leg's middle). Each leg is
+//! then measured: at stations every half cell along it, rays left
+//! and right to the first blocked cell; the narrowest left and right distances bound the
+//! widest straight strip along the leg that no station sees blocked. The leg moves to the
+//! strip's middle and takes its width; corners are where consecutive legs meet.
+
+use std::f64::consts::PI;
+
+use nalgebra::Vector2;
+
+use crate::data::map::{MapCorridor, WALL_ERROR_CELLS};
+use crate::spec::angle::Angle;
+use crate::spec::corridor::SegmentSpec;
+
+/// Douglas-Peucker tolerance of the path (m; at least two cells).
+pub const PATH_TOLERANCE_M: f64 = 0.1;
+
+/// Turns below this are straightened out (rad).
+pub const MIN_TURN_RAD: f64 = 0.15;
+
+/// Each side of a leg is measured to at most this distance (m).
+pub const MAX_SIDE_M: f64 = 2.0;
+
+/// One straight leg, measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Leg {
+    /// Centreline start and end (m): the corners, the start and the goal.
+    pub from: Vector2<f64>,
+    /// See `from`.
+    pub to: Vector2<f64>,
+    /// Width of the free strip along the leg (m).
+    pub width_m: f64,
+    /// Where along the leg the strip is narrowest (m).
+    pub narrowest: Vector2<f64>,
+}
+
+/// The route as a segment chain.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Chain {
+    /// Centreline start of the chain (m): behind the start, where the drive controller
+    /// begins its first segment.
+    pub start: Vector2<f64>,
+    /// Heading of the first segment (rad).
+    pub heading_rad: f64,
+    /// The chain's segments.
+    pub segments: Vec<SegmentSpec>,
+    /// The legs measured.
+    pub legs: Vec<Leg>,
+}
+
+/// Why a path gives no chain: the place and the reason.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Narrow {
+    /// Where (m).
+    pub at: Vector2<f64>,
+    /// Why, in words.
+    pub why: String,
+}
+
+fn perp_distance(p: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    if l2 == 0.0 {
+        return (p - a).norm();
+    }
+    let t = ((p - a).dot(&ab) / l2).clamp(0.0, 1.0);
+    (a + t * ab - p).norm()
+}
+
+/// Indices of the points Douglas-Peucker keeps on the open chain `pts`.
+fn simplify_open(pts: &[Vector2<f64>], tol: f64) -> Vec<usize> {
+    let n = pts.len();
+    if n <= 2 {
+        return (0..n).collect();
+    }
+    let mut keep = vec![false; n];
+    keep[0] = true;
+    keep[n - 1] = true;
+    let mut stack = vec![(0usize, n - 1)];
+    while let Some((a, b)) = stack.pop() {
+        let mut far = (0.0, a);
+        for (k, p) in pts.iter().enumerate().take(b).skip(a + 1) {
+            let d = perp_distance(*p, pts[a], pts[b]);
+            if d > far.0 {
+                far = (d, k);
+            }
+        }
+        if far.0 > tol {
+            keep[far.1] = true;
+            stack.push((a, far.1));
+            stack.push((far.1, b));
+        }
+    }
+    (0..n).filter(|k| keep[*k]).collect()
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
+fn heading(v: Vector2<f64>) -> f64 {
+    v.y.atan2(v.x)
+}
+
+fn intersect(p: Vector2<f64>, u: Vector2<f64>, q: Vector2<f64>, v: Vector2<f64>) -> Option<Vector2<f64>> {
+    let den = u.x * v.y - u.y * v.x;
+    if den.abs() < 1e-9 {
+        return None;
+    }
+    let w = q - p;
+    Some(p + ((w.x * v.y - w.y * v.x) / den) * u)
+}
+
+/// Distance from `p` along the unit vector `n` to the first blocked cell, less the walls'
+/// tracing error and the march step (m), at most [`MAX_SIDE_M`].
+pub fn free_distance(map: &MapCorridor, p: Vector2<f64>, n: Vector2<f64>) -> f64 {
+    let res = map.resolution_m();
+    let step = 0.25 * res;
+    let margin = (WALL_ERROR_CELLS + 0.25) * res;
+    let mut t = 0.0;
+    while t <= MAX_SIDE_M + margin {
+        let (c, r) = map.cell_of(p + t * n);
+        if map.is_blocked(c, r) {
+            return (t - margin).max(0.0);
+        }
+        t += step;
+    }
+    MAX_SIDE_M
+}
+
+/// A straight line: a point on it and its unit direction.
+#[derive(Clone, Copy, Debug)]
+struct Line {
+    p: Vector2<f64>,
+    d: Vector2<f64>,
+}
+
+impl Line {
+    fn left(&self) -> Vector2<f64> {
+        Vector2::new(-self.d.y, self.d.x)
+    }
+    fn project(&self, q: Vector2<f64>) -> Vector2<f64> {
+        self.p + (q - self.p).dot(&self.d) * self.d
+    }
+}
+
+/// The total-least-squares line through `pts`, directed along `along`.
+fn fit(pts: &[Vector2<f64>], along: Vector2<f64>) -> Line {
+    let n = pts.len() as f64;
+    let c = pts.iter().sum::<Vector2<f64>>() / n;
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in pts {
+        let d = p - c;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+    }
+    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let mut d = Vector2::new(angle.cos(), angle.sin());
+    if d.dot(&along) < 0.0 {
+        d = -d;
+    }
+    Line { p: c, d }
+}
+
+/// The chain of the grid path `path` (cell centres, m) from the pose `start` (x, y,
+/// heading) to `goal`, measured on `map`. `half_length_m`: how far the robot reaches
+/// ahead of and behind its middle; `stop_margin_m`: how far before its last segment's
+/// end the drive stops; `robot_width_m`: the narrowest strip it fits.
+pub fn chain(
+    map: &MapCorridor,
+    path: &[Vector2<f64>],
+    start: [f64; 3],
+    goal: Vector2<f64>,
+    half_length_m: f64,
+    stop_margin_m: f64,
+    robot_width_m: f64,
+) -> Result<Chain, Narrow> {
+    let s0 = Vector2::new(start[0], start[1]);
+    let mut pts = path.to_vec();
+    if let Some(first) = pts.first_mut() {
+        *first = s0;
+    }
+    if let Some(last) = pts.last_mut() {
+        *last = goal;
+    }
+    let tol = PATH_TOLERANCE_M.max(2.0 * map.resolution_m());
+    let mut keep = simplify_open(&pts, tol);
+    // Straighten small turns, the smallest first.
+    loop {
+        let turn = |k: usize| {
+            let (a, b, c) = (pts[keep[k - 1]], pts[keep[k]], pts[keep[k + 1]]);
+            wrap(heading(c - b) - heading(b - a)).abs()
+        };
+        let Some((k, t)) = (1..keep.len().saturating_sub(1))
+            .map(|k| (k, turn(k)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            break;
+        };
+        if t >= MIN_TURN_RAD {
+            break;
+        }
+        keep.remove(k);
+    }
+    let n_legs = keep.len() - 1;
+    let h0 = Vector2::new(start[2].cos(), start[2].sin());
+    let mut lines: Vec<Line> = (0..n_legs)
+        .map(|i| {
+            let (a, b) = (keep[i], keep[i + 1]);
+            let along = pts[b] - pts[a];
+            if i == 0 {
+                return Line { p: s0, d: h0 };
+            }
+            let q = (b - a) / 4;
+            let mid = &pts[a + q..=b - q];
+            let mut l = fit(mid, along);
+            if i == n_legs - 1 {
+                l.p = goal;
+            }
+            l
+        })
+        .collect();
+    let mut legs = Vec::new();
+    for _pass in 0..2 {
+        let ends = leg_ends(&lines, s0, goal)?;
+        legs.clear();
+        for (i, l) in lines.iter_mut().enumerate() {
+            let (mut a, mut b) = ends[i];
+            if i == 0 {
+                a -= half_length_m * l.d;
+            }
+            if i == n_legs - 1 {
+                b += half_length_m * l.d;
+            }
+            let len = (b - a).dot(&l.d);
+            let stations = ((len / (0.5 * map.resolution_m())).ceil() as usize).max(1);
+            let (mut left, mut right) = ((MAX_SIDE_M, a), (MAX_SIDE_M, a));
+            for k in 0..=stations {
+                let p = a + (len * k as f64 / stations as f64) * l.d;
+                let dl = free_distance(map, p, l.left());
+                let dr = free_distance(map, p, -l.left());
+                if dl < left.0 {
+                    left = (dl, p);
+                }
+                if dr < right.0 {
+                    right = (dr, p);
+                }
+            }
+            let width = left.0 + right.0;
+            let narrowest = if left.0 < right.0 { left.1 } else { right.1 };
+            if width < robot_width_m {
+                return Err(Narrow {
+                    at: narrowest,
+                    why: format!(
+                        "leg {i} ({:.2}, {:.2}) -> ({:.2}, {:.2}) is {width:.3} m wide in a straight line at ({:.2}, {:.2}); the robot is {robot_width_m:.3} m wide",
+                        ends[i].0.x, ends[i].0.y, ends[i].1.x, ends[i].1.y, narrowest.x, narrowest.y
+                    ),
+                });
+            }
+            l.p += 0.5 * (left.0 - right.0) * l.left();
+            legs.push(Leg {
+                from: ends[i].0,
+                to: ends[i].1,
+                width_m: width,
+                narrowest,
+            });
+        }
+    }
+    let ends = leg_ends(&lines, s0, goal)?;
+    let first = lines[0];
+    let chain_start = first.project(s0) - (half_length_m + 0.05) * first.d;
+    let mut segments = Vec::with_capacity(n_legs);
+    let mut prev_heading = heading(first.d);
+    for (i, l) in lines.iter().enumerate() {
+        let (mut a, mut b) = ends[i];
+        if i == 0 {
+            a = chain_start;
+        }
+        if i == n_legs - 1 {
+            b += stop_margin_m * l.d;
+        }
+        let h = heading(l.d);
+        let width = legs[i].width_m;
+        segments.push(SegmentSpec {
+            turn: (i > 0).then(|| Angle::from_rad(wrap(h - prev_heading))),
+            length_m: ((b - a).dot(&l.d) * 1000.0).round() / 1000.0,
+            width_m: (width * 1000.0).floor() / 1000.0,
+        });
+        prev_heading = h;
+    }
+    Ok(Chain {
+        start: chain_start,
+        heading_rad: heading(first.d),
+        segments,
+        legs,
+    })
+}
+
+/// Each leg's ends: the start's projection, the corners (consecutive lines' crossings),
+/// the goal's projection; a corner behind its leg's start is an error.
+fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<(Vector2<f64>, Vector2<f64>)>, Narrow> {
+    let n = lines.len();
+    let mut pts = vec![lines[0].project(s0)];
+    for i in 0..n - 1 {
+        let c = intersect(lines[i].p, lines[i].d, lines[i + 1].p, lines[i + 1].d).ok_or_else(|| Narrow {
+            at: lines[i + 1].p,
+            why: format!("legs {i} and {} are parallel", i + 1),
+        })?;
+        pts.push(c);
+    }
+    pts.push(lines[n - 1].project(goal));
+    for i in 0..n {
+        if (pts[i + 1] - pts[i]).dot(&lines[i].d) <= 0.0 {
+            return Err(Narrow {
+                at: pts[i],
+                why: if i == 0 {
+                    format!(
+                        "the route leaves the start heading at once, towards ({:.2}, {:.2}): the robot cannot turn on the spot; give a heading along the route",
+                        pts[i + 1].x, pts[i + 1].y
+                    )
+                } else {
+                    format!("leg {i} runs backwards between its corners: the route doubles back at ({:.2}, {:.2})", pts[i].x, pts[i].y)
+                },
+            });
+        }
+    }
+    Ok((0..n).map(|i| (pts[i], pts[i + 1])).collect())
+}

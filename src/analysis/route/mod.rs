@@ -1,0 +1,418 @@
+//! A route through an occupancy map (docs/MODEL.md section 12): a grid search over the
+//! clearance map for the line configuration, the path reduced to legs and corners
+//! measured on the map, each corner's turn chosen by the optimiser, and, where a corner
+//! or a leg does not let the robot through, the next-best route around that place. The
+//! result is a drive scene over the map, which the caller runs and [`judge`]s.
+
+pub mod clearance;
+pub mod legs;
+pub mod search;
+
+use std::f64::consts::PI;
+
+use nalgebra::Vector2;
+
+use crate::analysis::drive::plan_corners;
+use crate::data::corridor::Corridor;
+use crate::data::map::MapCorridor;
+use crate::error::InputError;
+use crate::spec::angle::Angle;
+use crate::spec::scene::{ControlKind, ControlSpec, CornerPlanSpec, InitialSpec, RobotSpec, SceneSpec};
+use crate::spec::source::Source;
+
+/// Routes tried before giving up: the first and the next-best ones around each place
+/// that blocked.
+pub const MAX_ROUTES: usize = 4;
+
+/// A drive reaches its goal when the link's centre stops this close to it (m).
+pub const GOAL_TOLERANCE_M: f64 = 0.25;
+
+/// Where the route starts and ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Request {
+    /// Start pose: x, y (m), heading (rad).
+    pub start: [f64; 3],
+    /// Goal position (m).
+    pub goal: [f64; 2],
+    /// The optimiser's coarser search.
+    pub quick: bool,
+}
+
+/// One corner of a route, measured and planned.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CornerReport {
+    /// Where the legs meet (m).
+    pub at: Vector2<f64>,
+    /// Heading change (rad, + = left).
+    pub alpha_rad: f64,
+    /// Width before and after (m).
+    pub widths_m: [f64; 2],
+    /// The turn chosen, if the optimiser found a safe one.
+    pub plan: Option<CornerPlanSpec>,
+    /// Its manoeuvre energy (J), as the optimiser simulated it.
+    pub energy_j: Option<f64>,
+    /// Why no turn is safe.
+    pub why_none: Option<String>,
+}
+
+/// One route tried.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attempt {
+    /// The grid path (cell centres, m).
+    pub path: Vec<Vector2<f64>>,
+    /// The segment chain, if the path gave one.
+    pub chain: Option<legs::Chain>,
+    /// Its corners.
+    pub corners: Vec<CornerReport>,
+    /// Where and why this route is blocked.
+    pub blocked: Option<(Vector2<f64>, String)>,
+}
+
+/// The routes tried and the drive scene of the one to drive.
+#[derive(Clone, Debug)]
+pub struct RoutePlan {
+    /// Every route tried, in order; the last is the one driven, unless none was planned
+    /// through, when the first with a chain is driven up to its blocked corner.
+    pub attempts: Vec<Attempt>,
+    /// The attempt driven, if any has a chain.
+    pub driven: Option<usize>,
+    /// The drive scene (map path as the input scene gave it), if any attempt has a chain.
+    pub spec: Option<SceneSpec>,
+    /// Why no route gets through, if none does.
+    pub blocked: Option<(Vector2<f64>, String)>,
+    /// The map.
+    pub map: std::sync::Arc<MapCorridor>,
+    /// The request.
+    pub request: Request,
+}
+
+fn field(source: &Source, name: &str, message: String) -> InputError {
+    InputError::Field {
+        location: source.locate(name),
+        field: name.into(),
+        message,
+    }
+}
+
+fn flag(name: &str, message: String) -> InputError {
+    InputError::Cli {
+        flag: name.into(),
+        message,
+    }
+}
+
+/// Checks that a point lies on the map and in a free cell.
+fn check_point(map: &MapCorridor, name: &str, p: Vector2<f64>) -> Result<(i64, i64), InputError> {
+    let (c, r) = map.cell_of(p);
+    if !map.inside(c, r) {
+        let lo = map.lattice(0.0, 0.0);
+        let hi = map.lattice(map.grid.width as f64, map.grid.height as f64);
+        return Err(flag(
+            name,
+            format!(
+                "({:.3}, {:.3}) lies outside the map, which spans x {:.3} to {:.3} m and y {:.3} to {:.3} m",
+                p.x,
+                p.y,
+                lo.x.min(hi.x),
+                lo.x.max(hi.x),
+                lo.y.min(hi.y),
+                lo.y.max(hi.y)
+            ),
+        ));
+    }
+    if map.is_blocked(c, r) {
+        let what = match map.grid.at(c as usize, r as usize) {
+            crate::spec::occupancy::Cell::Occupied => "an occupied cell",
+            _ => "an unknown cell (unknown space blocks; the scene's corridor.unknown = \"free\" drives through it)",
+        };
+        return Err(flag(name, format!("({:.3}, {:.3}) lies in {what} of the map", p.x, p.y)));
+    }
+    Ok((c, r))
+}
+
+/// Plans a route for `spec` (a drive scene whose corridor is a map without segments).
+pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<RoutePlan, InputError> {
+    let Some(cspec) = spec.corridor.as_ref().filter(|c| c.map.is_some()) else {
+        return Err(field(
+            source,
+            "corridor.map",
+            "ameoba route needs a map: [corridor] map = \"MAP.yaml\"".into(),
+        ));
+    };
+    if !cspec.segment.is_empty() {
+        return Err(field(
+            source,
+            "corridor.segment",
+            "a route is planned over the map; drop the [[corridor.segment]] tables (ameoba run replays a planned route)".into(),
+        ));
+    }
+    if spec.control.kind != ControlKind::Drive || !spec.control.plan.is_empty() {
+        return Err(field(
+            source,
+            "control.type",
+            "ameoba route takes a scene with [control] type = \"drive\", v_t_m_s and no plans".into(),
+        ));
+    }
+    for (i, v) in req.start.iter().chain(req.goal.iter()).enumerate() {
+        if !v.is_finite() {
+            return Err(flag(if i < 3 { "--start" } else { "--goal" }, format!("{v} is not a finite number")));
+        }
+    }
+    // The scene compiled as a standing robot at the start: the map read and checked, and
+    // the robot's footprint there checked against its walls.
+    let mut probe = spec.clone();
+    probe.control = ControlSpec {
+        beta: Some(Angle::from_rad(PI)),
+        v_t_m_s: Some(0.0),
+        ..ControlSpec::empty(ControlKind::Constant)
+    };
+    probe.expect = None;
+    probe.initial = InitialSpec {
+        x_m: Some(req.start[0]),
+        y_m: Some(req.start[1]),
+        heading: Some(Angle::from_rad(req.start[2])),
+        beta: Some(Angle::from_rad(PI)),
+    };
+    let map_of = |probe: &SceneSpec| -> Result<std::sync::Arc<MapCorridor>, InputError> {
+        let mut bare = probe.clone();
+        bare.initial = InitialSpec::default();
+        let m = crate::model::compile(&bare, source)?;
+        Ok(m.corridor.and_then(|c| c.map).expect("a map corridor"))
+    };
+    let map = map_of(&probe)?;
+    let s0 = Vector2::new(req.start[0], req.start[1]);
+    let g = Vector2::new(req.goal[0], req.goal[1]);
+    let from = check_point(&map, "--start", s0)?;
+    let to = check_point(&map, "--goal", g)?;
+    let model = crate::model::compile(&probe, source).map_err(|e| match e {
+        InputError::Field { field, message, .. } if field == "initial" => flag(
+            "--start",
+            message.replace("move the robot ([initial] x_m, y_m, heading, beta) or change the corridor", "start it elsewhere or with another heading"),
+        ),
+        e => e,
+    })?;
+    let robot = &model.robot;
+    let robot_width = robot.track_width_m.max(robot.link_width_m);
+    let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
+    let robot_table = match &spec.robot.preset {
+        Some(p) if spec.robot == RobotSpec::preset(p) => spec.robot.clone(),
+        _ => crate::model::robot_spec_of(robot),
+    };
+    let v = spec.control.v_t_m_s.unwrap_or(1.0);
+    let stop_margin = crate::data::plan::TurnTuning::default().stop_margin_m;
+    let cl = clearance::Clearance::new(&map);
+    let res = map.resolution_m();
+    let mut grid = search::Grid {
+        clearance: &cl,
+        needed_m: 0.5 * robot_width + 0.5 * res,
+        comfortable_m: 0.5 * robot_width + 0.3,
+        avoid: Vec::new(),
+    };
+    let mut attempts: Vec<Attempt> = Vec::new();
+    let mut width_cache = None;
+    for _ in 0..MAX_ROUTES {
+        let Some(cells) = grid.path(from, to) else {
+            break;
+        };
+        let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
+        let mut attempt = Attempt {
+            path: path.clone(),
+            chain: None,
+            corners: Vec::new(),
+            blocked: None,
+        };
+        let avoid_at = |p: Vector2<f64>, radius_m: f64| (map.cell_of(p), (radius_m / res).max(2.0));
+        match legs::chain(&map, &path, req.start, g, half_length, stop_margin, robot_width) {
+            Err(n) => {
+                grid.avoid.push(avoid_at(n.at, 0.5 * robot_width + 0.1));
+                attempt.blocked = Some((n.at, n.why));
+            }
+            Ok(chain) => {
+                let corridor = Corridor::chain(
+                    chain.start,
+                    chain.heading_rad,
+                    &chain.segments,
+                    crate::spec::corridor::Ends::Open,
+                    robot_width,
+                );
+                match corridor {
+                    Err((f, m)) => {
+                        let at = chain.legs.first().map_or(s0, |l| l.from);
+                        attempt.blocked = Some((at, format!("the route's legs do not make a corridor ({f}: {m})")));
+                        grid.avoid.push(avoid_at(at, 0.5));
+                    }
+                    Ok(corr) => {
+                        let planned = plan_corners(&corr, &robot_table, model.ground.kind, v, req.quick)?;
+                        for (k, o) in planned.optima.iter().enumerate() {
+                            attempt.corners.push(CornerReport {
+                                at: chain.legs[k].to,
+                                alpha_rad: corr.corners[k].alpha_rad,
+                                widths_m: [corr.segments[k].width_m, corr.segments[k + 1].width_m],
+                                plan: planned.plans.get(k).cloned(),
+                                energy_j: o.best.as_ref().map(|b| b.total_j),
+                                why_none: o.best.is_none().then(|| o.why_none.clone().unwrap_or_default()),
+                            });
+                        }
+                        if let Some((k, why)) = &planned.stop {
+                            let c = &attempt.corners[*k];
+                            let cache = width_cache.get_or_insert_with(crate::analysis::design::evaluate::Cache::memory);
+                            let need = crate::analysis::design::evaluate::min_width_m(cache, &robot_table, robot, c.alpha_rad.abs())?;
+                            let short = match need {
+                                Some(w) => format!(
+                                    "; at this angle the robot needs about {w:.3} m on both sides (quick search), {:.3} m more than the narrower side here",
+                                    (w - c.widths_m[0].min(c.widths_m[1])).max(0.0)
+                                ),
+                                None => "; no width up to 3 m lets it turn this angle".into(),
+                            };
+                            attempt.blocked = Some((
+                                c.at,
+                                format!(
+                                    "corner {k} at ({:.2}, {:.2}) turns {:.3}pi from {:.3} m into {:.3} m: no safe turn ({why}){short}",
+                                    c.at.x,
+                                    c.at.y,
+                                    c.alpha_rad / PI,
+                                    c.widths_m[0],
+                                    c.widths_m[1]
+                                ),
+                            ));
+                            grid.avoid.push(avoid_at(c.at, 0.5 * c.widths_m[0].max(c.widths_m[1]) + 0.2));
+                        }
+                        attempt.chain = Some(chain);
+                    }
+                }
+            }
+        }
+        let done = attempt.blocked.is_none();
+        attempts.push(attempt);
+        if done {
+            break;
+        }
+    }
+    let through = attempts.iter().position(|a| a.blocked.is_none() && a.chain.is_some());
+    let blocked = match through {
+        Some(_) => None,
+        None => Some(match attempts.first() {
+            None => (
+                s0,
+                format!(
+                    "no route: the cells with {:.3} m clearance (half the robot's {:.3} m width and half a cell) do not join the start and the goal",
+                    grid.needed_m, robot_width
+                ),
+            ),
+            Some(a) => {
+                let (at, why) = a.blocked.clone().expect("blocked");
+                let others = attempts.len() - 1;
+                let tail = if others == 0 {
+                    " No other route joins the start and the goal.".to_string()
+                } else {
+                    format!(" {others} next-best route(s) tried, each blocked too.")
+                };
+                (at, format!("{why}.{tail}"))
+            }
+        }),
+    };
+    let driven = through.or_else(|| attempts.iter().position(|a| a.chain.is_some()));
+    let out_spec = driven.map(|i| drive_scene(spec, &attempts[i], req, v));
+    Ok(RoutePlan {
+        attempts,
+        driven,
+        spec: out_spec,
+        blocked,
+        map,
+        request: req,
+    })
+}
+
+/// The drive scene of an attempt: the chain over the map, the corner plans, stopping
+/// before a blocked corner.
+fn drive_scene(spec: &SceneSpec, a: &Attempt, req: Request, v: f64) -> SceneSpec {
+    let chain = a.chain.as_ref().expect("a chain");
+    let mut out = spec.clone();
+    let c = out.corridor.as_mut().expect("a corridor");
+    c.start = Some([round6(chain.start.x), round6(chain.start.y)]);
+    c.heading = Some(Angle::from_rad(chain.heading_rad));
+    c.segment = chain.segments.clone();
+    let plans: Vec<CornerPlanSpec> = a.corners.iter().map_while(|k| k.plan.clone()).collect();
+    let stop = (plans.len() < a.corners.len()).then_some(plans.len() as i64);
+    out.control = ControlSpec {
+        v_t_m_s: Some(v),
+        plan: plans,
+        stop_before_corner: stop,
+        tuning: spec.control.tuning.clone(),
+        ..ControlSpec::empty(ControlKind::Drive)
+    };
+    out.initial = InitialSpec {
+        x_m: Some(req.start[0]),
+        y_m: Some(req.start[1]),
+        heading: Some(Angle::from_rad(req.start[2])),
+        beta: Some(Angle::from_rad(PI)),
+    };
+    if out.sim.duration_s.is_none() {
+        let length: f64 = chain.segments.iter().map(|s| s.length_m).sum();
+        out.sim.duration_s = Some((length / (0.5 * v) + 8.0 * a.corners.len() as f64).ceil());
+    }
+    out
+}
+
+fn round6(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}
+
+/// The verdict of a driven route.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verdict {
+    /// Whether the robot reached the goal: planned through, no wall contact, no fault,
+    /// stopped within [`GOAL_TOLERANCE_M`] of the goal.
+    pub reached: bool,
+    /// Why not, with where.
+    pub why: Option<String>,
+    /// Where the link's centre stopped (m).
+    pub end: Vector2<f64>,
+    /// Its distance from the goal (m).
+    pub miss_m: f64,
+}
+
+/// Judges a drive of `plan` by its outcome (`None`: nothing was driven).
+pub fn judge(plan: &RoutePlan, outcome: Option<&crate::run::Outcome>) -> Verdict {
+    let goal = Vector2::new(plan.request.goal[0], plan.request.goal[1]);
+    let start = Vector2::new(plan.request.start[0], plan.request.start[1]);
+    let Some(o) = outcome else {
+        let why = plan.blocked.as_ref().map(|b| b.1.clone());
+        return Verdict {
+            reached: false,
+            why,
+            end: start,
+            miss_m: (goal - start).norm(),
+        };
+    };
+    let end = o.run.samples.last().map_or(start, |s| s.bodies[2].pos);
+    let miss = (end - goal).norm();
+    let first_contact = o
+        .run
+        .contacts
+        .iter()
+        .find(|c| c.kind == crate::sim::contact::ContactKind::Start);
+    let why = if let Some((_, why)) = &plan.blocked {
+        Some(why.clone())
+    } else if let Some(f) = &o.fault {
+        Some(format!("the simulation failed: {f}"))
+    } else if let Some(c) = first_contact {
+        Some(format!(
+            "{} {} touched `{}` at ({:.2}, {:.2}) at t = {:.2} s",
+            c.body, c.part, c.wall, c.point_m[0], c.point_m[1], c.time_s
+        ))
+    } else if miss > GOAL_TOLERANCE_M {
+        Some(format!(
+            "the robot stopped at ({:.2}, {:.2}), {miss:.2} m from the goal (allowed {GOAL_TOLERANCE_M} m)",
+            end.x, end.y
+        ))
+    } else {
+        None
+    };
+    Verdict {
+        reached: why.is_none(),
+        why,
+        end,
+        miss_m: miss,
+    }
+}

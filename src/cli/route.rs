@@ -1,0 +1,187 @@
+//! `ameoba route`: a route through an occupancy map planned, its corners' turns chosen by
+//! the optimiser, and the whole route driven in simulation against the map's walls.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use crate::cli::bad;
+use crate::cli::run::{RecordArgs, run_with_record};
+use crate::error::Error;
+
+/// `ameoba route`.
+#[derive(Debug, clap::Args)]
+pub struct RouteArgs {
+    /// Drive scene over a map: `[control] type = "drive"` with `v_t_m_s` and no plans,
+    /// `[corridor] map = "MAP.yaml"`.
+    pub scene: PathBuf,
+    /// Start pose `X,Y,HEADING` (m, m, and radians or a pi multiple: `1.5,0.8,pi/2`).
+    #[arg(long, value_name = "X,Y,HEADING", allow_hyphen_values = true)]
+    pub start: String,
+    /// Goal position `X,Y` (m).
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
+    pub goal: String,
+    /// Where the planned route is written, as a scene `ameoba run` replays.
+    #[arg(long, default_value = "route.toml", value_name = "FILE")]
+    pub out: PathBuf,
+    /// Override a scene field by its dotted path.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
+    /// The optimiser's coarser, quicker search (beta by 0.1pi, centred, no refinement).
+    #[arg(long)]
+    pub quick: bool,
+    /// Recording options.
+    #[command(flatten)]
+    pub record: RecordArgs,
+}
+
+fn numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, crate::error::InputError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != n {
+        return Err(bad(
+            flag,
+            format!("`{text}`: expected {n} comma-separated values"),
+        ));
+    }
+    parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            if i == 2 {
+                crate::spec::angle::parse_angle(p).map_err(|m| bad(flag, m))
+            } else {
+                p.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| bad(flag, format!("`{p}` is not a finite number of metres")))
+            }
+        })
+        .collect()
+}
+
+/// `target` as a path relative to the directory `base` (both made absolute), or
+/// absolute where they share no root.
+pub(crate) fn relative_to(target: &Path, base: &Path) -> PathBuf {
+    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| std::env::current_dir().unwrap_or_default().join(p));
+    let (t, b) = (abs(target), abs(base));
+    let (tc, bc): (Vec<_>, Vec<_>) = (t.components().collect(), b.components().collect());
+    let common = tc.iter().zip(&bc).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return t;
+    }
+    let mut out = PathBuf::new();
+    for _ in common..bc.len() {
+        out.push("..");
+    }
+    for c in &tc[common..] {
+        out.push(c);
+    }
+    out
+}
+
+pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
+    use std::f64::consts::PI;
+    let start = numbers("--start", &args.start, 3)?;
+    let goal = numbers("--goal", &args.goal, 2)?;
+    let (spec, source) = crate::spec::source::load(&args.scene, &args.set)?;
+    let t0 = std::time::Instant::now();
+    let req = crate::analysis::route::Request {
+        start: [start[0], start[1], start[2]],
+        goal: [goal[0], goal[1]],
+        quick: args.quick,
+    };
+    let plan = crate::analysis::route::plan_route(&spec, &source, req)?;
+    let plan_s = t0.elapsed().as_secs_f64();
+    let mut stdout = std::io::stdout().lock();
+    let m = &plan.map;
+    let [free, occupied, unknown] = m.grid.counts();
+    let _ = writeln!(
+        stdout,
+        "map     {} ({} x {} cells of {} m; {free} free, {occupied} occupied, {unknown} unknown, unknown {})",
+        m.path.display(),
+        m.grid.width,
+        m.grid.height,
+        m.resolution_m(),
+        if m.unknown_free { "free" } else { "blocks" }
+    );
+    for (i, a) in plan.attempts.iter().enumerate() {
+        let length: f64 = a.path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        let _ = writeln!(
+            stdout,
+            "route {i} {:.2} m of grid path, {} legs, {} corners{}",
+            length,
+            a.chain.as_ref().map_or(0, |c| c.legs.len()),
+            a.corners.len(),
+            if i > 0 { " (the next-best route)" } else { "" }
+        );
+        for (k, c) in a.corners.iter().enumerate() {
+            let turn = match (&c.plan, c.energy_j) {
+                (Some(p), Some(e)) => format!(
+                    "beta {:.4}pi, d1 {:.3} m, d2 {:.3} m, fold {}, manoeuvre {e:.1} J",
+                    p.beta.as_pi(),
+                    p.d1_m,
+                    p.d2_m,
+                    p.fold.as_deref().unwrap_or("stopped")
+                ),
+                _ => format!("no safe turn: {}", c.why_none.as_deref().unwrap_or("")),
+            };
+            let _ = writeln!(
+                stdout,
+                "  corner {k} at ({:.2}, {:.2}): {:+.3}pi, {:.3} m -> {:.3} m; {turn}",
+                c.at.x,
+                c.at.y,
+                c.alpha_rad / PI,
+                c.widths_m[0],
+                c.widths_m[1]
+            );
+        }
+        if let Some((at, why)) = &a.blocked {
+            let _ = writeln!(stdout, "  blocked at ({:.2}, {:.2}): {why}", at.x, at.y);
+        }
+    }
+    let _ = writeln!(stdout, "planned in {plan_s:.1} s");
+    let outcome = match &plan.spec {
+        None => None,
+        Some(s) => {
+            // The written scene names the map relative to itself; it is read back and
+            // driven, so that what `ameoba run` replays is what was driven.
+            let mut s = s.clone();
+            let dir = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            if let Some(c) = s.corridor.as_mut() {
+                c.map = Some(relative_to(&plan.map.path, dir).display().to_string());
+            }
+            let text = crate::spec::source::to_toml(&s).map_err(|e| bad("--out", e))?;
+            let header = format!(
+                "# A route planned by `ameoba route` from ({}, {}, heading {:.4} rad) to ({}, {}); `ameoba run` replays it.\n",
+                req.start[0], req.start[1], req.start[2], req.goal[0], req.goal[1]
+            );
+            crate::output::files::write_atomic(&args.out, |w| w.write_all(format!("{header}{text}").as_bytes()))?;
+            let model = crate::model::load(&args.out, &[])?;
+            Some(run_with_record(model, &args.record)?)
+        }
+    };
+    let v = crate::analysis::route::judge(&plan, outcome.as_ref());
+    if let Some(o) = &outcome {
+        let cl = o.summary.min_clearance_m.as_ref().map_or(f64::NAN, |c| c.overall);
+        let _ = writeln!(
+            stdout,
+            "drive   {} written; motor energy {:.2} J, {:.2} s to `{}`, smallest clearance {:.3} m, stopped {:.3} m from the goal",
+            args.out.display(),
+            o.summary.energy.electrical_j,
+            o.summary.phases.last().map_or(0.0, |p| p.0),
+            o.summary.phases.last().map_or("", |p| p.1.as_str()),
+            cl,
+            v.miss_m
+        );
+    }
+    match &v.why {
+        None => {
+            let _ = writeln!(stdout, "reached (no wall contact, within {} m of the goal)", crate::analysis::route::GOAL_TOLERANCE_M);
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(why) => {
+            let _ = writeln!(stdout, "blocked: {why}");
+            Ok(ExitCode::from(1))
+        }
+    }
+}
