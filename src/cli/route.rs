@@ -24,6 +24,9 @@ pub struct RouteArgs {
     /// Where the planned route is written, as a scene `ameoba run` replays.
     #[arg(long, default_value = "route.toml", value_name = "FILE")]
     pub out: PathBuf,
+    /// A picture of the map with the routes tried, their corners and the driven path (PNG).
+    #[arg(long, value_name = "FILE.png")]
+    pub png: Option<PathBuf>,
     /// Override a scene field by its dotted path.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub set: Vec<String>,
@@ -38,10 +41,7 @@ pub struct RouteArgs {
 fn numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, crate::error::InputError> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != n {
-        return Err(bad(
-            flag,
-            format!("`{text}`: expected {n} comma-separated values"),
-        ));
+        return Err(bad(flag, format!("`{text}`: expected {n} comma-separated values")));
     }
     parts
         .iter()
@@ -62,11 +62,13 @@ fn numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, crate::error::I
 /// `target` as a path relative to the directory `base` (both made absolute), or
 /// absolute where they share no root.
 pub(crate) fn relative_to(target: &Path, base: &Path) -> PathBuf {
-    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| std::env::current_dir().unwrap_or_default().join(p));
+    let abs =
+        |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| std::env::current_dir().unwrap_or_default().join(p));
     let (t, b) = (abs(target), abs(base));
     let (tc, bc): (Vec<_>, Vec<_>) = (t.components().collect(), b.components().collect());
     let common = tc.iter().zip(&bc).take_while(|(x, y)| x == y).count();
-    if common == 0 {
+    // Sharing only the root: the absolute path reads better than a climb to it.
+    if common <= 1 {
         return t;
     }
     let mut out = PathBuf::new();
@@ -146,7 +148,11 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
             // The written scene names the map relative to itself; it is read back and
             // driven, so that what `ameoba run` replays is what was driven.
             let mut s = s.clone();
-            let dir = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let dir = args
+                .out
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
             if let Some(c) = s.corridor.as_mut() {
                 c.map = Some(relative_to(&plan.map.path, dir).display().to_string());
             }
@@ -161,6 +167,10 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
         }
     };
     let v = crate::analysis::route::judge(&plan, outcome.as_ref());
+    if let Some(png) = &args.png {
+        picture(&plan, outcome.as_ref(), png)?;
+        let _ = writeln!(stdout, "picture {}", png.display());
+    }
     if let Some(o) = &outcome {
         let cl = o.summary.min_clearance_m.as_ref().map_or(f64::NAN, |c| c.overall);
         let _ = writeln!(
@@ -176,7 +186,11 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
     }
     match &v.why {
         None => {
-            let _ = writeln!(stdout, "reached (no wall contact, within {} m of the goal)", crate::analysis::route::GOAL_TOLERANCE_M);
+            let _ = writeln!(
+                stdout,
+                "reached (no wall contact, within {} m of the goal)",
+                crate::analysis::route::GOAL_TOLERANCE_M
+            );
             Ok(ExitCode::SUCCESS)
         }
         Some(why) => {
@@ -184,4 +198,41 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
             Ok(ExitCode::from(1))
         }
     }
+}
+
+/// The map with every route tried (grey: the grid path; blue: the legs), the corners
+/// (green: a turn chosen; red: none safe), blocked places (red crosses), the start and
+/// goal, and the driven path of the link's centre (orange).
+fn picture(
+    plan: &crate::analysis::route::RoutePlan,
+    outcome: Option<&crate::run::Outcome>,
+    path: &Path,
+) -> Result<(), crate::error::InputError> {
+    use nalgebra::Vector2;
+    let mut p = crate::output::map_picture::Picture::new(&plan.map, 4);
+    for a in &plan.attempts {
+        p.polyline(&a.path, 2.0, [150, 150, 220]);
+        if let Some(c) = &a.chain {
+            let mut pts: Vec<Vector2<f64>> = c.legs.iter().map(|l| l.from).collect();
+            if let Some(l) = c.legs.last() {
+                pts.push(l.to);
+            }
+            p.polyline(&pts, 3.0, [40, 90, 220]);
+        }
+        for c in &a.corners {
+            let colour = if c.plan.is_some() { [30, 160, 60] } else { [220, 30, 30] };
+            p.dot(c.at, 6.0, colour);
+        }
+        if let Some((at, _)) = &a.blocked {
+            p.cross(*at, 9.0, 3.0, [220, 30, 30]);
+        }
+    }
+    if let Some(o) = outcome {
+        let pts: Vec<Vector2<f64>> = o.run.samples.iter().map(|s| s.bodies[2].pos).collect();
+        p.polyline(&pts, 2.5, [240, 140, 20]);
+    }
+    let r = plan.request;
+    p.dot(Vector2::new(r.start[0], r.start[1]), 7.0, [20, 20, 200]);
+    p.dot(Vector2::new(r.goal[0], r.goal[1]), 7.0, [200, 20, 200]);
+    p.save(path)
 }

@@ -245,6 +245,23 @@ impl Ctx<'_> {
     }
 }
 
+/// Compiles a scene's robot and corridor alone (no controller, no start pose): what a
+/// route planner needs before it knows where the robot goes.
+pub fn compile_robot_and_corridor(
+    spec: &SceneSpec,
+    source: &Source,
+) -> Result<(crate::data::robot::Robot, Option<crate::data::corridor::Corridor>), InputError> {
+    let cx = Ctx { source };
+    let scene_dir = source.path.parent().unwrap_or(Path::new("."));
+    let robot = compile_robot(&cx, &spec.robot, scene_dir)?;
+    let corridor = spec
+        .corridor
+        .as_ref()
+        .map(|c| compile_corridor(&cx, c, &robot, scene_dir))
+        .transpose()?;
+    Ok((robot, corridor))
+}
+
 /// Compiles a parsed scene into a validated model.
 pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
     let cx = Ctx { source };

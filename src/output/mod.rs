@@ -6,6 +6,7 @@
 //! `analysis` (sweeps write files, the report draws plots).
 
 pub mod files;
+pub mod map_picture;
 pub mod plot;
 pub mod record;
 pub mod rr;

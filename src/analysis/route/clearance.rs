@@ -125,7 +125,13 @@ mod tests {
         let rows: Vec<String> = (0..23)
             .map(|r| {
                 (0..31)
-                    .map(|c| if (r * 7 + c * 13) % 29 == 0 || (r == 11 && c > 20) { '#' } else { '.' })
+                    .map(|c| {
+                        if (r * 7 + c * 13) % 29 == 0 || (r == 11 && c > 20) {
+                            '#'
+                        } else {
+                            '.'
+                        }
+                    })
                     .collect()
             })
             .collect();

@@ -1,8 +1,9 @@
 //! A grid path reduced to straight legs and corners, measured on the map: the segment
 //! chain the drive controller follows over the map (docs/MODEL.md section 12.3).
 //!
-//! The path's cell centres are simplified (Douglas-Peucker within [`PATH_TOLERANCE_M`]
-//! or two cells), turns under [`MIN_TURN_RAD`] merged into straight legs, and each leg's
+//! The path's cell centres are simplified (Douglas-Peucker, a chord kept while it strays
+//! at most [`MAX_DEVIATION_M`] from the path and keeps the clearance the path needs
+//! everywhere along it), turns under [`MIN_TURN_RAD`] merged into straight legs, and each leg's
 //! direction fitted to the path's middle half (the first leg runs along the start
 //! heading, and the path holding steers the robot onto the leg's middle). Each leg is
 //! then measured: at stations every half cell along it, rays left
@@ -18,11 +19,15 @@ use crate::data::map::{MapCorridor, WALL_ERROR_CELLS};
 use crate::spec::angle::Angle;
 use crate::spec::corridor::SegmentSpec;
 
-/// Douglas-Peucker tolerance of the path (m; at least two cells).
-pub const PATH_TOLERANCE_M: f64 = 0.1;
+/// How far a leg may stray from the grid path (m).
+pub const MAX_DEVIATION_M: f64 = 0.5;
 
 /// Turns below this are straightened out (rad).
 pub const MIN_TURN_RAD: f64 = 0.15;
+
+/// A leg between two corners turning the same way shorter than this is merged into one
+/// corner (m).
+pub const MERGE_LEG_M: f64 = 1.5;
 
 /// Each side of a leg is measured to at most this distance (m).
 pub const MAX_SIDE_M: f64 = 2.0;
@@ -73,8 +78,10 @@ fn perp_distance(p: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
     (a + t * ab - p).norm()
 }
 
-/// Indices of the points Douglas-Peucker keeps on the open chain `pts`.
-fn simplify_open(pts: &[Vector2<f64>], tol: f64) -> Vec<usize> {
+/// Indices of the points kept on the open chain `pts` by Douglas-Peucker with a chord
+/// accepted when `accept(a, b)` holds for it: split at the point farthest from the
+/// chord until every chord is accepted.
+fn simplify_open(pts: &[Vector2<f64>], accept: impl Fn(usize, usize) -> bool) -> Vec<usize> {
     let n = pts.len();
     if n <= 2 {
         return (0..n).collect();
@@ -84,18 +91,19 @@ fn simplify_open(pts: &[Vector2<f64>], tol: f64) -> Vec<usize> {
     keep[n - 1] = true;
     let mut stack = vec![(0usize, n - 1)];
     while let Some((a, b)) = stack.pop() {
-        let mut far = (0.0, a);
+        if b <= a + 1 || accept(a, b) {
+            continue;
+        }
+        let mut far = (-1.0, a + 1);
         for (k, p) in pts.iter().enumerate().take(b).skip(a + 1) {
             let d = perp_distance(*p, pts[a], pts[b]);
             if d > far.0 {
                 far = (d, k);
             }
         }
-        if far.0 > tol {
-            keep[far.1] = true;
-            stack.push((a, far.1));
-            stack.push((far.1, b));
-        }
+        keep[far.1] = true;
+        stack.push((a, far.1));
+        stack.push((far.1, b));
     }
     (0..n).filter(|k| keep[*k]).collect()
 }
@@ -134,6 +142,47 @@ pub fn free_distance(map: &MapCorridor, p: Vector2<f64>, n: Vector2<f64>) -> f64
     MAX_SIDE_M
 }
 
+/// A leg's direction is searched this far either side of its fit (rad) ...
+const ROTATE_RAD: f64 = 0.12;
+/// ... in this many steps each way.
+const ROTATE_STEPS: usize = 12;
+
+/// The free strip along a line: the least free distance on each side and where.
+struct Strip {
+    left: (f64, Vector2<f64>),
+    right: (f64, Vector2<f64>),
+}
+
+impl Strip {
+    fn width(&self) -> f64 {
+        self.left.0 + self.right.0
+    }
+}
+
+/// The strip along `l` between the projections of `a` and `b`, from stations every half
+/// cell.
+fn strip(map: &MapCorridor, l: &Line, a: Vector2<f64>, b: Vector2<f64>) -> Strip {
+    let (a, b) = (l.project(a), l.project(b));
+    let len = (b - a).dot(&l.d);
+    let stations = ((len / (0.5 * map.resolution_m())).ceil() as usize).max(1);
+    let mut s = Strip {
+        left: (MAX_SIDE_M, a),
+        right: (MAX_SIDE_M, a),
+    };
+    for k in 0..=stations {
+        let p = a + (len * k as f64 / stations as f64) * l.d;
+        let dl = free_distance(map, p, l.left());
+        let dr = free_distance(map, p, -l.left());
+        if dl < s.left.0 {
+            s.left = (dl, p);
+        }
+        if dr < s.right.0 {
+            s.right = (dr, p);
+        }
+    }
+    s
+}
+
 /// A straight line: a point on it and its unit direction.
 #[derive(Clone, Copy, Debug)]
 struct Line {
@@ -170,11 +219,14 @@ fn fit(pts: &[Vector2<f64>], along: Vector2<f64>) -> Line {
 }
 
 /// The chain of the grid path `path` (cell centres, m) from the pose `start` (x, y,
-/// heading) to `goal`, measured on `map`. `half_length_m`: how far the robot reaches
+/// heading) to `goal`, measured on `map`; its legs keep `needed_m` of `clearance`. `half_length_m`: how far the robot reaches
 /// ahead of and behind its middle; `stop_margin_m`: how far before its last segment's
 /// end the drive stops; `robot_width_m`: the narrowest strip it fits.
+#[allow(clippy::too_many_arguments)]
 pub fn chain(
     map: &MapCorridor,
+    clearance: &crate::analysis::route::clearance::Clearance,
+    needed_m: f64,
     path: &[Vector2<f64>],
     start: [f64; 3],
     goal: Vector2<f64>,
@@ -190,8 +242,17 @@ pub fn chain(
     if let Some(last) = pts.last_mut() {
         *last = goal;
     }
-    let tol = PATH_TOLERANCE_M.max(2.0 * map.resolution_m());
-    let mut keep = simplify_open(&pts, tol);
+    let step = 0.5 * map.resolution_m();
+    let chord_clear = |a: Vector2<f64>, b: Vector2<f64>| {
+        let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
+        (0..=n).all(|k| {
+            let (c, r) = map.cell_of(a + (k as f64 / n as f64) * (b - a));
+            clearance.at(c, r) >= needed_m
+        })
+    };
+    let mut keep = simplify_open(&pts, |a, b| {
+        (a + 1..b).all(|k| perp_distance(pts[k], pts[a], pts[b]) <= MAX_DEVIATION_M) && chord_clear(pts[a], pts[b])
+    });
     // Straighten small turns, the smallest first.
     loop {
         let turn = |k: usize| {
@@ -209,26 +270,46 @@ pub fn chain(
         }
         keep.remove(k);
     }
-    let n_legs = keep.len() - 1;
     let h0 = Vector2::new(start[2].cos(), start[2].sin());
-    let mut lines: Vec<Line> = (0..n_legs)
-        .map(|i| {
-            let (a, b) = (keep[i], keep[i + 1]);
-            let along = pts[b] - pts[a];
-            if i == 0 {
-                return Line { p: s0, d: h0 };
+    // Leg i's line: along the start heading for the first, else fitted to the middle half
+    // of its path.
+    let line_of = |keep: &[usize], i: usize| {
+        let (a, b) = (keep[i], keep[i + 1]);
+        if i == 0 {
+            return Line { p: s0, d: h0 };
+        }
+        let q = (b - a) / 4;
+        let mut l = fit(&pts[a + q..=b - q], pts[b] - pts[a]);
+        if i + 2 == keep.len() {
+            l.p = goal;
+        }
+        l
+    };
+    // A short leg between two corners turning the same way (a junction cut across by
+    // the grid path) becomes one corner where its neighbours' lines meet, if the robot's
+    // middle can go straight there and on.
+    loop {
+        let merge = (1..keep.len().saturating_sub(2)).find_map(|i| {
+            if (pts[keep[i + 1]] - pts[keep[i]]).norm() >= MERGE_LEG_M {
+                return None;
             }
-            let q = (b - a) / 4;
-            let mid = &pts[a + q..=b - q];
-            let mut l = fit(mid, along);
-            if i == n_legs - 1 {
-                l.p = goal;
+            let turn =
+                |k: usize| wrap(heading(pts[keep[k + 1]] - pts[keep[k]]) - heading(pts[keep[k]] - pts[keep[k - 1]]));
+            if turn(i) * turn(i + 1) <= 0.0 {
+                return None;
             }
-            l
-        })
-        .collect();
+            let (l0, l2) = (line_of(&keep, i - 1), line_of(&keep, i + 1));
+            let x = intersect(l0.p, l0.d, l2.p, l2.d)?;
+            (chord_clear(l0.p, x) && chord_clear(x, l2.p)).then_some(i)
+        });
+        let Some(i) = merge else { break };
+        let mid = (keep[i] + keep[i + 1]) / 2;
+        keep.splice(i..=i + 1, [mid]);
+    }
+    let n_legs = keep.len() - 1;
+    let mut lines: Vec<Line> = (0..n_legs).map(|i| line_of(&keep, i)).collect();
     let mut legs = Vec::new();
-    for _pass in 0..2 {
+    for pass in 0..2 {
         let ends = leg_ends(&lines, s0, goal)?;
         legs.clear();
         for (i, l) in lines.iter_mut().enumerate() {
@@ -236,35 +317,48 @@ pub fn chain(
             if i == 0 {
                 a -= half_length_m * l.d;
             }
-            if i == n_legs - 1 {
+            let last = i == n_legs - 1;
+            if last {
                 b += half_length_m * l.d;
             }
-            let len = (b - a).dot(&l.d);
-            let stations = ((len / (0.5 * map.resolution_m())).ceil() as usize).max(1);
-            let (mut left, mut right) = ((MAX_SIDE_M, a), (MAX_SIDE_M, a));
-            for k in 0..=stations {
-                let p = a + (len * k as f64 / stations as f64) * l.d;
-                let dl = free_distance(map, p, l.left());
-                let dr = free_distance(map, p, -l.left());
-                if dl < left.0 {
-                    left = (dl, p);
+            // A leg between corners turns to the direction of its widest strip (the fit
+            // follows the path, which wanders within a cell or two).
+            if pass == 0 && i > 0 && !last {
+                let mut best = (strip(map, l, a, b).width(), 0.0);
+                for k in 1..=ROTATE_STEPS {
+                    for sign in [1.0, -1.0] {
+                        let da = sign * ROTATE_RAD * k as f64 / ROTATE_STEPS as f64;
+                        let r = nalgebra::Rotation2::new(da) * l.d;
+                        let w = strip(map, &Line { p: l.p, d: r }, a, b).width();
+                        if w > best.0 + 1e-9 {
+                            best = (w, da);
+                        }
+                    }
                 }
-                if dr < right.0 {
-                    right = (dr, p);
-                }
+                l.d = nalgebra::Rotation2::new(best.1) * l.d;
             }
-            let width = left.0 + right.0;
-            let narrowest = if left.0 < right.0 { left.1 } else { right.1 };
+            let s = strip(map, l, a, b);
+            // The last leg keeps the goal on it, centred: the robot stops there.
+            let width = if last { 2.0 * s.left.0.min(s.right.0) } else { s.width() };
+            let narrowest = if s.left.0 < s.right.0 { s.left.1 } else { s.right.1 };
             if width < robot_width_m {
                 return Err(Narrow {
                     at: narrowest,
                     why: format!(
-                        "leg {i} ({:.2}, {:.2}) -> ({:.2}, {:.2}) is {width:.3} m wide in a straight line at ({:.2}, {:.2}); the robot is {robot_width_m:.3} m wide",
-                        ends[i].0.x, ends[i].0.y, ends[i].1.x, ends[i].1.y, narrowest.x, narrowest.y
+                        "leg {i} ({:.2}, {:.2}) -> ({:.2}, {:.2}) is {width:.3} m wide in a straight line at ({:.2}, {:.2}){}; the robot is {robot_width_m:.3} m wide",
+                        ends[i].0.x,
+                        ends[i].0.y,
+                        ends[i].1.x,
+                        ends[i].1.y,
+                        narrowest.x,
+                        narrowest.y,
+                        if last { " centred on the goal" } else { "" }
                     ),
                 });
             }
-            l.p += 0.5 * (left.0 - right.0) * l.left();
+            if !last {
+                l.p += 0.5 * (s.left.0 - s.right.0) * l.left();
+            }
             legs.push(Leg {
                 from: ends[i].0,
                 to: ends[i].1,
@@ -323,10 +417,14 @@ fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<
                 why: if i == 0 {
                     format!(
                         "the route leaves the start heading at once, towards ({:.2}, {:.2}): the robot cannot turn on the spot; give a heading along the route",
-                        pts[i + 1].x, pts[i + 1].y
+                        pts[i + 1].x,
+                        pts[i + 1].y
                     )
                 } else {
-                    format!("leg {i} runs backwards between its corners: the route doubles back at ({:.2}, {:.2})", pts[i].x, pts[i].y)
+                    format!(
+                        "leg {i} runs backwards between its corners: the route doubles back at ({:.2}, {:.2})",
+                        pts[i].x, pts[i].y
+                    )
                 },
             });
         }

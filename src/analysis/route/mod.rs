@@ -125,7 +125,10 @@ fn check_point(map: &MapCorridor, name: &str, p: Vector2<f64>) -> Result<(i64, i
             crate::spec::occupancy::Cell::Occupied => "an occupied cell",
             _ => "an unknown cell (unknown space blocks; the scene's corridor.unknown = \"free\" drives through it)",
         };
-        return Err(flag(name, format!("({:.3}, {:.3}) lies in {what} of the map", p.x, p.y)));
+        return Err(flag(
+            name,
+            format!("({:.3}, {:.3}) lies in {what} of the map", p.x, p.y),
+        ));
     }
     Ok((c, r))
 }
@@ -155,7 +158,10 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
     }
     for (i, v) in req.start.iter().chain(req.goal.iter()).enumerate() {
         if !v.is_finite() {
-            return Err(flag(if i < 3 { "--start" } else { "--goal" }, format!("{v} is not a finite number")));
+            return Err(flag(
+                if i < 3 { "--start" } else { "--goal" },
+                format!("{v} is not a finite number"),
+            ));
         }
     }
     // The scene compiled as a standing robot at the start: the map read and checked, and
@@ -173,13 +179,8 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         heading: Some(Angle::from_rad(req.start[2])),
         beta: Some(Angle::from_rad(PI)),
     };
-    let map_of = |probe: &SceneSpec| -> Result<std::sync::Arc<MapCorridor>, InputError> {
-        let mut bare = probe.clone();
-        bare.initial = InitialSpec::default();
-        let m = crate::model::compile(&bare, source)?;
-        Ok(m.corridor.and_then(|c| c.map).expect("a map corridor"))
-    };
-    let map = map_of(&probe)?;
+    let (_, corridor) = crate::model::compile_robot_and_corridor(spec, source)?;
+    let map = corridor.and_then(|c| c.map).expect("a map corridor");
     let s0 = Vector2::new(req.start[0], req.start[1]);
     let g = Vector2::new(req.goal[0], req.goal[1]);
     let from = check_point(&map, "--start", s0)?;
@@ -187,7 +188,10 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
     let model = crate::model::compile(&probe, source).map_err(|e| match e {
         InputError::Field { field, message, .. } if field == "initial" => flag(
             "--start",
-            message.replace("move the robot ([initial] x_m, y_m, heading, beta) or change the corridor", "start it elsewhere or with another heading"),
+            message.replace(
+                "move the robot ([initial] x_m, y_m, heading, beta) or change the corridor",
+                "start it elsewhere or with another heading",
+            ),
         ),
         e => e,
     })?;
@@ -205,7 +209,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
     let mut grid = search::Grid {
         clearance: &cl,
         needed_m: 0.5 * robot_width + 0.5 * res,
-        comfortable_m: 0.5 * robot_width + 0.3,
+        comfortable_m: 0.5 * robot_width + 1.0,
         avoid: Vec::new(),
     };
     let mut attempts: Vec<Attempt> = Vec::new();
@@ -222,7 +226,17 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
             blocked: None,
         };
         let avoid_at = |p: Vector2<f64>, radius_m: f64| (map.cell_of(p), (radius_m / res).max(2.0));
-        match legs::chain(&map, &path, req.start, g, half_length, stop_margin, robot_width) {
+        match legs::chain(
+            &map,
+            &cl,
+            grid.needed_m,
+            &path,
+            req.start,
+            g,
+            half_length,
+            stop_margin,
+            robot_width,
+        ) {
             Err(n) => {
                 grid.avoid.push(avoid_at(n.at, 0.5 * robot_width + 0.1));
                 attempt.blocked = Some((n.at, n.why));
@@ -248,15 +262,26 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
                                 at: chain.legs[k].to,
                                 alpha_rad: corr.corners[k].alpha_rad,
                                 widths_m: [corr.segments[k].width_m, corr.segments[k + 1].width_m],
-                                plan: planned.plans.get(k).cloned(),
+                                plan: o.best.as_ref().map(|b| CornerPlanSpec {
+                                    beta: Angle::from_rad(b.beta_rad),
+                                    d1_m: b.d1_m,
+                                    d2_m: b.d2_m,
+                                    fold: Some(b.fold.to_string()),
+                                }),
                                 energy_j: o.best.as_ref().map(|b| b.total_j),
                                 why_none: o.best.is_none().then(|| o.why_none.clone().unwrap_or_default()),
                             });
                         }
                         if let Some((k, why)) = &planned.stop {
                             let c = &attempt.corners[*k];
-                            let cache = width_cache.get_or_insert_with(crate::analysis::design::evaluate::Cache::memory);
-                            let need = crate::analysis::design::evaluate::min_width_m(cache, &robot_table, robot, c.alpha_rad.abs())?;
+                            let cache =
+                                width_cache.get_or_insert_with(crate::analysis::design::evaluate::Cache::memory);
+                            let need = crate::analysis::design::evaluate::min_width_m(
+                                cache,
+                                &robot_table,
+                                robot,
+                                c.alpha_rad.abs(),
+                            )?;
                             let short = match need {
                                 Some(w) => format!(
                                     "; at this angle the robot needs about {w:.3} m on both sides (quick search), {:.3} m more than the narrower side here",
@@ -275,7 +300,8 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
                                     c.widths_m[1]
                                 ),
                             ));
-                            grid.avoid.push(avoid_at(c.at, 0.5 * c.widths_m[0].max(c.widths_m[1]) + 0.2));
+                            grid.avoid
+                                .push(avoid_at(c.at, 0.5 * c.widths_m[0].max(c.widths_m[1]) + 0.2));
                         }
                         attempt.chain = Some(chain);
                     }

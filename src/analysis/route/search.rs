@@ -61,7 +61,11 @@ impl Grid<'_> {
                 if dx != 0 && dy != 0 && !(self.passable((c.0 + dx, c.1)) || self.passable((c.0, c.1 + dy))) {
                     continue;
                 }
-                let len = if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                let len = if dx != 0 && dy != 0 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                };
                 let w = 0.5 * (self.weight(c) + self.weight(n));
                 out.push((n, (len * w * SCALE).round() as u64));
             }
