@@ -32,6 +32,18 @@ class Canvas:
                 if x0 <= x <= x1:
                     self.px[r][c] = value
 
+    def band(self, x0, y0, x1, y1, width, value):
+        """Fills the cells whose centres lie within width/2 of the segment (x0,y0)-(x1,y1)."""
+        dx, dy = x1 - x0, y1 - y0
+        l2 = dx * dx + dy * dy
+        for r in range(self.h):
+            y = (r + 0.5) * RES
+            for c in range(self.w):
+                x = (c + 0.5) * RES
+                t = max(0.0, min(1.0, ((x - x0) * dx + (y - y0) * dy) / l2))
+                if (x - x0 - t * dx) ** 2 + (y - y0 - t * dy) ** 2 <= (width / 2) ** 2:
+                    self.px[r][c] = value
+
     def blob(self, cx, cy, radius, value, rng, lobes=7):
         """An irregular blob: a circle with a random bumpy radius."""
         import math
@@ -64,7 +76,9 @@ class Canvas:
 
 def office():
     """A floor 20 x 12 m: rooms off a 1.2 m corridor that narrows to 0.7 m, a 0.7 m
-    corridor north at its east end; 0.1 m walls, 0.8 m doors, desks; unknown outside."""
+    corridor north at its east end; 0.1 m walls, 0.8 m doors, desks; unknown outside.
+    The east room opens onto the narrow corridor through a 0.35 m door (too tight to
+    turn into) and onto its west neighbour through a 0.9 m one."""
     m = Canvas(20.0, 12.0, (-1.0, -1.0), UNK)
     m.rect(0.9, 0.9, 19.1, 11.1, OCC)            # the building's shell
     m.rect(1.0, 1.0, 14.9, 4.9, FREE)            # south rooms
@@ -73,6 +87,9 @@ def office():
     m.rect(18.3, 5.25, 19.0, 11.0, FREE)         # north corridor, 0.7 m
     m.rect(1.0, 6.3, 15.0, 11.0, FREE)           # north rooms
     m.rect(15.0, 6.05, 18.2, 11.1, OCC)          # the block beside the north corridor
+    m.rect(15.2, 1.0, 19.0, 4.9, FREE)           # the east room
+    m.rect(16.0, 4.85, 16.35, 5.3, FREE)         # its 0.35 m door onto the narrow corridor
+    m.rect(14.85, 2.0, 15.25, 2.9, FREE)         # its 0.9 m door to the room west of it
     for x in (4.9, 9.9):                         # south room walls
         m.rect(x, 1.0, x + 0.1, 4.9, OCC)
     for x in (7.9,):                             # north room wall
@@ -91,13 +108,16 @@ def office():
 def rubble():
     """A rubble field 10 x 8 m: passages through collapsed material with bumpy sides;
     a 0.9 m passage turns into a 0.5 m one, which the prototype turns into only by
-    folding (a rigid robot of its footprint cannot turn there at all)."""
+    folding (a rigid robot of its footprint cannot turn there at all). A shortcut, 0.42 m
+    wide, branches off the entry passage at 0.6pi: too sharp a turn for that width, so a
+    route through it is blocked and the long way round is the next-best."""
     rng = random.Random(7)
     m = Canvas(10.0, 8.0, (0.0, 0.0), OCC)
     m.rect(0.6, 0.8, 6.2, 1.7, FREE)             # entry passage, 0.9 m
     m.rect(5.7, 0.8, 6.2, 6.5, FREE)             # the narrow passage north, 0.5 m
     m.rect(1.5, 6.0, 6.2, 6.7, FREE)             # west along the top, 0.7 m
     m.rect(1.0, 5.0, 2.5, 7.5, FREE)             # a pocket at the end
+    m.band(2.6, 1.25, 1.36, 5.05, 0.42, FREE)    # the shortcut, 0.42 m, at 0.6pi
     # Rubble: bumps into the passages' sides, away from where the robot must pass.
     for _ in range(14):
         x = rng.uniform(0.8, 5.0)

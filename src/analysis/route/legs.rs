@@ -66,6 +66,10 @@ pub struct Narrow {
     pub at: Vector2<f64>,
     /// Why, in words.
     pub why: String,
+    /// The leg whose geometry failed (it runs backwards between its corners, or is too
+    /// short for them), which merging it into its neighbours may mend; `None` for a
+    /// lack of room.
+    pub leg: Option<usize>,
 }
 
 fn perp_distance(p: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
@@ -306,8 +310,46 @@ pub fn chain(
         let mid = (keep[i] + keep[i + 1]) / 2;
         keep.splice(i..=i + 1, [mid]);
     }
+    // A leg whose geometry fails is merged into its neighbours (its two corners become
+    // one) and the chain built again.
+    loop {
+        match build(
+            map,
+            &keep,
+            &line_of,
+            s0,
+            goal,
+            half_length_m,
+            stop_margin_m,
+            robot_width_m,
+        ) {
+            Err(Narrow { leg: Some(i), .. }) if keep.len() > 2 && i >= 1 && i < keep.len() - 1 => {
+                if i + 1 < keep.len() - 1 {
+                    let mid = (keep[i] + keep[i + 1]) / 2;
+                    keep.splice(i..=i + 1, [mid]);
+                } else {
+                    keep.remove(i);
+                }
+            }
+            r => return r,
+        }
+    }
+}
+
+/// The chain of the legs between the path points `keep`.
+#[allow(clippy::too_many_arguments)]
+fn build(
+    map: &MapCorridor,
+    keep: &[usize],
+    line_of: &dyn Fn(&[usize], usize) -> Line,
+    s0: Vector2<f64>,
+    goal: Vector2<f64>,
+    half_length_m: f64,
+    stop_margin_m: f64,
+    robot_width_m: f64,
+) -> Result<Chain, Narrow> {
     let n_legs = keep.len() - 1;
-    let mut lines: Vec<Line> = (0..n_legs).map(|i| line_of(&keep, i)).collect();
+    let mut lines: Vec<Line> = (0..n_legs).map(|i| line_of(keep, i)).collect();
     let mut legs = Vec::new();
     for pass in 0..2 {
         let ends = leg_ends(&lines, s0, goal)?;
@@ -319,6 +361,17 @@ pub fn chain(
             }
             let last = i == n_legs - 1;
             if last {
+                let ahead = free_distance(map, goal, l.d);
+                if ahead < half_length_m {
+                    return Err(Narrow {
+                        at: goal,
+                        why: format!(
+                            "the goal is {ahead:.3} m from the obstacle ahead of it along the last leg (heading {:.3} rad); the robot reaches {half_length_m:.3} m ahead of its middle: put the goal farther from it",
+                            heading(l.d)
+                        ),
+                        leg: None,
+                    });
+                }
                 b += half_length_m * l.d;
             }
             // A leg between corners turns to the direction of its widest strip (the fit
@@ -354,6 +407,7 @@ pub fn chain(
                         narrowest.y,
                         if last { " centred on the goal" } else { "" }
                     ),
+                    leg: None,
                 });
             }
             if !last {
@@ -389,6 +443,26 @@ pub fn chain(
         });
         prev_heading = h;
     }
+    // The segments must make a corridor: every leg long enough for its corners' mitres.
+    if let Err((f, m)) = crate::data::corridor::Corridor::chain(
+        chain_start,
+        heading(first.d),
+        &segments,
+        crate::spec::corridor::Ends::Open,
+        robot_width_m,
+    ) {
+        let k = f
+            .strip_prefix("corridor.segment[")
+            .and_then(|r| r.split(']').next())
+            .and_then(|k| k.parse::<usize>().ok())
+            .unwrap_or(0);
+        let at = legs.get(k).map_or(s0, |l| 0.5 * (l.from + l.to));
+        return Err(Narrow {
+            at,
+            why: format!("leg {k} is too short for the corners at its ends: {m}"),
+            leg: Some(k),
+        });
+    }
     Ok(Chain {
         start: chain_start,
         heading_rad: heading(first.d),
@@ -406,6 +480,7 @@ fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<
         let c = intersect(lines[i].p, lines[i].d, lines[i + 1].p, lines[i + 1].d).ok_or_else(|| Narrow {
             at: lines[i + 1].p,
             why: format!("legs {i} and {} are parallel", i + 1),
+            leg: Some(i + 1),
         })?;
         pts.push(c);
     }
@@ -426,6 +501,7 @@ fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<
                         pts[i].x, pts[i].y
                     )
                 },
+                leg: (i > 0).then_some(i),
             });
         }
     }

@@ -209,7 +209,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
     let mut grid = search::Grid {
         clearance: &cl,
         needed_m: 0.5 * robot_width + 0.5 * res,
-        comfortable_m: 0.5 * robot_width + 1.0,
+        comfortable_m: 0.5 * robot_width + 0.6,
         avoid: Vec::new(),
     };
     let mut attempts: Vec<Attempt> = Vec::new();
@@ -219,6 +219,10 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
             break;
         };
         let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
+        // Avoiding the place that blocked did not change the route: no other route.
+        if attempts.iter().any(|a| a.path == path) {
+            break;
+        }
         let mut attempt = Attempt {
             path: path.clone(),
             chain: None,
@@ -251,9 +255,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
                 );
                 match corridor {
                     Err((f, m)) => {
-                        let at = chain.legs.first().map_or(s0, |l| l.from);
-                        attempt.blocked = Some((at, format!("the route's legs do not make a corridor ({f}: {m})")));
-                        grid.avoid.push(avoid_at(at, 0.5));
+                        attempt.blocked = Some((s0, format!("the route's legs do not make a corridor ({f}: {m})")));
                     }
                     Ok(corr) => {
                         let planned = plan_corners(&corr, &robot_table, model.ground.kind, v, req.quick)?;
@@ -300,8 +302,12 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
                                     c.widths_m[1]
                                 ),
                             ));
-                            grid.avoid
-                                .push(avoid_at(c.at, 0.5 * c.widths_m[0].max(c.widths_m[1]) + 0.2));
+                            // Avoid the way out of the corner, not the way in: a disc across
+                            // the start of the leg after it.
+                            let after = &chain.legs[*k + 1];
+                            let dir = (after.to - after.from).normalize();
+                            let reach = (0.5 * c.widths_m[1] + 0.15).min(0.5 * (after.to - after.from).norm());
+                            grid.avoid.push(avoid_at(c.at + reach * dir, 0.5 * c.widths_m[1] + 0.1));
                         }
                         attempt.chain = Some(chain);
                     }
@@ -329,7 +335,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
                 let (at, why) = a.blocked.clone().expect("blocked");
                 let others = attempts.len() - 1;
                 let tail = if others == 0 {
-                    " No other route joins the start and the goal.".to_string()
+                    " No other route avoids that place.".to_string()
                 } else {
                     format!(" {others} next-best route(s) tried, each blocked too.")
                 };

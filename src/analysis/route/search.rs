@@ -6,7 +6,7 @@ use crate::analysis::route::clearance::Clearance;
 
 /// Cost weight of a cell at no clearance margin: a step there costs `1 + CENTRE_WEIGHT`
 /// times its length.
-pub const CENTRE_WEIGHT: f64 = 4.0;
+pub const CENTRE_WEIGHT: f64 = 2.0;
 
 /// A cell.
 pub type CellIx = (i64, i64);
