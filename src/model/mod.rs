@@ -378,6 +378,24 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
         let rects = crate::data::footprint::footprint_at(&robot, initial.beta_rad, pos, initial.heading_rad);
         let parts = ["module1 track", "module1 arm", "module2 track", "module2 arm", "link"];
         for (rect, part) in rects.iter().zip(parts) {
+            // Inside an obstacle of a map no wall crosses the footprint: its corners and
+            // centre must lie on passable cells.
+            if let Some(m) = &c.map {
+                let corners = rect.corners();
+                let centre = corners.iter().sum::<nalgebra::Vector2<f64>>() / corners.len() as f64;
+                if let Some(p) = corners.iter().chain([&centre]).find(|p| {
+                    let (col, row) = m.cell_of(**p);
+                    m.is_blocked(col, row)
+                }) {
+                    return Err(cx.err(
+                        "initial",
+                        format!(
+                            "the robot's initial footprint ({part}) lies on a blocked cell of the map at ({:.3}, {:.3}); move the robot ([initial] x_m, y_m, heading, beta) onto free space",
+                            p.x, p.y
+                        ),
+                    ));
+                }
+            }
             for w in &c.walls {
                 if w.points.windows(2).any(|e| rect.distance_to_segment(e[0], e[1]) <= 0.0) {
                     return Err(cx.err(

@@ -121,3 +121,158 @@ fn a_segment_corridor_drawn_into_a_map_drives_the_same() {
         "a map off by 3 cells must fail the criterion"
     );
 }
+
+/// `ameoba route` on a bundled map scene, writing the plan into `dir`.
+fn route(scene: &str, start: &str, goal: &str, dir: &Path) -> (i32, String, String) {
+    let out = dir.join("route.toml");
+    let o = crate::common::ameoba(&[
+        "route",
+        scene,
+        "--start",
+        start,
+        "--goal",
+        goal,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// The written plan against the bundled regression scene recorded from it: the same
+/// route (segments, start, heading) and the same turns. A snapshot: it guards the
+/// planner's answer on these maps against unintended change, nothing more; the
+/// regression scenes' [expect] tables judge the drives (`ameoba check`).
+fn same_plan(written: &Path, bundled: &str) {
+    let (a, _) = ameoba::spec::source::load(written, &[]).unwrap();
+    let (b, _) = ameoba::spec::source::load(Path::new(bundled), &[]).unwrap();
+    let (ca, cb) = (a.corridor.unwrap(), b.corridor.unwrap());
+    assert_eq!(
+        (ca.start, ca.heading, &ca.segment),
+        (cb.start, cb.heading, &cb.segment),
+        "{bundled}"
+    );
+    assert_eq!(a.control, b.control, "{bundled}");
+    assert_eq!(a.initial, b.initial, "{bundled}");
+}
+
+/// The three bundled maps: the office route is reached; on the rubble field the
+/// shortcut's corner has no safe turn and the next-best route is reached; between the
+/// two rooms no route gets through, and the reason names the corner and how much room
+/// it lacks. Each written plan is the bundled regression scene's.
+#[test]
+fn routes_through_the_bundled_maps() {
+    let d = temp_dir("routes");
+    let (code, out, err) = route("scenes/maps/office.toml", "2.4,1.0,pi/2", "17.65,9.0", &d);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("route 0 ") && !out.contains("route 1 ") && out.contains("\nreached"),
+        "{out}"
+    );
+    same_plan(&d.join("route.toml"), "scenes/regression/route-office.toml");
+
+    let (code, out, err) = route("scenes/maps/rubble.toml", "1.3,1.25,0", "2.0,6.35", &d);
+    assert_eq!(code, 0, "{out}{err}");
+    let blocked = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("blocked at"))
+        .unwrap_or_default();
+    assert!(
+        blocked.contains("corner 0") && blocked.contains("no safe turn"),
+        "{out}"
+    );
+    assert!(
+        out.contains("(the next-best route)") && out.contains("\nreached"),
+        "{out}"
+    );
+    same_plan(&d.join("route.toml"), "scenes/regression/route-rubble.toml");
+
+    let (code, out, err) = route("scenes/maps/no-route.toml", "1.5,1.5,0", "6.0,3.0", &d);
+    assert_eq!(code, 1, "{out}{err}");
+    let last = out.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("blocked: corner 0")
+            && last.contains("m more than the narrower side")
+            && last.contains("No other route"),
+        "{out}"
+    );
+    same_plan(&d.join("route.toml"), "scenes/regression/route-no-route.toml");
+    // The plan replays: `ameoba run` of the written scene draws the energy the route's
+    // drive reported.
+    let printed = |text: &str, key: &str| -> f64 {
+        let i = text.find(key).unwrap_or_else(|| panic!("`{key}` in {text}")) + key.len();
+        text[i..].split_whitespace().next().unwrap().parse().unwrap()
+    };
+    let o = crate::common::ameoba(&["run", d.join("route.toml").to_str().unwrap(), "--json"]);
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let replayed = s["energy"]["electrical_j"].as_f64().unwrap();
+    assert!(
+        (replayed - printed(&out, "motor energy ")).abs() < 0.01,
+        "{replayed} vs {out}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A start or goal off the map, in an obstacle, or with the robot's footprint across a
+/// wall is refused with exit 2, naming the flag.
+#[test]
+fn bad_starts_and_goals_are_refused() {
+    let d = temp_dir("route-bad");
+    for (start, goal, want) in [
+        ("50,1.0,pi/2", "17.65,9.0", ["--start", "outside the map"]),
+        ("2.4,1.0,pi/2", "17.65,-3", ["--goal", "outside the map"]),
+        ("2.4,1.0,pi/2", "1.0,0.6", ["--goal", "occupied cell"]),
+        ("2.4,1.0,pi/2", "0.0,10.5", ["--goal", "unknown cell"]),
+        ("2.4,0.3,pi/2", "17.65,9.0", ["--start", "blocked cell"]),
+        ("3.65,2.5,0", "17.65,9.0", ["--start", "overlaps `map wall"]),
+        ("2.4,1.0", "17.65,9.0", ["--start", "expected 3"]),
+    ] {
+        let (code, out, err) = route("scenes/maps/office.toml", start, goal, &d);
+        assert_eq!(code, 2, "{start} {goal}: {out}{err}");
+        assert!(want.iter().all(|w| err.contains(w)), "{want:?} not in {err}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A scene whose map is bad fails with exit 2, naming the map file and its field.
+#[test]
+fn a_scene_with_a_bad_map_names_the_map_and_the_field() {
+    let d = temp_dir("bad-map");
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[robot]\npreset = \"prototype\"\n[control]\ntype = \"constant\"\nbeta = \"pi\"\nv_t_m_s = 0.0\n[corridor]\nmap = \"m.yaml\"\n",
+    )
+    .unwrap();
+    std::fs::copy("assets/maps/no-route.pgm", d.join("m.pgm")).unwrap();
+    let good = "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+    for (from, to, want) in [
+        ("resolution: 0.05", "resolution: 0", "field `resolution`"),
+        ("free_thresh: 0.196", "free_thresh: 0.7", "field `free_thresh`"),
+        (
+            "occupied_thresh: 0.65",
+            "occupied_thresh: 1.2",
+            "field `occupied_thresh`",
+        ),
+        ("image: m.pgm", "image: gone.pgm", "field `image`"),
+    ] {
+        std::fs::write(d.join("m.yaml"), good.replace(from, to)).unwrap();
+        let o = crate::common::ameoba(&["run", scene.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("m.yaml") && err.contains(want), "`{want}` not in {err}");
+    }
+    std::fs::write(d.join("m.yaml"), good).unwrap();
+    let o = crate::common::ameoba(&["run", scene.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    // The robot at the origin stands in the map's solid border.
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("field `initial`") && err.contains("blocked cell of the map"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

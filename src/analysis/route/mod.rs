@@ -188,9 +188,9 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
     let model = crate::model::compile(&probe, source).map_err(|e| match e {
         InputError::Field { field, message, .. } if field == "initial" => flag(
             "--start",
-            message.replace(
-                "move the robot ([initial] x_m, y_m, heading, beta) or change the corridor",
-                "start it elsewhere or with another heading",
+            format!(
+                "{}; start it elsewhere or with another heading",
+                message.split("; move the robot").next().unwrap_or(&message)
             ),
         ),
         e => e,
