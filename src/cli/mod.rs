@@ -18,6 +18,7 @@ mod design;
 mod drive;
 mod optimize;
 mod plot;
+mod reach;
 mod reproduce;
 mod route;
 pub mod run;
@@ -60,6 +61,8 @@ pub enum Command {
     Drive(drive::DriveArgs),
     /// Plan a route through an occupancy map, choose each corner's turn and drive it.
     Route(route::RouteArgs),
+    /// The cells of a map the robot reaches from a start: a fixed footprint against folding to turn.
+    Reach(reach::ReachArgs),
     /// A design study: the Pareto front of robot geometries over the corridors they must pass.
     Design(design::DesignArgs),
     /// Run a parameter sweep (a base scene and a grid) to one CSV row per run.
@@ -195,6 +198,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Design(a) => design::cmd_design(a),
         Command::Drive(a) => drive::cmd_drive(a),
         Command::Route(a) => route::cmd_route(a),
+        Command::Reach(a) => reach::cmd_reach(a),
         Command::Sweep(a) => sweep::cmd_sweep(a),
         Command::Merge(a) => sweep::cmd_merge(a),
         Command::Plot(a) => plot::cmd_plot(a),

@@ -38,7 +38,7 @@ pub struct RouteArgs {
     pub record: RecordArgs,
 }
 
-fn numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, crate::error::InputError> {
+pub(crate) fn numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, crate::error::InputError> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != n {
         return Err(bad(flag, format!("`{text}`: expected {n} comma-separated values")));

@@ -133,6 +133,60 @@ fn check_point(map: &MapCorridor, name: &str, p: Vector2<f64>) -> Result<(i64, i
     Ok((c, r))
 }
 
+/// The scene's map, and the scene compiled as the robot standing at `start` (x, y,
+/// heading) in line configuration: the map read and checked, the start on a free cell
+/// of it, and the robot's footprint there clear of its walls (errors name `--start`).
+pub fn standing_at(
+    spec: &SceneSpec,
+    source: &Source,
+    start: [f64; 3],
+) -> Result<(std::sync::Arc<MapCorridor>, crate::model::Model), InputError> {
+    if spec.corridor.as_ref().and_then(|c| c.map.as_ref()).is_none() {
+        return Err(field(
+            source,
+            "corridor.map",
+            "needs a map: [corridor] map = \"MAP.yaml\"".into(),
+        ));
+    }
+    for v in start {
+        if !v.is_finite() {
+            return Err(flag("--start", format!("{v} is not a finite number")));
+        }
+    }
+    let mut probe = spec.clone();
+    probe.control = ControlSpec {
+        beta: Some(Angle::from_rad(PI)),
+        v_t_m_s: Some(0.0),
+        ..ControlSpec::empty(ControlKind::Constant)
+    };
+    probe.expect = None;
+    probe.initial = InitialSpec {
+        x_m: Some(start[0]),
+        y_m: Some(start[1]),
+        heading: Some(Angle::from_rad(start[2])),
+        beta: Some(Angle::from_rad(PI)),
+    };
+    if let Some(c) = probe.corridor.as_mut() {
+        c.segment.clear();
+        c.start = None;
+        c.heading = None;
+    }
+    let (_, corridor) = crate::model::compile_robot_and_corridor(&probe, source)?;
+    let map = corridor.and_then(|c| c.map).expect("a map corridor");
+    check_point(&map, "--start", Vector2::new(start[0], start[1]))?;
+    let model = crate::model::compile(&probe, source).map_err(|e| match e {
+        InputError::Field { field, message, .. } if field == "initial" => flag(
+            "--start",
+            format!(
+                "{}; start it elsewhere or with another heading",
+                message.split("; move the robot").next().unwrap_or(&message)
+            ),
+        ),
+        e => e,
+    })?;
+    Ok((map, model))
+}
+
 /// Plans a route for `spec` (a drive scene whose corridor is a map without segments).
 pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<RoutePlan, InputError> {
     let Some(cspec) = spec.corridor.as_ref().filter(|c| c.map.is_some()) else {
@@ -164,37 +218,11 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
             ));
         }
     }
-    // The scene compiled as a standing robot at the start: the map read and checked, and
-    // the robot's footprint there checked against its walls.
-    let mut probe = spec.clone();
-    probe.control = ControlSpec {
-        beta: Some(Angle::from_rad(PI)),
-        v_t_m_s: Some(0.0),
-        ..ControlSpec::empty(ControlKind::Constant)
-    };
-    probe.expect = None;
-    probe.initial = InitialSpec {
-        x_m: Some(req.start[0]),
-        y_m: Some(req.start[1]),
-        heading: Some(Angle::from_rad(req.start[2])),
-        beta: Some(Angle::from_rad(PI)),
-    };
-    let (_, corridor) = crate::model::compile_robot_and_corridor(spec, source)?;
-    let map = corridor.and_then(|c| c.map).expect("a map corridor");
+    let (map, model) = standing_at(spec, source, req.start)?;
     let s0 = Vector2::new(req.start[0], req.start[1]);
     let g = Vector2::new(req.goal[0], req.goal[1]);
-    let from = check_point(&map, "--start", s0)?;
+    let from = map.cell_of(s0);
     let to = check_point(&map, "--goal", g)?;
-    let model = crate::model::compile(&probe, source).map_err(|e| match e {
-        InputError::Field { field, message, .. } if field == "initial" => flag(
-            "--start",
-            format!(
-                "{}; start it elsewhere or with another heading",
-                message.split("; move the robot").next().unwrap_or(&message)
-            ),
-        ),
-        e => e,
-    })?;
     let robot = &model.robot;
     let robot_width = robot.track_width_m.max(robot.link_width_m);
     let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
