@@ -5,9 +5,10 @@
 //! - a **fixed footprint** that drives straight and turns on the spot (a skid-steered
 //!   tracked robot of that outline, what a footprint-aware planner checks);
 //! - **Ameoba-II**, which drives straight in line configuration and turns only by
-//!   folding: it folds to beta where it stands, turns in heading steps about the V's
-//!   turning centre (the kinematic radius of docs/MODEL.md section 3) and unfolds where
-//!   it stands.
+//!   folding: it folds to beta with its tracks stopped (each module turning about its
+//!   track, the link moving sideways, as simulated), turns in heading steps about the
+//!   V's turning centre (the kinematic radius of docs/MODEL.md section 3) and unfolds
+//!   the same way.
 //!
 //! A move is allowed when every footprint it sweeps (sampled) keeps its rectangles'
 //! axes at least their half width and their corners clear of every blocked cell, each
@@ -29,7 +30,7 @@ use crate::data::robot::Robot;
 pub const HEADINGS: usize = 16;
 
 /// The fold angles a fold turn may use (rad).
-pub const FOLD_BETAS_RAD: [f64; 3] = [0.5 * PI, 0.65 * PI, 0.8 * PI];
+pub const FOLD_BETAS_RAD: [f64; 5] = [0.45 * PI, 0.55 * PI, 0.65 * PI, 0.75 * PI, 0.85 * PI];
 
 /// Samples of each swept motion (fold, turn, unfold, rotation on the spot).
 const SWEEP_SAMPLES: usize = 4;
@@ -178,10 +179,18 @@ fn fold_of(f: usize) -> (f64, f64) {
 fn moves(robot: &Robot, k: usize, f: usize, mover: Mover, res: f64) -> Vec<Move> {
     let th = heading(k);
     let dth = 2.0 * PI / HEADINGS as f64;
+    // A fold with the tracks stopped turns each module about its own track and moves
+    // the link sideways (what the simulation does): the V is placed with the midpoint of
+    // its two tracks where the line configuration's was.
+    let mid = |beta: f64, th: f64| {
+        let l = robot.layout(beta);
+        nalgebra::Rotation2::new(th) * (0.5 * (l.c1 + l.c2))
+    };
     let sweep = |beta_from: f64, beta_to: f64, p: Vector2<f64>, th: f64, s: &mut Vec<(Vector2<f64>, f64)>| {
         for j in 0..=SWEEP_SAMPLES {
             let t = j as f64 / SWEEP_SAMPLES as f64;
-            for r in footprint_at(robot, beta_from + t * (beta_to - beta_from), p, th) {
+            let beta = beta_from + t * (beta_to - beta_from);
+            for r in footprint_at(robot, beta, p - mid(beta, th), th) {
                 rect_needs(&r, res, s);
             }
         }
@@ -222,16 +231,19 @@ fn moves(robot: &Robot, k: usize, f: usize, mover: Mover, res: f64) -> Vec<Move>
     let mut s = Vec::new();
     sweep(beta, PI, Vector2::zeros(), th, &mut s);
     out.push(Move::new(0, 0, 0, 0, &s, res));
+    // The turn: the V about its centre, a kinematic radius beside the link.
     let left = Vector2::new(-th.sin(), th.cos());
-    let o = sign * robot.kinematic_radius_m(beta) * left;
+    let link = -mid(beta, th);
+    let o = link + sign * robot.kinematic_radius_m(beta) * left;
     let mut s = Vec::new();
     for j in 0..=SWEEP_SAMPLES {
         let a = sign * dth * j as f64 / SWEEP_SAMPLES as f64;
-        for rect in footprint_at(robot, beta, Vector2::zeros(), th) {
+        for rect in footprint_at(robot, beta, link, th) {
             rect_needs(&rect.rotated_about(o, a), res, &mut s);
         }
     }
-    let end = o + nalgebra::Rotation2::new(sign * dth) * (-o);
+    let link_end = o + nalgebra::Rotation2::new(sign * dth) * (link - o);
+    let end = link_end + mid(beta, th + sign * dth);
     let (dc, dr) = ((end.x / res).round() as i64, (end.y / res).round() as i64);
     out.push(Move::new(dc, dr, sign as i64, f, &s, res));
     out
