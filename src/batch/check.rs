@@ -168,14 +168,26 @@ pub fn discover(paths: &[PathBuf]) -> Result<(Vec<PathBuf>, NotScenes), InputErr
     Ok((scenes, sweeps))
 }
 
-/// Why `path` is a sweep file or a design study rather than a scene, if it is one: a
-/// table with `axis` entries or a `base` scene, as `ameoba sweep` reads them, or with
-/// `variable` entries, as `ameoba design` reads them.
+/// Why `path` is a sweep file, a design study or a route's input rather than a scene,
+/// if it is one: a table with `axis` entries or a `base` scene, as `ameoba sweep` reads
+/// them, with `variable` entries, as `ameoba design` reads them, or a drive over a map
+/// with no plans and no segments, as `ameoba route` reads it.
 fn sweep_file(path: &Path) -> Option<String> {
     let text = crate::spec::source::read_input(path).ok()?;
     let table: toml::Table = toml::from_str(&text).ok()?;
     if table.contains_key("variable") {
         return Some("a design study (`ameoba design` runs it), not a scene".to_owned());
+    }
+    // A drive over a map with no route in it yet: what `ameoba route` takes.
+    let control = table.get("control").and_then(|c| c.as_table());
+    let corridor = table.get("corridor").and_then(|c| c.as_table());
+    if let (Some(c), Some(k)) = (control, corridor)
+        && c.get("type").and_then(|t| t.as_str()) == Some("drive")
+        && !c.contains_key("plan")
+        && k.contains_key("map")
+        && !k.contains_key("segment")
+    {
+        return Some("a map for `ameoba route` (it plans the route and the turns), not yet a scene to run".to_owned());
     }
     (table.contains_key("axis") || table.contains_key("base"))
         .then(|| "a sweep file (`ameoba sweep` runs it), not a scene".to_owned())

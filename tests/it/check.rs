@@ -266,10 +266,14 @@ fn the_bundled_scenes_give_the_same_report_on_one_and_two_threads() {
     assert_eq!(reports[0], reports[1]);
     let cases = reports[0]["cases"].as_array().unwrap();
     assert!(cases.len() >= 12, "{}", cases.len());
-    // Sweep files and design studies are recognised and skipped with a note, not failed
-    // as bad scenes.
+    // Sweep files, design studies and maps for `ameoba route` are recognised and skipped
+    // with a note, not failed as bad scenes.
     let notes = reports[0]["not_scenes"].as_array().unwrap();
-    assert_eq!(notes.len(), 5, "{notes:?}");
+    assert_eq!(notes.len(), 8, "{notes:?}");
+    assert!(
+        notes.iter().filter(|n| n[1].as_str().unwrap().contains("ameoba route")).count() == 3,
+        "{notes:?}"
+    );
     assert!(
         notes.iter().any(|n| n[1].as_str().unwrap().contains("a design study")),
         "{notes:?}"

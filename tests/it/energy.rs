@@ -176,9 +176,13 @@ pub(crate) fn bundled_ledgers(set: &[&str]) -> Vec<(std::path::PathBuf, ameoba::
             path.display(),
             e.identity_residual
         );
+        // rapier's f32 rounds an impulse to about 1e-6 of itself: hard wall contacts
+        // (several N s in a step, a route over a map under model B) are held to that
+        // share of their size; a contact impulse left unbooked would miss by all of it.
+        let allowed = 1e-5 * (1.0 + e.max_constraint_impulse_n_s);
         assert!(
-            e.max_impulse_mismatch_n_s <= 1e-5,
-            "{}: booked impulses differ from the momentum change by {:.3e} N s",
+            e.max_impulse_mismatch_n_s <= allowed,
+            "{}: booked impulses differ from the momentum change by {:.3e} N s (allowed {allowed:.3e})",
             path.display(),
             e.max_impulse_mismatch_n_s
         );
