@@ -271,7 +271,11 @@ fn the_bundled_scenes_give_the_same_report_on_one_and_two_threads() {
     let notes = reports[0]["not_scenes"].as_array().unwrap();
     assert_eq!(notes.len(), 8, "{notes:?}");
     assert!(
-        notes.iter().filter(|n| n[1].as_str().unwrap().contains("ameoba route")).count() == 3,
+        notes
+            .iter()
+            .filter(|n| n[1].as_str().unwrap().contains("ameoba route"))
+            .count()
+            == 3,
         "{notes:?}"
     );
     assert!(

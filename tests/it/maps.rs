@@ -276,3 +276,46 @@ fn a_scene_with_a_bad_map_names_the_map_and_the_field() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A recording of a drive over a map holds the map's image under the top view, the
+/// route and its corners, and for a blocked route the corner it stops before, marked and
+/// logged as an event.
+#[test]
+fn a_recorded_route_shows_the_map_the_route_and_where_it_is_blocked() {
+    let d = temp_dir("route-rrd");
+    let rrd = d.join("r.rrd");
+    let o = crate::common::ameoba(&[
+        "run",
+        "scenes/regression/route-no-route.toml",
+        "--rrd",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = crate::record::decode(&rrd);
+    for want in [
+        "/world/map",
+        "/world/map/image",
+        "/world/route",
+        "/world/route/corners",
+        "/world/route/blocked",
+    ] {
+        assert!(r.statics.iter().any(|s| s == want), "{want} not among {:?}", r.statics);
+    }
+    assert!(r.rows.get("/events").copied().unwrap_or(0) >= 3, "{:?}", r.rows);
+    // A segment corridor's drive has a route but neither a map nor a blocked corner.
+    let o = crate::common::ameoba(&[
+        "run",
+        "scenes/regression/drive-three-corners.toml",
+        "--rrd",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let r = crate::record::decode(&rrd);
+    let has = |p: &str| r.statics.iter().any(|s| s == p);
+    assert!(
+        has("/world/route") && !has("/world/map/image") && !has("/world/route/blocked"),
+        "{:?}",
+        r.statics
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -200,7 +200,7 @@ fn every_citation_of_the_model_names_a_section_that_exists() {
     let doctored = vec![
         (
             "a.rs".to_string(),
-            "//! as in docs/MODEL.md\n//! section 12.4, and".to_string(),
+            "//! as in docs/MODEL.md\n//! section 14.4, and".to_string(),
         ),
         ("b.md".to_string(), "see MODEL.md section 5".to_string()),
         ("c.md".to_string(), "docs/MODEL.md sections 2 and 13".to_string()),

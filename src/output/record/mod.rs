@@ -14,6 +14,9 @@
 //! | `meta/status` | static: `complete`, or `partial` with the error that stopped the run |
 //! | `world` | static: a y-flip (scale `(1, -1, 1)`) so the viewer's y-down 2D view shows +y up |
 //! | `world/walls` | static: corridor walls (line strips), when the scene has a corridor |
+//! | `world/map`, `world/map/image` | static: an occupancy map's image under the top view (free white, occupied dark, unknown grey), placed by its resolution and origin |
+//! | `world/route`, `world/route/corners` | static: a drive's route (the segments' centreline) and its corners, each labelled with its angle and the turn planned (beta, fold) |
+//! | `world/route/blocked` | static: the corner a drive stops before (no safe turn), with the reason; also an `events` entry |
 //! | `world/robot/{module1,module2,link}` | body pose (transform: translation, rotation about z) |
 //! | `world/robot/{module1,module2,link}/body` | static boxes in body frame (a module: its track and its arm) |
 //! | `world/robot/joints` | the two joint positions |
@@ -52,6 +55,7 @@ use crate::sim::{Observer, Simulation, StepInfo};
 mod frames;
 mod layout;
 pub mod overlay;
+mod route;
 mod sink;
 
 use frames::Frames;
@@ -283,7 +287,7 @@ impl Recorder {
             last_logged_step: None,
             error: None,
         };
-        if let Err(e) = r.log_static(&walls) {
+        if let Err(e) = r.log_static(&walls).and_then(|_| r.log_route()) {
             r.error.get_or_insert(e);
         }
         Ok(r)
