@@ -17,6 +17,13 @@
 //!   nothing (an empty cache): the prototype's three corners optimised and its narrowest
 //!   right-angle corridor bisected, as the study does for every new design.
 //! - `design/min_width_pi2`: that bisection alone.
+//! - `map/load_2000x2000`: a 2000 x 2000-cell map (100 m square at 5 cm, a grid of rooms
+//!   with doors) read from its PGM and YAML, its cells classified and its walls traced.
+//! - `map/route_office`: `ameoba route` on the bundled office map without the printing:
+//!   the route planned, both corners optimised (the default search), the drive simulated.
+//! - `map/step_{segments,map}`: a simulated second of the drive through three corners in
+//!   its segment corridor and in that corridor drawn into a 1 cm map (the same motion;
+//!   the map's walls are 34 colliders against the segments' 3).
 
 use std::hint::black_box;
 
@@ -250,6 +257,105 @@ fn design(c: &mut Criterion) {
     g.finish();
 }
 
+fn maps(c: &mut Criterion) {
+    use ameoba::spec::occupancy::{Cell, MapMeta, Mode, OccupancyGrid};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("ameoba-bench-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    // Rooms of 4 m (80 cells) with 0.1 m walls and a 1 m door in each wall.
+    let n = 2000usize;
+    let mut cells = vec![Cell::Free; n * n];
+    for r in 0..n {
+        for col in 0..n {
+            let (a, b) = (r % 80, col % 80);
+            let wall = a < 2 || b < 2;
+            let door = (a < 2 && (30..50).contains(&b)) || (b < 2 && (30..50).contains(&a));
+            if r < 2 || col < 2 || r >= n - 2 || col >= n - 2 || (wall && !door) {
+                cells[r * n + col] = Cell::Occupied;
+            }
+        }
+    }
+    let grid = OccupancyGrid {
+        meta: MapMeta {
+            image: "big.pgm".into(),
+            resolution_m: 0.05,
+            origin: [0.0, 0.0, 0.0],
+            negate: false,
+            occupied_thresh: 0.65,
+            free_thresh: 0.196,
+            mode: Mode::Trinary,
+        },
+        width: n,
+        height: n,
+        cells,
+    };
+    std::fs::write(dir.join("big.pgm"), grid.to_pgm()).expect("the image");
+    std::fs::write(dir.join("big.yaml"), grid.meta.to_yaml("big.pgm")).expect("the YAML");
+    let mut g = c.benchmark_group("map");
+    g.sample_size(10);
+    g.bench_function("load_2000x2000", |b| {
+        b.iter(|| {
+            let grid = ameoba::spec::occupancy::load(&dir.join("big.yaml")).expect("loads");
+            let m = ameoba::data::map::MapCorridor::new(grid, dir.join("big.yaml"), false);
+            black_box(m.walls().len())
+        })
+    });
+    let scene = root.join("scenes/maps/office.toml");
+    let (spec, source) = ameoba::spec::source::load(&scene, &[]).expect("the office scene");
+    let req = ameoba::analysis::route::Request {
+        start: [2.4, 1.0, std::f64::consts::FRAC_PI_2],
+        goal: [17.65, 9.0],
+        quick: false,
+    };
+    g.bench_function("route_office", |b| {
+        b.iter(|| {
+            let plan = ameoba::analysis::route::plan_route(&spec, &source, req).expect("plans");
+            let model = ameoba::model::compile(plan.spec.as_ref().expect("a drive"), &source).expect("compiles");
+            black_box(ameoba::run::run_model(model).summary.energy.electrical_j)
+        })
+    });
+    // The three corners, in their segments and drawn into a map.
+    let three = root.join("scenes/regression/drive-three-corners.toml");
+    let (spec3, source3) = ameoba::spec::source::load(&three, &[]).expect("the drive scene");
+    let mut longer = spec3.clone();
+    longer
+        .corridor
+        .as_mut()
+        .expect("a corridor")
+        .segment
+        .last_mut()
+        .expect("segments")
+        .length_m += 1.0;
+    let corridor = ameoba::model::compile(&longer, &source3)
+        .expect("compiles")
+        .corridor
+        .expect("a corridor");
+    let drawn = ameoba::data::map::rasterize(&corridor, 0.01, 0.3).expect("a chain");
+    std::fs::write(dir.join("drawn.pgm"), drawn.to_pgm()).expect("the image");
+    std::fs::write(dir.join("drawn.yaml"), drawn.meta.to_yaml("drawn.pgm")).expect("the YAML");
+    let mut on_map = spec3.clone();
+    let cm = on_map.corridor.as_mut().expect("a corridor");
+    cm.map = Some(dir.join("drawn.yaml").display().to_string());
+    cm.ends = None;
+    for (name, s) in [("step_segments", &spec3), ("step_map", &on_map)] {
+        let mut s = s.clone();
+        s.sim.duration_s = Some(1.0);
+        s.sim.stop_when_done = Some(false);
+        let model = ameoba::model::compile(&s, &source3).expect("compiles");
+        g.throughput(Throughput::Elements(model.sim.steps));
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut sim = Simulation::new(&model);
+                for _ in 0..model.sim.steps {
+                    sim.step(&mut NoObserver).expect("no fault");
+                }
+                black_box(sim.ledger().track_work_j)
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
     steady_turn,
@@ -258,6 +364,7 @@ criterion_group!(
     ground_eval,
     sweep_scaling,
     optimizer,
-    design
+    design,
+    maps
 );
 criterion_main!(benches);

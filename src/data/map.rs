@@ -219,6 +219,54 @@ pub fn midpoint_contour(lp: &[[i64; 2]]) -> Vec<[f64; 2]> {
     out
 }
 
+/// A segment chain drawn into an occupancy grid at `resolution_m`: a cell is free when
+/// its centre lies inside the corridor (its side walls closed across both ends), with
+/// `margin_m` of occupied cells around it; the grid's origin is the lower-left corner of
+/// that margin. `None` for a corridor that is not a segment chain. The way to hand a
+/// segment corridor to tools that read maps, and to hold a map's walls to a corridor's.
+pub fn rasterize(
+    corridor: &crate::data::corridor::Corridor,
+    resolution_m: f64,
+    margin_m: f64,
+) -> Option<OccupancyGrid> {
+    use crate::spec::occupancy::{MapMeta, Mode};
+    corridor.contains(Vector2::zeros())?;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in corridor.walls.iter().flat_map(|w| w.points.iter()) {
+        lo = [lo[0].min(p.x), lo[1].min(p.y)];
+        hi = [hi[0].max(p.x), hi[1].max(p.y)];
+    }
+    let origin = [lo[0] - margin_m, lo[1] - margin_m];
+    let width = ((hi[0] - lo[0] + 2.0 * margin_m) / resolution_m).ceil() as usize;
+    let height = ((hi[1] - lo[1] + 2.0 * margin_m) / resolution_m).ceil() as usize;
+    let mut cells = vec![Cell::Occupied; width * height];
+    for row in 0..height {
+        for col in 0..width {
+            let c = Vector2::new(
+                origin[0] + (col as f64 + 0.5) * resolution_m,
+                origin[1] + (row as f64 + 0.5) * resolution_m,
+            );
+            if corridor.contains(c) == Some(true) {
+                cells[row * width + col] = Cell::Free;
+            }
+        }
+    }
+    Some(OccupancyGrid {
+        meta: MapMeta {
+            image: PathBuf::from("corridor.pgm"),
+            resolution_m,
+            origin: [origin[0], origin[1], 0.0],
+            negate: false,
+            occupied_thresh: 0.65,
+            free_thresh: 0.196,
+            mode: Mode::Trinary,
+        },
+        width,
+        height,
+        cells,
+    })
+}
+
 fn out_dir(a: [i64; 2], b: [i64; 2]) -> usize {
     match ((b[0] - a[0]).signum(), (b[1] - a[1]).signum()) {
         (1, 0) => 0,

@@ -4,49 +4,17 @@
 use std::path::Path;
 
 use ameoba::data::corridor::Corridor;
-use ameoba::spec::occupancy::{Cell, MapMeta, Mode, OccupancyGrid};
+use ameoba::spec::occupancy::OccupancyGrid;
 
 use crate::common::temp_dir;
 
-/// The corridor drawn into a map at `resolution_m`: a cell is free when its centre lies
-/// inside the corridor, with a margin of blocked cells around it; shifted by `shift`
-/// cells in x.
+/// The corridor drawn into a map at `resolution_m` with a 0.3 m margin, shifted by
+/// `shift` cells in x.
 fn draw(corridor: &Corridor, resolution_m: f64, shift: f64) -> OccupancyGrid {
-    let pts = corridor.walls.iter().flat_map(|w| w.points.iter());
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in pts {
-        lo = [lo[0].min(p.x), lo[1].min(p.y)];
-        hi = [hi[0].max(p.x), hi[1].max(p.y)];
-    }
-    let origin = [lo[0] - 0.3 + shift * resolution_m, lo[1] - 0.3];
-    let width = ((hi[0] - lo[0] + 0.6) / resolution_m).ceil() as usize;
-    let height = ((hi[1] - lo[1] + 0.6) / resolution_m).ceil() as usize;
-    let mut cells = vec![Cell::Occupied; width * height];
-    for row in 0..height {
-        for col in 0..width {
-            let c = nalgebra::Vector2::new(
-                origin[0] + (col as f64 + 0.5) * resolution_m - shift * resolution_m,
-                origin[1] + (row as f64 + 0.5) * resolution_m,
-            );
-            if corridor.contains(c) == Some(true) {
-                cells[row * width + col] = Cell::Free;
-            }
-        }
-    }
-    OccupancyGrid {
-        meta: MapMeta {
-            image: "drawn.pgm".into(),
-            resolution_m,
-            origin: [origin[0], origin[1], 0.0],
-            negate: false,
-            occupied_thresh: 0.65,
-            free_thresh: 0.196,
-            mode: Mode::Trinary,
-        },
-        width,
-        height,
-        cells,
-    }
+    let mut g = ameoba::data::map::rasterize(corridor, resolution_m, 0.3).expect("a segment chain");
+    g.meta.origin[0] += shift * resolution_m;
+    g.meta.image = "drawn.pgm".into();
+    g
 }
 
 /// The drive through three corners (right pi/2, left pi/3, left pi/2; widths 0.7, 0.6
@@ -317,5 +285,50 @@ fn a_recorded_route_shows_the_map_the_route_and_where_it_is_blocked() {
         "{:?}",
         r.statics
     );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Two rooms with no way between them: the route is blocked before any corner, the
+/// reason saying the passable cells do not join the start and the goal (exit 1), and
+/// nothing is driven.
+#[test]
+fn two_rooms_with_no_way_between_them_have_no_route() {
+    use ameoba::spec::occupancy::{Cell, MapMeta, Mode};
+    let d = temp_dir("no-way");
+    let (w, h) = (120usize, 60usize);
+    let mut cells = vec![Cell::Occupied; w * h];
+    for r in 4..h - 4 {
+        for c in (4..56).chain(64..w - 4) {
+            cells[r * w + c] = Cell::Free;
+        }
+    }
+    let g = OccupancyGrid {
+        meta: MapMeta {
+            image: "m.pgm".into(),
+            resolution_m: 0.05,
+            origin: [0.0, 0.0, 0.0],
+            negate: false,
+            occupied_thresh: 0.65,
+            free_thresh: 0.196,
+            mode: Mode::Trinary,
+        },
+        width: w,
+        height: h,
+        cells,
+    };
+    std::fs::write(d.join("m.pgm"), g.to_pgm()).unwrap();
+    std::fs::write(d.join("m.yaml"), g.meta.to_yaml("m.pgm")).unwrap();
+    std::fs::write(
+        d.join("s.toml"),
+        "[robot]\npreset = \"prototype\"\n[control]\ntype = \"drive\"\nv_t_m_s = 1.0\n[corridor]\nmap = \"m.yaml\"\n",
+    )
+    .unwrap();
+    let (code, out, err) = route(d.join("s.toml").to_str().unwrap(), "1.0,1.5,0", "4.5,1.5", &d);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(
+        out.contains("blocked: no route: the cells with") && out.contains("do not join"),
+        "{out}"
+    );
+    assert!(!out.contains("\ndrive ") && !d.join("route.toml").exists(), "{out}");
     let _ = std::fs::remove_dir_all(&d);
 }
