@@ -145,7 +145,72 @@ def no_route():
     m.save("no-route", "ameoba: two rooms joined only by a 0.38 m corridor and a crack")
 
 
+def slam_lab():
+    """A lab floor mapped the way a SLAM tool maps it: a laser (360 beams, 8 m range, 2 cm
+    range noise) swept from poses along a walk through the rooms, each cell's log-odds
+    updated per beam (free where beams pass, occupied where they end), then saved as
+    map_saver does (thresholds 0.65 and 0.196). Unknown where no beam reached, ragged
+    wall edges, a few spurious hits, walls seen from one side only."""
+    import math
+    rng = random.Random(11)
+    truth = Canvas(14.0, 10.0, (-2.0, -3.0), FREE)
+    truth.rect(0.0, 0.0, 14.0, 10.0, OCC)
+    truth.rect(0.5, 4.0, 13.5, 5.2, FREE)        # the lab corridor, 1.2 m
+    truth.rect(0.5, 0.5, 6.0, 3.9, FREE)         # the lab
+    truth.rect(6.1, 0.5, 13.5, 3.9, FREE)        # the workshop
+    truth.rect(9.0, 5.3, 13.5, 9.5, FREE)        # the office
+    truth.rect(2.0, 3.85, 2.9, 4.05, FREE)       # doors, 0.9 m
+    truth.rect(10.0, 3.85, 10.9, 4.05, FREE)
+    truth.rect(11.5, 5.15, 12.4, 5.35, FREE)
+    for (x0, y0, x1, y1) in ((1.0, 1.0, 2.2, 1.8), (3.5, 2.8, 5.5, 3.4), (7.0, 1.0, 8.5, 2.0),
+                             (12.3, 8.0, 13.3, 9.2)):
+        truth.rect(x0, y0, x1, y1, OCC)          # benches, a cabinet
+    walk = [(1.5, 2.5), (2.45, 3.0), (2.45, 4.6), (5.0, 4.6), (8.0, 4.6), (10.45, 4.6),
+            (10.45, 2.8), (12.0, 2.0), (10.45, 4.6), (11.95, 4.6), (11.95, 6.5), (11.0, 8.0)]
+    pts = []
+    for (a, b) in zip(walk, walk[1:]):
+        n = max(1, int(math.hypot(b[0] - a[0], b[1] - a[1]) / 0.5))
+        pts += [(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(n)]
+    lo = [[0.0] * truth.w for _ in range(truth.h)]
+    def cell(x, y):
+        return int(y / RES), int(x / RES)
+    for (px, py) in pts:
+        for k in range(360):
+            a = math.radians(k + rng.uniform(-0.3, 0.3))
+            dx, dy = math.cos(a), math.sin(a)
+            t = 0.0
+            while t < 8.0:
+                r, c = cell(px + t * dx, py + t * dy)
+                if not (0 <= r < truth.h and 0 <= c < truth.w):
+                    break
+                if truth.px[r][c] == OCC:
+                    t += rng.gauss(0.0, 0.02)
+                    r, c = cell(px + t * dx, py + t * dy)
+                    if 0 <= r < truth.h and 0 <= c < truth.w:
+                        lo[r][c] += 0.9
+                    break
+                lo[r][c] -= 0.4
+                t += 0.5 * RES
+    m = Canvas(14.0, 10.0, (-2.0, -3.0), UNK)
+    for r in range(m.h):
+        for c in range(m.w):
+            if lo[r][c] == 0.0:
+                continue
+            p = 1.0 / (1.0 + math.exp(-lo[r][c]))
+            m.px[r][c] = OCC if p > 0.65 else FREE if p < 0.25 else UNK
+    for _ in range(12):                          # spurious hits: people, reflections
+        r, c = rng.randrange(m.h), rng.randrange(m.w)
+        if m.px[r][c] == FREE:
+            m.px[r][c] = OCC
+    m.save("lab-slam", "ameoba: a lab mapped by a simulated laser SLAM, saved as map_saver does")
+    # The YAML in the order map_saver writes its keys.
+    with open(os.path.join(HERE, "lab-slam.yaml"), "w") as f:
+        f.write("image: lab-slam.pgm\nmode: trinary\nresolution: 0.05\norigin: [-2.0, -3.0, 0]\n"
+                "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+
+
 if __name__ == "__main__":
+    slam_lab()
     office()
     rubble()
     no_route()

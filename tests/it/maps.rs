@@ -127,10 +127,11 @@ fn same_plan(written: &Path, bundled: &str) {
     assert_eq!(a.initial, b.initial, "{bundled}");
 }
 
-/// The three bundled maps: the office route is reached; on the rubble field the
+/// The bundled maps: the office route is reached; on the rubble field the
 /// shortcut's corner has no safe turn and the next-best route is reached; between the
 /// two rooms no route gets through, and the reason names the corner and how much room
-/// it lacks. Each written plan is the bundled regression scene's.
+/// it lacks; the lab as a laser SLAM mapped it is crossed. Each written plan is the
+/// bundled regression scene's.
 #[test]
 fn routes_through_the_bundled_maps() {
     let d = temp_dir("routes");
@@ -168,6 +169,18 @@ fn routes_through_the_bundled_maps() {
         "{out}"
     );
     same_plan(&d.join("route.toml"), "scenes/regression/route-no-route.toml");
+
+    // A map as a SLAM tool saves it (unknown space, ragged walls, spurious hits).
+    let (code, out, err) = route("scenes/maps/lab-slam.toml", "0.45,-0.4,pi/2", "9.0,4.5", &d);
+    assert_eq!(code, 0, "{out}{err}");
+    let unknown: usize = out
+        .split(" occupied, ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .expect("the map line counts unknown cells");
+    assert!(unknown > 10_000 && out.contains("\nreached"), "{out}");
+    same_plan(&d.join("route.toml"), "scenes/regression/route-lab-slam.toml");
     // The plan replays: `ameoba run` of the written scene draws the energy the route's
     // drive reported.
     let printed = |text: &str, key: &str| -> f64 {

@@ -22,6 +22,9 @@ use crate::spec::corridor::SegmentSpec;
 /// How far a leg may stray from the grid path (m).
 pub const MAX_DEVIATION_M: f64 = 0.5;
 
+/// A leg's straight strip is at least this share of twice its path's least clearance.
+pub const CHORD_WIDTH_SHARE: f64 = 0.75;
+
 /// Turns below this are straightened out (rad).
 pub const MIN_TURN_RAD: f64 = 0.15;
 
@@ -254,8 +257,36 @@ pub fn chain(
             clearance.at(c, r) >= needed_m
         })
     };
+    // A chord is a leg if it strays little from the path, keeps the path's clearance,
+    // and has a straight strip at least CHORD_WIDTH_SHARE as wide as the narrowest place
+    // the path passes there: a diagonal through a doorway, clear but grazing its jambs,
+    // is split at the door.
+    let cell_clearance = |p: Vector2<f64>| {
+        let (c, r) = map.cell_of(p);
+        clearance.at(c, r)
+    };
+    // Whether the straight leg from `pa` to `pb` is as good as the path points
+    // `range` it stands for.
+    let good = |pa: Vector2<f64>, pb: Vector2<f64>, range: std::ops::RangeInclusive<usize>| {
+        if !chord_clear(pa, pb) {
+            return false;
+        }
+        let d = pb - pa;
+        if d.norm() < 1e-9 {
+            return true;
+        }
+        let path_min = pts[range]
+            .iter()
+            .map(|p| cell_clearance(*p))
+            .fold(f64::INFINITY, f64::min);
+        let l = Line {
+            p: pa,
+            d: d.normalize(),
+        };
+        strip(map, &l, pa, pb).width() >= CHORD_WIDTH_SHARE * (2.0 * path_min).min(2.0 * MAX_SIDE_M)
+    };
     let mut keep = simplify_open(&pts, |a, b| {
-        (a + 1..b).all(|k| perp_distance(pts[k], pts[a], pts[b]) <= MAX_DEVIATION_M) && chord_clear(pts[a], pts[b])
+        (a + 1..b).all(|k| perp_distance(pts[k], pts[a], pts[b]) <= MAX_DEVIATION_M) && good(pts[a], pts[b], a..=b)
     });
     // Straighten small turns, the smallest first.
     loop {
@@ -304,7 +335,18 @@ pub fn chain(
             }
             let (l0, l2) = (line_of(&keep, i - 1), line_of(&keep, i + 1));
             let x = intersect(l0.p, l0.d, l2.p, l2.d)?;
-            (chord_clear(l0.p, x) && chord_clear(x, l2.p)).then_some(i)
+            let width = |a: Vector2<f64>, b: Vector2<f64>| {
+                let d = b - a;
+                if d.norm() < 1e-9 {
+                    return MAX_SIDE_M * 2.0;
+                }
+                strip(map, &Line { p: a, d: d.normalize() }, a, b).width()
+            };
+            // Merged, the route must stay about as wide as the legs it replaces.
+            let (p1, p2) = (pts[keep[i]], pts[keep[i + 1]]);
+            let before = width(l0.p, p1).min(width(p1, p2)).min(width(p2, l2.p));
+            let after = width(l0.p, x).min(width(x, l2.p));
+            (chord_clear(l0.p, x) && chord_clear(x, l2.p) && after >= CHORD_WIDTH_SHARE * before).then_some(i)
         });
         let Some(i) = merge else { break };
         let mid = (keep[i] + keep[i + 1]) / 2;
@@ -376,13 +418,17 @@ fn build(
             }
             // A leg between corners turns to the direction of its widest strip (the fit
             // follows the path, which wanders within a cell or two).
-            if pass == 0 && i > 0 && !last {
-                let mut best = (strip(map, l, a, b).width(), 0.0);
+            // A leg after the first turns to the direction of its widest strip (the fit
+            // follows the path, which wanders within a cell or two); the last one about
+            // the goal, for its widest strip centred there.
+            let measure = |s: &Strip| if last { 2.0 * s.left.0.min(s.right.0) } else { s.width() };
+            if pass == 0 && i > 0 {
+                let mut best = (measure(&strip(map, l, a, b)), 0.0);
                 for k in 1..=ROTATE_STEPS {
                     for sign in [1.0, -1.0] {
                         let da = sign * ROTATE_RAD * k as f64 / ROTATE_STEPS as f64;
                         let r = nalgebra::Rotation2::new(da) * l.d;
-                        let w = strip(map, &Line { p: l.p, d: r }, a, b).width();
+                        let w = measure(&strip(map, &Line { p: l.p, d: r }, a, b));
                         if w > best.0 + 1e-9 {
                             best = (w, da);
                         }
