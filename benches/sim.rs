@@ -258,7 +258,7 @@ fn design(c: &mut Criterion) {
 }
 
 fn maps(c: &mut Criterion) {
-    use ameoba::spec::occupancy::{Cell, MapMeta, Mode, OccupancyGrid};
+    use ameoba::spec::occupancy::{Cell, MapMeta, OccupancyGrid};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("ameoba-bench-map-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary directory");
@@ -276,15 +276,7 @@ fn maps(c: &mut Criterion) {
         }
     }
     let grid = OccupancyGrid {
-        meta: MapMeta {
-            image: "big.pgm".into(),
-            resolution_m: 0.05,
-            origin: [0.0, 0.0, 0.0],
-            negate: false,
-            occupied_thresh: 0.65,
-            free_thresh: 0.196,
-            mode: Mode::Trinary,
-        },
+        meta: MapMeta::saved("big.pgm", 0.05, [0.0, 0.0]),
         width: n,
         height: n,
         cells,

@@ -34,6 +34,10 @@ rec compare "$BIN" compare --b1 0.6 --alpha pi/2
 rec compare-json "$BIN" compare --b1 0.5 --alpha pi/3 --json
 rec drive "$BIN" drive scenes/regression/drive-three-corners.toml --quick --json
 rec drive-imp "$BIN" drive scenes/drive-impossible-corner.toml --quick
+rec route-office "$BIN" route scenes/maps/office.toml --start 2.4,1.0,pi/2 --goal 17.65,9.0 --out "$OUT/route-office.toml" --png "$OUT/route-office.png"
+rec route-rubble "$BIN" route scenes/maps/rubble.toml --start 1.3,1.25,0 --goal 2.0,6.35 --out "$OUT/route-rubble.toml" --quick
+rec route-blocked "$BIN" route scenes/maps/no-route.toml --start 1.5,1.5,0 --goal 6.0,3.0 --out "$OUT/route-blocked.toml"
+rec reach-rubble "$BIN" reach scenes/maps/rubble.toml --start 1.3,1.25,0 --png "$OUT/reach-rubble.png"
 for w in fig7 fig8 fig9 fig10; do
   rec "sweep-$w" "$BIN" sweep scenes/sweeps/$w.toml --out "$OUT/sweep-$w.csv" --quiet
 done
@@ -45,5 +49,5 @@ rec accuracy "$BIN" accuracy --dts-ms 1,2 --substeps 1,2
 rec optimize-table "$BIN" optimize --table --out "$OUT/table2"
 rec reproduce "$BIN" reproduce --out "$OUT/reproduce"
 rec help "$BIN" --help
-for c in run check safety validate calibrate optimize compare drive sweep merge plot reproduce accuracy; do rec "help-$c" "$BIN" $c --help; done
+for c in run check safety validate calibrate optimize compare drive route reach sweep merge plot reproduce accuracy; do rec "help-$c" "$BIN" $c --help; done
 echo captured

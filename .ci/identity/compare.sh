@@ -18,6 +18,7 @@ mask() { # file -> masked text on stdout
         -e 's/(Whole table )[0-9.]+ s, [0-9.]+ s per cell/\1<T> s, <T> s per cell/' \
         -e 's/(candidates simulated in )[0-9.]+ s/\1<T> s/' \
         -e 's/(plans chosen by the optimiser in )[0-9.]+ s/\1<T> s/' \
+        -e 's/^(planned in )[0-9.]+ s$/\1<T> s/; s/^(searched [0-9]+ headings in )[0-9.]+ s$/\1<T> s/' \
         -e 's/(REPORT.md \()[0-9.]+ s\)/\1<T> s)/' \
         -e 's/(sweeps in )[0-9.]+ s/\1<T> s/; s/(Table 2 in )[0-9.]+ s/\1<T> s/' \
         -e 's/(prototype, model A; )[0-9.]+ s\)/\1<T> s)/' \

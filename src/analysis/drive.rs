@@ -28,10 +28,9 @@ pub struct DrivePlan {
     pub distinct_corners: usize,
 }
 
-/// Plans the drive of `spec`'s segment-chain corridor; `quick`: a coarser search (beta by
-/// 0.1pi, centred, no refinement).
-pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<DrivePlan, InputError> {
-    // The corridor and robot, compiled with a placeholder controller.
+/// `spec` with a robot standing still in line configuration for its controller and no
+/// expectations: what compiles a drive's corridor and robot before its plans exist.
+pub fn standing(spec: &SceneSpec) -> SceneSpec {
     let mut probe = spec.clone();
     probe.control = ControlSpec {
         beta: Some(Angle::from_rad(PI)),
@@ -39,6 +38,14 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
         ..ControlSpec::empty(ControlKind::Constant)
     };
     probe.expect = None;
+    probe
+}
+
+/// Plans the drive of `spec`'s segment-chain corridor; `quick`: a coarser search (beta by
+/// 0.1pi, centred, no refinement).
+pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<DrivePlan, InputError> {
+    // The corridor and robot, compiled with a placeholder controller.
+    let mut probe = standing(&spec);
     // Park the probe robot on the centreline start, with the ends open, so that it cannot
     // overlap a wall whatever the scene's [initial] says.
     if let Some(c) = probe.corridor.as_mut() {

@@ -229,7 +229,7 @@ pub fn rasterize(
     resolution_m: f64,
     margin_m: f64,
 ) -> Option<OccupancyGrid> {
-    use crate::spec::occupancy::{MapMeta, Mode};
+    use crate::spec::occupancy::MapMeta;
     corridor.contains(Vector2::zeros())?;
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in corridor.walls.iter().flat_map(|w| w.points.iter()) {
@@ -252,15 +252,7 @@ pub fn rasterize(
         }
     }
     Some(OccupancyGrid {
-        meta: MapMeta {
-            image: PathBuf::from("corridor.pgm"),
-            resolution_m,
-            origin: [origin[0], origin[1], 0.0],
-            negate: false,
-            occupied_thresh: 0.65,
-            free_thresh: 0.196,
-            mode: Mode::Trinary,
-        },
+        meta: MapMeta::saved("corridor.pgm", resolution_m, origin),
         width,
         height,
         cells,
@@ -337,7 +329,7 @@ pub fn simplify_closed(pts: &[[f64; 2]], tol: f64) -> Vec<[f64; 2]> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::spec::occupancy::{MapMeta, Mode};
+    use crate::spec::occupancy::MapMeta;
 
     /// A map from rows of text, top row first: `#` occupied, `.` free, `?` unknown.
     pub(crate) fn grid(rows: &[&str], resolution_m: f64) -> OccupancyGrid {
@@ -354,15 +346,7 @@ pub(crate) mod tests {
             }
         }
         OccupancyGrid {
-            meta: MapMeta {
-                image: PathBuf::from("m.pgm"),
-                resolution_m,
-                origin: [0.0, 0.0, 0.0],
-                negate: false,
-                occupied_thresh: 0.65,
-                free_thresh: 0.196,
-                mode: Mode::Trinary,
-            },
+            meta: MapMeta::saved("m.pgm", resolution_m, [0.0, 0.0]),
             width,
             height,
             cells,

@@ -134,6 +134,21 @@ impl OccupancyGrid {
 }
 
 impl MapMeta {
+    /// A map's YAML as map_saver writes it for an image `image` of cells `resolution_m`
+    /// wide whose lower-left corner is at `origin` (x, y; no yaw): trinary, thresholds
+    /// 0.65 and 0.196, not negated.
+    pub fn saved(image: &str, resolution_m: f64, origin: [f64; 2]) -> Self {
+        Self {
+            image: PathBuf::from(image),
+            resolution_m,
+            origin: [origin[0], origin[1], 0.0],
+            negate: false,
+            occupied_thresh: 0.65,
+            free_thresh: 0.196,
+            mode: Mode::Trinary,
+        }
+    }
+
     /// The YAML naming `image` (relative to the YAML), as map_saver writes it.
     pub fn to_yaml(&self, image: &str) -> String {
         let [x, y, yaw] = self.origin;

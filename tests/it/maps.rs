@@ -306,7 +306,7 @@ fn a_recorded_route_shows_the_map_the_route_and_where_it_is_blocked() {
 /// nothing is driven.
 #[test]
 fn two_rooms_with_no_way_between_them_have_no_route() {
-    use ameoba::spec::occupancy::{Cell, MapMeta, Mode};
+    use ameoba::spec::occupancy::{Cell, MapMeta};
     let d = temp_dir("no-way");
     let (w, h) = (120usize, 60usize);
     let mut cells = vec![Cell::Occupied; w * h];
@@ -316,15 +316,7 @@ fn two_rooms_with_no_way_between_them_have_no_route() {
         }
     }
     let g = OccupancyGrid {
-        meta: MapMeta {
-            image: "m.pgm".into(),
-            resolution_m: 0.05,
-            origin: [0.0, 0.0, 0.0],
-            negate: false,
-            occupied_thresh: 0.65,
-            free_thresh: 0.196,
-            mode: Mode::Trinary,
-        },
+        meta: MapMeta::saved("m.pgm", 0.05, [0.0, 0.0]),
         width: w,
         height: h,
         cells,

@@ -153,13 +153,7 @@ pub fn standing_at(
             return Err(flag("--start", format!("{v} is not a finite number")));
         }
     }
-    let mut probe = spec.clone();
-    probe.control = ControlSpec {
-        beta: Some(Angle::from_rad(PI)),
-        v_t_m_s: Some(0.0),
-        ..ControlSpec::empty(ControlKind::Constant)
-    };
-    probe.expect = None;
+    let mut probe = crate::analysis::drive::standing(spec);
     probe.initial = InitialSpec {
         x_m: Some(start[0]),
         y_m: Some(start[1]),
