@@ -553,3 +553,64 @@ fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<
     }
     Ok((0..n).map(|i| (pts[i], pts[i + 1])).collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::route::clearance::Clearance;
+    use crate::analysis::route::search::Grid;
+
+    /// An L of corridors, 0.8 m east then 0.6 m north, at 5 cm: the chain has two legs
+    /// meeting at the junction's middle, turning pi/2 left, each as wide as its corridor
+    /// less the stated margins (the walls' 0.454 cells and the rays' quarter cell, each
+    /// side).
+    #[test]
+    fn an_l_corridor_gives_one_corner_and_its_widths() {
+        let (w, h) = (130usize, 160usize);
+        let rows: Vec<String> = (0..h)
+            .rev()
+            .map(|r| {
+                (0..w)
+                    .map(|c| {
+                        let (x, y) = ((c as f64 + 0.5) * 0.05, (r as f64 + 0.5) * 0.05);
+                        let east = (0.5..=6.0).contains(&x) && (1.0..=1.8).contains(&y);
+                        let north = (5.4..=6.0).contains(&x) && (1.0..=7.5).contains(&y);
+                        if east || north { '.' } else { '#' }
+                    })
+                    .collect()
+            })
+            .collect();
+        let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let map = MapCorridor::new(crate::data::map::tests::grid(&rows, 0.05), "m.yaml".into(), false);
+        let cl = Clearance::new(&map);
+        let needed = 0.073 + 0.025;
+        let g = Grid {
+            clearance: &cl,
+            needed_m: needed,
+            comfortable_m: needed + 0.5,
+            avoid: Vec::new(),
+        };
+        let (start, goal) = ([1.2, 1.4, 0.0], Vector2::new(5.7, 6.5));
+        let cells = g
+            .path(map.cell_of(Vector2::new(1.2, 1.4)), map.cell_of(goal))
+            .expect("a path");
+        let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
+        let c = chain(&map, &cl, needed, &path, start, goal, 0.575, 0.6, 0.146).expect("a chain");
+        assert_eq!(c.legs.len(), 2, "{c:?}");
+        let corner = c.legs[0].to;
+        assert!((corner - Vector2::new(5.7, 1.4)).norm() < 0.1, "{corner:?}");
+        let margin = 2.0 * (WALL_ERROR_CELLS + 0.25) * 0.05;
+        assert!(
+            (c.legs[0].width_m - (0.8 - margin)).abs() < 0.03,
+            "{}",
+            c.legs[0].width_m
+        );
+        assert!(
+            (c.legs[1].width_m - (0.6 - margin)).abs() < 0.03,
+            "{}",
+            c.legs[1].width_m
+        );
+        let turn = c.segments[1].turn.expect("a turn").rad;
+        assert!((turn - 0.5 * PI).abs() < 0.02, "{turn}");
+    }
+}
