@@ -93,7 +93,7 @@ fn compile_map(
             "a map's walls close the corridor; ends apply to segment chains without a map",
         ));
     }
-    let path = scene_dir.join(map);
+    let path = lexically_tidy(&scene_dir.join(map));
     let grid = crate::spec::occupancy::load(&path)?;
     let map = MapCorridor::new(grid, path, spec.unknown == Some(UnknownCells::Free));
     if map.blocked.iter().all(|b| *b) {
@@ -128,4 +128,38 @@ fn compile_map(
     corridor.walls = walls;
     corridor.map = Some(std::sync::Arc::new(map));
     Ok(corridor)
+}
+
+/// `p` with `.` dropped and each `..` cancelling the name before it, where there is one
+/// (`scenes/maps/../../assets/x.yaml` is `assets/x.yaml`): the path as messages show it.
+fn lexically_tidy(p: &Path) -> std::path::PathBuf {
+    use std::path::Component;
+    let mut out: Vec<Component> = Vec::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.last(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            c => out.push(c),
+        }
+    }
+    if out.is_empty() {
+        return std::path::PathBuf::from(".");
+    }
+    out.iter().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn paths_are_tidied_lexically() {
+        use std::path::Path;
+        assert_eq!(
+            super::lexically_tidy(Path::new("scenes/maps/../../assets/maps/x.yaml")),
+            Path::new("assets/maps/x.yaml")
+        );
+        assert_eq!(super::lexically_tidy(Path::new("../a/./b")), Path::new("../a/b"));
+        assert_eq!(super::lexically_tidy(Path::new("/x/../y")), Path::new("/y"));
+    }
 }
