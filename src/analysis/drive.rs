@@ -102,6 +102,16 @@ pub fn plan_drive(mut spec: SceneSpec, source: &Source, quick: bool) -> Result<D
     })
 }
 
+/// A corner's plan in a drive scene from the optimiser's best candidate.
+pub fn plan_of(best: &crate::analysis::optimize::Evaluation) -> CornerPlanSpec {
+    CornerPlanSpec {
+        beta: Angle::from_rad(best.beta_rad),
+        d1_m: best.d1_m,
+        d2_m: best.d2_m,
+        fold: Some(best.fold.to_string()),
+    }
+}
+
 /// Each corner's turn, chosen by the optimiser.
 pub struct CornerPlans {
     /// The plans of the corners from the first up to the first impassable one.
@@ -165,12 +175,7 @@ pub fn plan_corners(
             continue;
         }
         match &o.best {
-            Some(b) => plans.push(CornerPlanSpec {
-                beta: Angle::from_rad(b.beta_rad),
-                d1_m: b.d1_m,
-                d2_m: b.d2_m,
-                fold: Some(b.fold.to_string()),
-            }),
+            Some(b) => plans.push(plan_of(b)),
             None => stop = Some((k, o.why_none.clone().unwrap_or_else(|| "no safe manoeuvre".into()))),
         }
     }

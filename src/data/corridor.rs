@@ -98,7 +98,9 @@ pub struct Corridor {
 /// A corridor error: the field (dotted path) and the message.
 pub type CorridorError = (String, String);
 
-fn intersect(p: Vector2<f64>, u: Vector2<f64>, q: Vector2<f64>, v: Vector2<f64>) -> Option<Vector2<f64>> {
+/// Where the line through `p` along `u` meets the line through `q` along `v`; `None`
+/// for parallel lines.
+pub fn intersect(p: Vector2<f64>, u: Vector2<f64>, q: Vector2<f64>, v: Vector2<f64>) -> Option<Vector2<f64>> {
     let den = u.x * v.y - u.y * v.x;
     if den.abs() < 1e-12 {
         return None;
@@ -359,9 +361,12 @@ impl Corridor {
     }
 }
 
-/// Distance from `p` to the segment `a`-`b`.
+/// Distance from `p` to the segment `a`-`b` (to `a` when the segment is a point).
 pub fn point_segment_distance(p: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
     let ab = b - a;
+    if ab.norm_squared() == 0.0 {
+        return (p - a).norm();
+    }
     let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
     (a + t * ab - p).norm()
 }

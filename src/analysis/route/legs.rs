@@ -15,6 +15,7 @@ use std::f64::consts::PI;
 
 use nalgebra::Vector2;
 
+use crate::data::corridor::{intersect, point_segment_distance};
 use crate::data::map::{MapCorridor, WALL_ERROR_CELLS};
 use crate::spec::angle::Angle;
 use crate::spec::corridor::SegmentSpec;
@@ -75,16 +76,6 @@ pub struct Narrow {
     pub leg: Option<usize>,
 }
 
-fn perp_distance(p: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
-    let ab = b - a;
-    let l2 = ab.norm_squared();
-    if l2 == 0.0 {
-        return (p - a).norm();
-    }
-    let t = ((p - a).dot(&ab) / l2).clamp(0.0, 1.0);
-    (a + t * ab - p).norm()
-}
-
 /// Indices of the points kept on the open chain `pts` by Douglas-Peucker with a chord
 /// accepted when `accept(a, b)` holds for it: split at the point farthest from the
 /// chord until every chord is accepted.
@@ -103,7 +94,7 @@ fn simplify_open(pts: &[Vector2<f64>], accept: impl Fn(usize, usize) -> bool) ->
         }
         let mut far = (-1.0, a + 1);
         for (k, p) in pts.iter().enumerate().take(b).skip(a + 1) {
-            let d = perp_distance(*p, pts[a], pts[b]);
+            let d = point_segment_distance(*p, pts[a], pts[b]);
             if d > far.0 {
                 far = (d, k);
             }
@@ -121,15 +112,6 @@ fn wrap(a: f64) -> f64 {
 
 fn heading(v: Vector2<f64>) -> f64 {
     v.y.atan2(v.x)
-}
-
-fn intersect(p: Vector2<f64>, u: Vector2<f64>, q: Vector2<f64>, v: Vector2<f64>) -> Option<Vector2<f64>> {
-    let den = u.x * v.y - u.y * v.x;
-    if den.abs() < 1e-9 {
-        return None;
-    }
-    let w = q - p;
-    Some(p + ((w.x * v.y - w.y * v.x) / den) * u)
 }
 
 /// Distance from `p` along the unit vector `n` to the first blocked cell, less the walls'
@@ -188,6 +170,13 @@ fn strip(map: &MapCorridor, l: &Line, a: Vector2<f64>, b: Vector2<f64>) -> Strip
         }
     }
     s
+}
+
+/// The width of the straight strip along the chord from `a` to `b`; `None` for a chord
+/// of no length.
+fn chord_width(map: &MapCorridor, a: Vector2<f64>, b: Vector2<f64>) -> Option<f64> {
+    let d = b - a;
+    (d.norm() >= 1e-9).then(|| strip(map, &Line { p: a, d: d.normalize() }, a, b).width())
 }
 
 /// A straight line: a point on it and its unit direction.
@@ -271,22 +260,18 @@ pub fn chain(
         if !chord_clear(pa, pb) {
             return false;
         }
-        let d = pb - pa;
-        if d.norm() < 1e-9 {
+        let Some(width) = chord_width(map, pa, pb) else {
             return true;
-        }
+        };
         let path_min = pts[range]
             .iter()
             .map(|p| cell_clearance(*p))
             .fold(f64::INFINITY, f64::min);
-        let l = Line {
-            p: pa,
-            d: d.normalize(),
-        };
-        strip(map, &l, pa, pb).width() >= CHORD_WIDTH_SHARE * (2.0 * path_min).min(2.0 * MAX_SIDE_M)
+        width >= CHORD_WIDTH_SHARE * (2.0 * path_min).min(2.0 * MAX_SIDE_M)
     };
     let mut keep = simplify_open(&pts, |a, b| {
-        (a + 1..b).all(|k| perp_distance(pts[k], pts[a], pts[b]) <= MAX_DEVIATION_M) && good(pts[a], pts[b], a..=b)
+        (a + 1..b).all(|k| point_segment_distance(pts[k], pts[a], pts[b]) <= MAX_DEVIATION_M)
+            && good(pts[a], pts[b], a..=b)
     });
     // Straighten small turns, the smallest first.
     loop {
@@ -335,13 +320,7 @@ pub fn chain(
             }
             let (l0, l2) = (line_of(&keep, i - 1), line_of(&keep, i + 1));
             let x = intersect(l0.p, l0.d, l2.p, l2.d)?;
-            let width = |a: Vector2<f64>, b: Vector2<f64>| {
-                let d = b - a;
-                if d.norm() < 1e-9 {
-                    return MAX_SIDE_M * 2.0;
-                }
-                strip(map, &Line { p: a, d: d.normalize() }, a, b).width()
-            };
+            let width = |a: Vector2<f64>, b: Vector2<f64>| chord_width(map, a, b).unwrap_or(2.0 * MAX_SIDE_M);
             // Merged, the route must stay about as wide as the legs it replaces.
             let (p1, p2) = (pts[keep[i]], pts[keep[i + 1]]);
             let before = width(l0.p, p1).min(width(p1, p2)).min(width(p2, l2.p));

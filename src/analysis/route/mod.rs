@@ -204,13 +204,9 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
             "ameoba route takes a scene with [control] type = \"drive\", v_t_m_s and no plans".into(),
         ));
     }
-    for (i, v) in req.start.iter().chain(req.goal.iter()).enumerate() {
-        if !v.is_finite() {
-            return Err(flag(
-                if i < 3 { "--start" } else { "--goal" },
-                format!("{v} is not a finite number"),
-            ));
-        }
+    // The start is checked where the robot is stood there.
+    if let Some(v) = req.goal.iter().find(|v| !v.is_finite()) {
+        return Err(flag("--goal", format!("{v} is not a finite number")));
     }
     let (map, model) = standing_at(spec, source, req.start)?;
     let s0 = Vector2::new(req.start[0], req.start[1]);
@@ -286,12 +282,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
                                 at: chain.legs[k].to,
                                 alpha_rad: corr.corners[k].alpha_rad,
                                 widths_m: [corr.segments[k].width_m, corr.segments[k + 1].width_m],
-                                plan: o.best.as_ref().map(|b| CornerPlanSpec {
-                                    beta: Angle::from_rad(b.beta_rad),
-                                    d1_m: b.d1_m,
-                                    d2_m: b.d2_m,
-                                    fold: Some(b.fold.to_string()),
-                                }),
+                                plan: o.best.as_ref().map(crate::analysis::drive::plan_of),
                                 energy_j: o.best.as_ref().map(|b| b.total_j),
                                 why_none: o.best.is_none().then(|| o.why_none.clone().unwrap_or_default()),
                             });
