@@ -218,3 +218,10 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         }
     }
 }
+
+/// Prints a map's warnings (its YAML's ignored keys) on standard error.
+pub(crate) fn warn_map(map: &crate::data::map::MapCorridor) {
+    for w in &map.grid.meta.ignored {
+        eprintln!("ameoba: warning: {}: {w}", map.path.display());
+    }
+}

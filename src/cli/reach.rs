@@ -35,6 +35,7 @@ pub(crate) fn cmd_reach(args: &ReachArgs) -> Result<ExitCode, Error> {
     let start = [s[0], s[1], s[2]];
     let (spec, source) = crate::spec::source::load(&args.scene, &args.set)?;
     let (map, model) = crate::analysis::route::standing_at(&spec, &source, start)?;
+    crate::cli::warn_map(&map);
     let t0 = std::time::Instant::now();
     let r = crate::analysis::reach::reach(&map, &model.robot, start);
     let secs = t0.elapsed().as_secs_f64();

@@ -94,6 +94,7 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
     };
     let plan = crate::analysis::route::plan_route(&spec, &source, req)?;
     let plan_s = t0.elapsed().as_secs_f64();
+    crate::cli::warn_map(&plan.map);
     let mut stdout = std::io::stdout().lock();
     let m = &plan.map;
     let [free, occupied, unknown] = m.grid.counts();

@@ -99,6 +99,9 @@ fn write_outputs(dir: &Path, o: &Outcome) -> Result<(), InputError> {
 
 pub(crate) fn cmd_run(args: &RunArgs) -> Result<ExitCode, Error> {
     let model = crate::model::load(&args.scene, &args.set)?;
+    if let Some(map) = model.corridor.as_ref().and_then(|c| c.map.as_ref()) {
+        crate::cli::warn_map(map);
+    }
     let o = run_with_record(model, &args.record)?;
     if let Some(dir) = &args.out {
         write_outputs(dir, &o)?;

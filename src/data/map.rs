@@ -99,6 +99,16 @@ impl MapCorridor {
         ((u / r).floor() as i64, (v / r).floor() as i64)
     }
 
+    /// The map's extent in world coordinates (m): the least and greatest x and y of its
+    /// four corners, the origin's yaw applied.
+    pub fn extent(&self) -> (Vector2<f64>, Vector2<f64>) {
+        let (w, h) = (self.grid.width as f64, self.grid.height as f64);
+        let corners = [(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)].map(|(i, j)| self.lattice(i, j));
+        let lo = corners.iter().fold(Vector2::repeat(f64::INFINITY), |a, c| a.inf(c));
+        let hi = corners.iter().fold(Vector2::repeat(f64::NEG_INFINITY), |a, c| a.sup(c));
+        (lo, hi)
+    }
+
     /// Whether the map holds cell (`col`, `row`).
     pub fn inside(&self, col: i64, row: i64) -> bool {
         col >= 0 && row >= 0 && col < self.grid.width as i64 && row < self.grid.height as i64

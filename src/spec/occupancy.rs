@@ -13,14 +13,24 @@
 //! mode: trinary              # optional: trinary (default), scale or raw
 //! ```
 //!
-//! Each pixel value `x` in 0..=255 becomes an occupancy probability `p = (255 - x) / 255`
-//! (`x / 255` with `negate: 1`); `p > occupied_thresh` is occupied, `p < free_thresh`
-//! free, anything between unknown. Image row 0 is the top of the map (largest y). Colour
-//! images are averaged to grey. In `scale` mode a PNG's transparent pixels are unknown;
-//! in `raw` mode the value itself is the occupancy in percent (0 free, 100 occupied,
-//! anything else unknown).
+//! The file is YAML, read as yaml-cpp reads it for the map_servers: quoted or plain
+//! values, block or flow lists, a flow mapping, comments, `---` and `...`, CRLF line
+//! ends; `negate` is 0, 1, true or false. Keys other than those above are ignored, as the
+//! map_servers ignore them, and listed in [`MapMeta::ignored`] for a warning.
+//!
+//! Each pixel becomes an occupancy value as the map_servers compute it ([`value_of`]):
+//! in trinary mode its shade is the mean of its colour channels (and of its alpha, when
+//! the image has one), `p = 1 - shade` (`shade` with `negate`), occupied when `p >
+//! occupied_thresh`, free when `p < free_thresh`, unknown between (strict thresholds,
+//! as ROS 1's map_server and Nav2's map_io; [`Thresholds::Inclusive`] is the other
+//! rule); in `scale` mode a pixel that is not opaque is unknown and values between the
+//! thresholds scale to 1..99; in `raw` mode the shade itself, 0 to 100, is the value.
+//! A value is a cell by [`Cell::of_value`]: 0 free, 100 occupied, anything else unknown.
+//! Image row 0 is the top of the map (largest y). PGM, PNG and BMP images are read.
 
 use std::path::{Path, PathBuf};
+
+use yaml_rust2::{Yaml, YamlLoader};
 
 use crate::error::InputError;
 
@@ -66,6 +76,8 @@ pub struct MapMeta {
     pub free_thresh: f64,
     /// How values are read.
     pub mode: Mode,
+    /// The keys read and ignored, each with a warning to show.
+    pub ignored: Vec<String>,
 }
 
 /// An occupancy grid: `cells[row * width + col]`, row 0 at the bottom (smallest y).
@@ -146,6 +158,7 @@ impl MapMeta {
             occupied_thresh: 0.65,
             free_thresh: 0.196,
             mode: Mode::Trinary,
+            ignored: Vec::new(),
         }
     }
 
@@ -175,71 +188,132 @@ fn field_err(path: &Path, field: &str, message: String) -> InputError {
     }
 }
 
-/// The flat `key: value` pairs of a map YAML (comments and blank lines skipped).
-fn pairs(path: &Path, text: &str) -> Result<Vec<(String, String, usize)>, InputError> {
-    let mut out: Vec<(String, String, usize)> = Vec::new();
-    for (k, raw) in text.lines().enumerate() {
-        let line = match raw.find('#') {
-            Some(i) if !raw[..i].contains('"') && !raw[..i].contains('\'') => &raw[..i],
-            _ => raw,
-        };
-        if line.trim().is_empty() || line.trim() == "---" {
-            continue;
-        }
-        let Some((key, value)) = line.split_once(':') else {
-            return Err(InputError::Io {
-                path: path.to_owned(),
-                message: format!("line {}: expected `key: value`, found `{}`", k + 1, raw.trim()),
-            });
-        };
-        let key = key.trim().to_owned();
-        if out.iter().any(|(k2, _, _)| *k2 == key) {
-            return Err(field_err(path, &key, format!("given twice (line {})", k + 1)));
-        }
-        let value = value.trim().trim_matches('"').trim_matches('\'').to_owned();
-        out.push((key, value, k + 1));
+/// The keys of the map_server format; any other key is ignored with a warning, as both
+/// map_servers ignore it.
+pub const KEYS: [&str; 7] = [
+    "image",
+    "resolution",
+    "origin",
+    "negate",
+    "occupied_thresh",
+    "free_thresh",
+    "mode",
+];
+
+/// A scalar's text as yaml-cpp hands it to `as<T>()`: quoted or not, a number's digits as
+/// written; `None` for a list, a mapping or null.
+fn scalar_text(v: &Yaml) -> Option<String> {
+    match v {
+        Yaml::Real(s) | Yaml::String(s) => Some(s.clone()),
+        Yaml::Integer(i) => Some(i.to_string()),
+        Yaml::Boolean(b) => Some(b.to_string()),
+        _ => None,
     }
-    Ok(out)
 }
 
-/// Reads and checks a map's YAML (not its image).
+/// A number as yaml-cpp's `as<double>()` reads it: an integer, a real, or either quoted;
+/// YAML's `.inf` and `.nan` included (they are refused by the range checks after).
+fn number_of(v: &Yaml) -> Option<f64> {
+    if let Yaml::Integer(i) = v {
+        return Some(*i as f64);
+    }
+    let t = scalar_text(v)?;
+    let t = t.trim();
+    match t {
+        ".inf" | ".Inf" | ".INF" | "+.inf" | "+.Inf" | "+.INF" => Some(f64::INFINITY),
+        "-.inf" | "-.Inf" | "-.INF" => Some(f64::NEG_INFINITY),
+        ".nan" | ".NaN" | ".NAN" => Some(f64::NAN),
+        _ => t.parse::<f64>().ok(),
+    }
+}
+
+/// What a YAML value is, for a message.
+fn kind_of(v: &Yaml) -> &'static str {
+    match v {
+        Yaml::Array(_) => "a list",
+        Yaml::Hash(_) => "a mapping",
+        Yaml::Null => "empty",
+        Yaml::Alias(_) => "an alias",
+        Yaml::BadValue => "not a value",
+        _ => "a single value",
+    }
+}
+
+/// The 1-based line where `key:` starts a line of `text`, if it does (a key in a flow
+/// mapping has none).
+fn line_of_key(text: &str, key: &str) -> Option<usize> {
+    text.lines().position(|l| {
+        let t = l.trim_start().trim_start_matches(['"', '\'']);
+        t.strip_prefix(key)
+            .is_some_and(|r| r.trim_start_matches(['"', '\'']).trim_start().starts_with(':'))
+    })
+    .map(|k| k + 1)
+}
+
+/// Reads and checks a map's YAML (not its image) as the map_servers do: the file is YAML
+/// (yaml-cpp there, yaml-rust2 here), its first document a mapping; `image`,
+/// `resolution`, `origin`, `negate`, `occupied_thresh` and `free_thresh` are required,
+/// `mode` optional; values may be quoted; `negate` is 0, 1, true or false; other keys
+/// are ignored and listed in [`MapMeta::ignored`].
 pub fn read_meta(path: &Path) -> Result<MapMeta, InputError> {
     let text = crate::spec::source::read_input(path).map_err(|e| InputError::Io {
         path: path.to_owned(),
         message: format!("cannot read the map: {e}"),
     })?;
-    let kv = pairs(path, &text)?;
-    let get = |key: &str| kv.iter().find(|(k, _, _)| k == key).map(|(_, v, _)| v.as_str());
+    parse_meta(path, &text)
+}
+
+/// [`read_meta`] of the YAML `text` read from `path`.
+pub fn parse_meta(path: &Path, text: &str) -> Result<MapMeta, InputError> {
+    let docs = YamlLoader::load_from_str(text).map_err(|e| InputError::Syntax {
+        path: path.to_owned(),
+        line: e.marker().line(),
+        col: e.marker().col() + 1,
+        message: format!("not valid YAML: {}", e.info()),
+    })?;
+    let doc = docs.into_iter().next().unwrap_or(Yaml::Null);
+    let Yaml::Hash(hash) = doc else {
+        return Err(InputError::Io {
+            path: path.to_owned(),
+            message: format!(
+                "a map's YAML must be a mapping of {}, found {}",
+                KEYS.join(", "),
+                kind_of(&doc)
+            ),
+        });
+    };
+    let mut ignored = Vec::new();
+    let mut values: Vec<(&str, &Yaml)> = Vec::new();
+    for (k, v) in &hash {
+        let key = scalar_text(k).unwrap_or_else(|| format!("({})", kind_of(k)));
+        match KEYS.iter().find(|known| **known == key) {
+            Some(known) => values.push((known, v)),
+            None => ignored.push(match line_of_key(text, &key) {
+                Some(line) => format!("unknown key `{key}` (line {line}) ignored, as map_server ignores it"),
+                None => format!("unknown key `{key}` ignored, as map_server ignores it"),
+            }),
+        }
+    }
+    let get = |key: &str| values.iter().find(|(k, _)| *k == key).map(|(_, v)| *v);
     let need =
         |key: &str| get(key).ok_or_else(|| field_err(path, key, "missing: the map_server format requires it".into()));
     let number = |key: &str| -> Result<f64, InputError> {
         let v = need(key)?;
-        v.parse::<f64>()
-            .map_err(|_| field_err(path, key, format!("`{v}` is not a number")))
-    };
-    for (k, _, line) in &kv {
-        if ![
-            "image",
-            "resolution",
-            "origin",
-            "negate",
-            "occupied_thresh",
-            "free_thresh",
-            "mode",
-        ]
-        .contains(&k.as_str())
-        {
-            return Err(field_err(
+        number_of(v).ok_or_else(|| {
+            field_err(
                 path,
-                k,
-                format!(
-                    "unknown key (line {line}): allowed image, resolution, origin, negate, occupied_thresh, free_thresh, mode"
-                ),
-            ));
-        }
-    }
+                key,
+                match scalar_text(v) {
+                    Some(t) => format!("`{t}` is not a number"),
+                    None => format!("expected a number, found {}", kind_of(v)),
+                },
+            )
+        })
+    };
     let image = need("image")?;
-    if image.is_empty() {
+    let image = scalar_text(image)
+        .ok_or_else(|| field_err(path, "image", format!("expected a file name, found {}", kind_of(image))))?;
+    if image.trim().is_empty() {
         return Err(field_err(path, "image", "empty: name the map's image file".into()));
     }
     let image = path.parent().unwrap_or(Path::new("")).join(image);
@@ -251,33 +325,58 @@ pub fn read_meta(path: &Path) -> Result<MapMeta, InputError> {
             format!("{resolution_m} m per cell: allowed (0, 10]"),
         ));
     }
-    let origin_text = need("origin")?;
-    let inner = origin_text
-        .strip_prefix('[')
-        .and_then(|s| s.strip_suffix(']'))
-        .ok_or_else(|| field_err(path, "origin", format!("`{origin_text}`: expected [x, y, yaw]")))?;
-    let parts: Vec<f64> = inner
-        .split(',')
-        .map(|s| s.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| {
-            field_err(
+    let origin = need("origin")?;
+    let shown = |v: &Yaml| scalar_text(v).unwrap_or_else(|| kind_of(v).into());
+    let parts: Vec<f64> = match origin {
+        Yaml::Array(items) => items
+            .iter()
+            .map(|v| {
+                number_of(v).ok_or_else(|| {
+                    field_err(
+                        path,
+                        "origin",
+                        format!("`{}` is not a number: expected [x, y, yaw]", shown(v)),
+                    )
+                })
+            })
+            .collect::<Result<_, _>>()?,
+        v => {
+            return Err(field_err(
                 path,
                 "origin",
-                format!("`{origin_text}`: expected three numbers [x, y, yaw]"),
-            )
-        })?;
-    if parts.len() != 3 || parts.iter().any(|v| !v.is_finite()) {
+                format!("expected a list [x, y, yaw], found {}", match scalar_text(v) {
+                    Some(t) => format!("`{t}`"),
+                    None => kind_of(v).into(),
+                }),
+            ));
+        }
+    };
+    if parts.len() != 3 {
         return Err(field_err(
             path,
             "origin",
-            format!("`{origin_text}`: expected three finite numbers [x, y, yaw]"),
+            format!("{} numbers: expected three, [x, y, yaw]", parts.len()),
         ));
     }
-    let negate = match need("negate")? {
-        "0" | "false" => false,
-        "1" | "true" => true,
-        o => return Err(field_err(path, "negate", format!("`{o}`: allowed 0 or 1"))),
+    if parts.iter().any(|v| !v.is_finite()) {
+        return Err(field_err(
+            path,
+            "origin",
+            format!("[{}, {}, {}]: expected three finite numbers [x, y, yaw]", parts[0], parts[1], parts[2]),
+        ));
+    }
+    let negate = need("negate")?;
+    let negate = match scalar_text(negate).as_deref().map(str::trim) {
+        Some("0" | "false" | "False" | "FALSE" | "no" | "No" | "NO" | "off" | "Off" | "OFF") => false,
+        Some("1" | "true" | "True" | "TRUE" | "yes" | "Yes" | "YES" | "on" | "On" | "ON") => true,
+        Some(o) => return Err(field_err(path, "negate", format!("`{o}`: allowed 0, 1, true or false"))),
+        None => {
+            return Err(field_err(
+                path,
+                "negate",
+                format!("expected 0, 1, true or false, found {}", kind_of(negate)),
+            ));
+        }
     };
     let occupied_thresh = number("occupied_thresh")?;
     let free_thresh = number("free_thresh")?;
@@ -293,11 +392,15 @@ pub fn read_meta(path: &Path) -> Result<MapMeta, InputError> {
             format!("{free_thresh}: must be below occupied_thresh ({occupied_thresh})"),
         ));
     }
-    let mode = match get("mode").unwrap_or("trinary") {
-        "trinary" => Mode::Trinary,
-        "scale" => Mode::Scale,
-        "raw" => Mode::Raw,
-        o => return Err(field_err(path, "mode", format!("`{o}`: allowed trinary, scale, raw"))),
+    let mode = match get("mode") {
+        None => Mode::Trinary,
+        Some(v) => match scalar_text(v).as_deref().map(str::trim) {
+            Some("trinary") => Mode::Trinary,
+            Some("scale") => Mode::Scale,
+            Some("raw") => Mode::Raw,
+            Some(o) => return Err(field_err(path, "mode", format!("`{o}`: allowed trinary, scale, raw"))),
+            None => return Err(field_err(path, "mode", format!("expected trinary, scale or raw, found {}", kind_of(v)))),
+        },
     };
     Ok(MapMeta {
         image,
@@ -307,68 +410,168 @@ pub fn read_meta(path: &Path) -> Result<MapMeta, InputError> {
         occupied_thresh,
         free_thresh,
         mode,
+        ignored,
     })
 }
 
-/// One pixel's cell by the map's rules: `grey` in 0..=255, `alpha` 255 for opaque.
-pub fn classify(meta: &MapMeta, grey: u8, alpha: u8) -> Cell {
-    match meta.mode {
-        Mode::Raw => match grey {
-            0 => Cell::Free,
-            100 => Cell::Occupied,
-            _ => Cell::Unknown,
-        },
-        Mode::Trinary | Mode::Scale => {
-            if meta.mode == Mode::Scale && alpha < 255 {
-                return Cell::Unknown;
-            }
-            let x = grey as f64;
-            let p = if meta.negate { x / 255.0 } else { (255.0 - x) / 255.0 };
-            if p > meta.occupied_thresh {
-                Cell::Occupied
-            } else if p < meta.free_thresh {
-                Cell::Free
-            } else {
-                Cell::Unknown
-            }
+/// How a pixel whose occupancy equals a threshold is read.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Thresholds {
+    /// `p > occupied_thresh` is occupied and `p < free_thresh` free: a pixel exactly at
+    /// a threshold is unknown (ROS 1 map_server, and Nav2's map_io). The default.
+    #[default]
+    Strict,
+    /// `p >= occupied_thresh` is occupied and `p <= free_thresh` free.
+    Inclusive,
+}
+
+/// One pixel: its colour channels (grey repeated in all three for a grey image), its
+/// alpha (255 where the image has none), and whether the image has an alpha channel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pixel {
+    /// Red, green, blue.
+    pub rgb: [u8; 3],
+    /// Alpha: 255 opaque, 0 transparent.
+    pub alpha: u8,
+    /// Whether the image has an alpha channel.
+    pub has_alpha: bool,
+}
+
+impl Pixel {
+    /// An opaque grey pixel of an image without alpha.
+    pub fn grey(x: u8) -> Self {
+        Self {
+            rgb: [x; 3],
+            alpha: 255,
+            has_alpha: false,
         }
     }
 }
 
-/// Reads a map: its YAML, then its image (PGM or PNG, at most [`MAX_MAP_CELLS`] cells).
+/// The map_servers' occupancy value of a pixel (nav_msgs/OccupancyGrid data: -1 unknown,
+/// 0 free to 100 occupied), by their rules:
+///
+/// - **trinary**: the shade is the mean of the red, green and blue channels, and of the
+///   alpha channel when the image has one (both map_servers average it in); the
+///   occupancy `p = 1 - shade` (`shade` with `negate`); occupied (100) above
+///   `occupied_thresh`, free (0) below `free_thresh`, unknown (-1) between;
+/// - **scale**: the shade of red, green and blue; a pixel that is not opaque is unknown;
+///   above and below the thresholds as trinary; between them the value
+///   `rint((p - free) / (occupied - free) * 100)`;
+/// - **raw**: the value is the shade in 0..=255 (rounded; `negate` does not apply);
+///   0 to 100 are kept, anything above is unknown.
+pub fn value_of(meta: &MapMeta, px: Pixel, thresholds: Thresholds) -> i8 {
+    let [r, g, b] = px.rgb.map(f64::from);
+    let with_alpha = meta.mode == Mode::Trinary && px.has_alpha;
+    let sum = r + g + b + if with_alpha { f64::from(px.alpha) } else { 0.0 };
+    let shade = sum / if with_alpha { 4.0 } else { 3.0 } / 255.0;
+    if meta.mode == Mode::Raw {
+        let v = (shade * 255.0).round();
+        return if (0.0..=100.0).contains(&v) { v as i8 } else { -1 };
+    }
+    if meta.mode == Mode::Scale && px.alpha != 255 {
+        return -1;
+    }
+    let p = if meta.negate { shade } else { 1.0 - shade };
+    let (occupied, free) = match thresholds {
+        Thresholds::Strict => (p > meta.occupied_thresh, p < meta.free_thresh),
+        Thresholds::Inclusive => (p >= meta.occupied_thresh, p <= meta.free_thresh),
+    };
+    if occupied {
+        100
+    } else if free {
+        0
+    } else if meta.mode == Mode::Scale {
+        ((p - meta.free_thresh) / (meta.occupied_thresh - meta.free_thresh) * 100.0)
+            .round_ties_even()
+            .clamp(0.0, 100.0) as i8
+    } else {
+        -1
+    }
+}
+
+impl Cell {
+    /// The cell of an occupancy value: 0 free, 100 occupied, anything else (-1, and the
+    /// 1 to 99 a scale or raw map gives between its thresholds) unknown, which blocks the
+    /// robot unless the scene says unknown space is free.
+    pub fn of_value(v: i8) -> Self {
+        match v {
+            0 => Cell::Free,
+            100 => Cell::Occupied,
+            _ => Cell::Unknown,
+        }
+    }
+}
+
+/// One pixel's cell by the map's rules (strict thresholds): [`value_of`], then
+/// [`Cell::of_value`].
+pub fn classify(meta: &MapMeta, px: Pixel) -> Cell {
+    Cell::of_value(value_of(meta, px, Thresholds::Strict))
+}
+
+/// A map read: the grid and the map_servers' occupancy value of every cell (bottom row
+/// first, as the grid's cells).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Loaded {
+    /// The grid.
+    pub grid: OccupancyGrid,
+    /// Per cell, -1 unknown or 0 to 100 (nav_msgs/OccupancyGrid data).
+    pub values: Vec<i8>,
+}
+
+/// Reads a map: its YAML, then its image (PGM, PNG or BMP, at most [`MAX_MAP_CELLS`]
+/// cells), with strict thresholds.
 pub fn load(path: &Path) -> Result<OccupancyGrid, InputError> {
+    load_with(path, Thresholds::Strict).map(|l| l.grid)
+}
+
+/// [`load`] with the thresholds' rule chosen, and the occupancy values kept.
+pub fn load_with(path: &Path, thresholds: Thresholds) -> Result<Loaded, InputError> {
     let meta = read_meta(path)?;
     let img_err = |message: String| field_err(path, "image", format!("{}: {message}", meta.image.display()));
-    let reader = image::ImageReader::open(&meta.image)
-        .map_err(|e| img_err(format!("cannot open: {e}")))?
-        .with_guessed_format()
-        .map_err(|e| img_err(format!("cannot read: {e}")))?;
-    let (w, h) = reader
+    let open = || {
+        image::ImageReader::open(&meta.image)
+            .map_err(|e| img_err(format!("cannot open: {e}")))?
+            .with_guessed_format()
+            .map_err(|e| img_err(format!("cannot read: {e}")))
+    };
+    let (w, h) = open()?
         .into_dimensions()
-        .map_err(|e| img_err(format!("not a PGM or PNG image this reader knows: {e}")))?;
+        .map_err(|e| img_err(format!("not a PGM, PNG or BMP image this reader knows: {e}")))?;
     let (width, height) = (w as usize, h as usize);
     if width == 0 || height == 0 || width.saturating_mul(height) > MAX_MAP_CELLS {
         return Err(img_err(format!(
             "{width} x {height} cells: allowed 1 to {MAX_MAP_CELLS} cells"
         )));
     }
-    let img = image::ImageReader::open(&meta.image)
-        .map_err(|e| img_err(format!("cannot open: {e}")))?
-        .with_guessed_format()
-        .map_err(|e| img_err(format!("cannot read: {e}")))?
+    let img = open()?
         .decode()
         .map_err(|e| img_err(format!("cannot decode: {e}")))?;
-    let la = img.to_luma_alpha8();
-    let mut cells = vec![Cell::Unknown; width * height];
-    for (x, y, px) in la.enumerate_pixels() {
+    let has_alpha = img.color().has_alpha();
+    let rgba = img.to_rgba8();
+    let mut values = vec![-1i8; width * height];
+    for (x, y, px) in rgba.enumerate_pixels() {
         let row = height - 1 - y as usize;
-        cells[row * width + x as usize] = classify(&meta, px.0[0], px.0[1]);
+        let [r, g, b, a] = px.0;
+        values[row * width + x as usize] = value_of(
+            &meta,
+            Pixel {
+                rgb: [r, g, b],
+                alpha: a,
+                has_alpha,
+            },
+            thresholds,
+        );
     }
-    Ok(OccupancyGrid {
-        meta,
-        width,
-        height,
-        cells,
+    let cells = values.iter().map(|v| Cell::of_value(*v)).collect();
+    Ok(Loaded {
+        grid: OccupancyGrid {
+            meta,
+            width,
+            height,
+            cells,
+        },
+        values,
     })
 }
 
@@ -381,6 +584,15 @@ mod tests {
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         d
+    }
+
+    /// A grey pixel with alpha `a`.
+    fn px(x: u8, a: u8) -> Pixel {
+        Pixel {
+            rgb: [x; 3],
+            alpha: a,
+            has_alpha: a != 255,
+        }
     }
 
     const YAML: &str = "image: m.pgm\nresolution: 0.05\norigin: [-1.0, 2.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
@@ -431,30 +643,30 @@ mod tests {
     fn thresholds_and_negate_follow_the_map_server_rule() {
         let d = dir("thresh");
         let meta = read_meta(&write_map(&d, YAML)).unwrap();
-        assert_eq!(classify(&meta, 89, 255), Cell::Occupied);
-        assert_eq!(classify(&meta, 90, 255), Cell::Unknown);
-        assert_eq!(classify(&meta, 205, 255), Cell::Unknown);
-        assert_eq!(classify(&meta, 206, 255), Cell::Free);
+        assert_eq!(classify(&meta, px(89, 255)), Cell::Occupied);
+        assert_eq!(classify(&meta, px(90, 255)), Cell::Unknown);
+        assert_eq!(classify(&meta, px(205, 255)), Cell::Unknown);
+        assert_eq!(classify(&meta, px(206, 255)), Cell::Free);
         let neg = MapMeta {
             negate: true,
             ..meta.clone()
         };
-        assert_eq!(classify(&neg, 254, 255), Cell::Occupied);
-        assert_eq!(classify(&neg, 0, 255), Cell::Free);
+        assert_eq!(classify(&neg, px(254, 255)), Cell::Occupied);
+        assert_eq!(classify(&neg, px(0, 255)), Cell::Free);
         let scale = MapMeta {
             mode: Mode::Scale,
             ..meta.clone()
         };
-        assert_eq!(classify(&scale, 254, 0), Cell::Unknown);
+        assert_eq!(classify(&scale, px(254, 0)), Cell::Unknown);
         let raw = MapMeta {
             mode: Mode::Raw,
             ..meta
         };
         assert_eq!(
             [
-                classify(&raw, 0, 255),
-                classify(&raw, 100, 255),
-                classify(&raw, 50, 255)
+                classify(&raw, px(0, 255)),
+                classify(&raw, px(100, 255)),
+                classify(&raw, px(50, 255))
             ],
             [Cell::Free, Cell::Occupied, Cell::Unknown]
         );
@@ -474,7 +686,7 @@ mod tests {
                 "free_thresh: 0.7",
                 "must be below occupied_thresh",
             ),
-            ("negate: 0", "negate: 2", "allowed 0 or 1"),
+            ("negate: 0", "negate: 2", "allowed 0, 1, true or false"),
             ("origin: [-1.0, 2.0, 0.0]", "origin: [1, 2]", "[x, y, yaw]"),
             ("image: m.pgm", "image: missing.pgm", "cannot open"),
             ("negate: 0", "negate: 0\nmode: fancy", "allowed trinary, scale, raw"),

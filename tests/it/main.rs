@@ -15,6 +15,7 @@ mod guards;
 mod implicit;
 mod interrupt;
 mod layers;
+mod map_server;
 mod maps;
 mod optimize;
 mod outputs;

@@ -105,18 +105,13 @@ fn flag(name: &str, message: String) -> InputError {
 fn check_point(map: &MapCorridor, name: &str, p: Vector2<f64>) -> Result<(i64, i64), InputError> {
     let (c, r) = map.cell_of(p);
     if !map.inside(c, r) {
-        let lo = map.lattice(0.0, 0.0);
-        let hi = map.lattice(map.grid.width as f64, map.grid.height as f64);
+        let (lo, hi) = map.extent();
+        let rotated = if map.grid.meta.origin[2] == 0.0 { "" } else { " (its corners; the map is turned by its origin's yaw)" };
         return Err(flag(
             name,
             format!(
-                "({:.3}, {:.3}) lies outside the map, which spans x {:.3} to {:.3} m and y {:.3} to {:.3} m",
-                p.x,
-                p.y,
-                lo.x.min(hi.x),
-                lo.x.max(hi.x),
-                lo.y.min(hi.y),
-                lo.y.max(hi.y)
+                "({:.3}, {:.3}) lies outside the map, which spans x {:.3} to {:.3} m and y {:.3} to {:.3} m{rotated}",
+                p.x, p.y, lo.x, hi.x, lo.y, hi.y
             ),
         ));
     }
