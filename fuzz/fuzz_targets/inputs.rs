@@ -1,9 +1,11 @@
 //! Coverage-guided fuzzing of everything `ameoba` reads: the first byte picks the input
-//! kind (0: scene, 1: sweep, 2: corridor wall file), the rest is the file's text. Scenes
+//! kind (0: scene, 1: sweep, 2: corridor wall file, 3: map YAML, 4: map image), the rest
+//! is the file's text (or, for an image, its bytes). Scenes
 //! go through parse and compile and, when they compile, a few simulation steps; sweeps
 //! through parse, grid expansion and the metric check against their base scene;
-//! corridor files through parsing and wall validation. Any panic is a finding; an error
-//! must name the file.
+//! corridor files through parsing and wall validation; map YAML through the map_server
+//! reader, map images (PGM, PNG, BMP) through decoding, classification and the walls'
+//! tracing. Any panic is a finding; an error must name the file.
 #![no_main]
 
 use std::path::Path;
@@ -15,7 +17,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let text = String::from_utf8_lossy(rest);
-    match kind % 3 {
+    match kind % 5 {
         0 => match ameoba::model::from_str("fuzz.toml", &text, &[]) {
             Ok(m) => {
                 let mut sim = ameoba::sim::Simulation::new(&m);
@@ -40,6 +42,21 @@ fuzz_target!(|data: &[u8]| {
                     m.contains("fuzz.toml") || m.contains("base-steady-turn") || m.contains(".toml"),
                     "{m}"
                 );
+            }
+        }
+        3 => {
+            if let Err(e) = ameoba::spec::occupancy::parse_meta(Path::new("fuzz.yaml"), &text) {
+                assert!(e.to_string().contains("fuzz.yaml"), "{e}");
+            }
+        }
+        4 => {
+            let meta = ameoba::spec::occupancy::MapMeta::saved("fuzz.pgm", 0.05, [0.0, 0.0]);
+            if let Ok(l) = ameoba::spec::occupancy::from_image_bytes(meta, rest, Default::default()) {
+                // Small images only: tracing a large one is slow, not a finding.
+                if l.grid.cells.len() <= 1 << 16 {
+                    let map = ameoba::data::map::MapCorridor::new(l.grid, "fuzz.yaml".into(), false);
+                    let _ = map.walls();
+                }
             }
         }
         _ => {

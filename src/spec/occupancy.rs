@@ -528,25 +528,48 @@ pub fn load(path: &Path) -> Result<OccupancyGrid, InputError> {
 /// [`load`] with the thresholds' rule chosen, and the occupancy values kept.
 pub fn load_with(path: &Path, thresholds: Thresholds) -> Result<Loaded, InputError> {
     let meta = read_meta(path)?;
-    let img_err = |message: String| field_err(path, "image", format!("{}: {message}", meta.image.display()));
+    let image = meta.image.clone();
     let open = || {
-        image::ImageReader::open(&meta.image)
-            .map_err(|e| img_err(format!("cannot open: {e}")))?
+        image::ImageReader::open(&image)
+            .map_err(|e| format!("cannot open: {e}"))?
             .with_guessed_format()
-            .map_err(|e| img_err(format!("cannot read: {e}")))
+            .map_err(|e| format!("cannot read: {e}"))
     };
+    decode(meta, open, thresholds).map_err(|m| field_err(path, "image", format!("{}: {m}", image.display())))
+}
+
+/// The map of `meta` whose image is the file content `bytes` (the fuzzer's entry; errors
+/// say what is wrong with the image, for the caller to place).
+pub fn from_image_bytes(meta: MapMeta, bytes: &[u8], thresholds: Thresholds) -> Result<Loaded, String> {
+    let open = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| format!("cannot read: {e}"))
+    };
+    decode(meta, open, thresholds)
+}
+
+/// Reads the image `open` gives (twice: its header for the size limit, then the pixels).
+fn decode<R: std::io::BufRead + std::io::Seek>(
+    meta: MapMeta,
+    open: impl Fn() -> Result<image::ImageReader<R>, String>,
+    thresholds: Thresholds,
+) -> Result<Loaded, String> {
     let (w, h) = open()?
         .into_dimensions()
-        .map_err(|e| img_err(format!("not a PGM, PNG or BMP image this reader knows: {e}")))?;
+        .map_err(|e| format!("not a PGM, PNG or BMP image this reader knows: {e}"))?;
     let (width, height) = (w as usize, h as usize);
     if width == 0 || height == 0 || width.saturating_mul(height) > MAX_MAP_CELLS {
-        return Err(img_err(format!(
-            "{width} x {height} cells: allowed 1 to {MAX_MAP_CELLS} cells"
-        )));
+        return Err(format!("{width} x {height} cells: allowed 1 to {MAX_MAP_CELLS} cells"));
     }
-    let img = open()?
-        .decode()
-        .map_err(|e| img_err(format!("cannot decode: {e}")))?;
+    let img = open()?.decode().map_err(|e| format!("cannot decode: {e}"))?;
+    if (img.width() as usize, img.height() as usize) != (width, height) {
+        return Err(format!(
+            "decodes to {} x {} pixels, its header says {width} x {height}",
+            img.width(),
+            img.height()
+        ));
+    }
     let has_alpha = img.color().has_alpha();
     let rgba = img.to_rgba8();
     let mut values = vec![-1i8; width * height];

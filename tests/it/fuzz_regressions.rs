@@ -1,7 +1,7 @@
 //! Every input the fuzzer (`fuzz/`, `cargo fuzz run inputs`) found a crash with, replayed
 //! through the same code as the fuzz target: it must now give a clean error, no panic.
 //! Inputs live in `tests/fuzz-regressions/`; the first byte is the kind (0 scene, 1 sweep,
-//! 2 corridor file), the rest the file's text.
+//! 2 corridor file, 3 map YAML, 4 map image), the rest the file's text or bytes.
 
 use std::path::Path;
 
@@ -10,7 +10,7 @@ fn replay(data: &[u8]) -> Result<(), String> {
         return Ok(());
     };
     let text = String::from_utf8_lossy(rest);
-    match kind % 3 {
+    match kind % 5 {
         0 => ameoba::model::from_str("fuzz.toml", &text, &[])
             .map(|_| ())
             .map_err(|e| e.to_string()),
@@ -19,6 +19,15 @@ fn replay(data: &[u8]) -> Result<(), String> {
             ameoba::spec::sweep::Sweep::from_str(&path, &text)
                 .map(|_| ())
                 .map_err(|e| e.to_string())
+        }
+        3 => ameoba::spec::occupancy::parse_meta(Path::new("fuzz.yaml"), &text)
+            .map(|_| ())
+            .map_err(|e| e.to_string()),
+        4 => {
+            let meta = ameoba::spec::occupancy::MapMeta::saved("fuzz.pgm", 0.05, [0.0, 0.0]);
+            ameoba::spec::occupancy::from_image_bytes(meta, rest, Default::default())
+                .map(|_| ())
+                .map_err(|e| format!("fuzz.pgm: {e}"))
         }
         _ => ameoba::spec::corridor::parse_wall_file(&text, Path::new("fuzz.txt")).map(|_| ()),
     }
@@ -36,7 +45,7 @@ fn every_fuzzer_finding_is_a_clean_error_now() {
             Err(_) => panic!("{} still panics", path.display()),
             Ok(Ok(())) => {}
             Ok(Err(e)) => assert!(
-                e.contains("fuzz.toml") || e.contains("fuzz.txt"),
+                e.contains("fuzz.toml") || e.contains("fuzz.txt") || e.contains("fuzz.yaml") || e.contains("fuzz.pgm"),
                 "{}: {e}",
                 path.display()
             ),
