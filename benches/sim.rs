@@ -295,7 +295,8 @@ fn maps(c: &mut Criterion) {
     let scene = root.join("scenes/maps/office.toml");
     let (spec, source) = ameoba::spec::source::load(&scene, &[]).expect("the office scene");
     let req = ameoba::analysis::route::Request {
-        start: [2.4, 1.0, std::f64::consts::FRAC_PI_2],
+        start: [2.4, 1.0],
+        heading_rad: Some(std::f64::consts::FRAC_PI_2),
         goal: [17.65, 9.0],
         quick: false,
     };

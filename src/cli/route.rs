@@ -15,8 +15,9 @@ pub struct RouteArgs {
     /// Drive scene over a map: `[control] type = "drive"` with `v_t_m_s` and no plans,
     /// `[corridor] map = "MAP.yaml"`.
     pub scene: PathBuf,
-    /// Start pose `X,Y,HEADING` (m, m, and radians or a pi multiple: `1.5,0.8,pi/2`).
-    #[arg(long, value_name = "X,Y,HEADING", allow_hyphen_values = true)]
+    /// Start `X,Y` (m), the robot heading along the route, or start pose `X,Y,HEADING`
+    /// (m, m, and radians or a pi multiple: `1.5,0.8,pi/2`), near the route's first leg.
+    #[arg(long, value_name = "X,Y[,HEADING]", allow_hyphen_values = true)]
     pub start: String,
     /// Goal position `X,Y` (m).
     #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
@@ -83,12 +84,17 @@ pub(crate) fn relative_to(target: &Path, base: &Path) -> PathBuf {
 
 pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
     use std::f64::consts::PI;
-    let start = numbers("--start", &args.start, 3)?;
+    let n = args.start.split(',').count();
+    if !(2..=3).contains(&n) {
+        return Err(bad("--start", format!("`{}`: expected X,Y or X,Y,HEADING", args.start)).into());
+    }
+    let start = numbers("--start", &args.start, n)?;
     let goal = numbers("--goal", &args.goal, 2)?;
     let (spec, source) = crate::spec::source::load(&args.scene, &args.set)?;
     let t0 = std::time::Instant::now();
     let req = crate::analysis::route::Request {
-        start: [start[0], start[1], start[2]],
+        start: [start[0], start[1]],
+        heading_rad: start.get(2).copied(),
         goal: [goal[0], goal[1]],
         quick: args.quick,
     };
@@ -109,14 +115,20 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
     );
     for (i, a) in plan.attempts.iter().enumerate() {
         let length: f64 = a.path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-        let _ = writeln!(
-            stdout,
-            "route {i} {:.2} m of grid path, {} legs, {} corners{}",
-            length,
-            a.chain.as_ref().map_or(0, |c| c.legs.len()),
-            a.corners.len(),
-            if i > 0 { " (the next-best route)" } else { "" }
-        );
+        let next = if i > 0 { " (the next-best route)" } else { "" };
+        let _ = match &a.chain {
+            Some(c) => writeln!(
+                stdout,
+                "route {i} {length:.2} m of grid path, {} legs, {} corners, starting at heading {}{next}",
+                c.legs.len(),
+                a.corners.len(),
+                format!("{:.3} rad", plan.start_heading_rad),
+            ),
+            None => writeln!(
+                stdout,
+                "grid path {i} {length:.2} m{next}: no legs could be drawn along it"
+            ),
+        };
         for (k, c) in a.corners.iter().enumerate() {
             let turn = match (&c.plan, c.energy_j) {
                 (Some(p), Some(e)) => format!(
@@ -160,7 +172,11 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
             let text = crate::spec::source::to_toml(&s).map_err(|e| bad("--out", e))?;
             let header = format!(
                 "# A route planned by `ameoba route` from ({}, {}, heading {:.4} rad) to ({}, {}); `ameoba run` replays it.\n",
-                req.start[0], req.start[1], req.start[2], req.goal[0], req.goal[1]
+                req.start[0],
+                req.start[1],
+                s.initial.heading.map_or(0.0, |h| h.rad),
+                req.goal[0],
+                req.goal[1]
             );
             crate::output::files::write_atomic(&args.out, |w| w.write_all(format!("{header}{text}").as_bytes()))?;
             let model = crate::model::load(&args.out, &[])?;

@@ -262,6 +262,11 @@ pub fn compile_robot_and_corridor(
     Ok((robot, corridor))
 }
 
+/// Compiles a scene's ground alone.
+pub fn compile_ground_params(spec: &SceneSpec, source: &Source) -> Result<GroundParams, InputError> {
+    compile_ground(&Ctx { source }, spec)
+}
+
 /// Compiles a parsed scene into a validated model.
 pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
     let cx = Ctx { source };

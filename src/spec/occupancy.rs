@@ -242,12 +242,13 @@ fn kind_of(v: &Yaml) -> &'static str {
 /// The 1-based line where `key:` starts a line of `text`, if it does (a key in a flow
 /// mapping has none).
 fn line_of_key(text: &str, key: &str) -> Option<usize> {
-    text.lines().position(|l| {
-        let t = l.trim_start().trim_start_matches(['"', '\'']);
-        t.strip_prefix(key)
-            .is_some_and(|r| r.trim_start_matches(['"', '\'']).trim_start().starts_with(':'))
-    })
-    .map(|k| k + 1)
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start().trim_start_matches(['"', '\'']);
+            t.strip_prefix(key)
+                .is_some_and(|r| r.trim_start_matches(['"', '\'']).trim_start().starts_with(':'))
+        })
+        .map(|k| k + 1)
 }
 
 /// Reads and checks a map's YAML (not its image) as the map_servers do: the file is YAML
@@ -344,10 +345,13 @@ pub fn parse_meta(path: &Path, text: &str) -> Result<MapMeta, InputError> {
             return Err(field_err(
                 path,
                 "origin",
-                format!("expected a list [x, y, yaw], found {}", match scalar_text(v) {
-                    Some(t) => format!("`{t}`"),
-                    None => kind_of(v).into(),
-                }),
+                format!(
+                    "expected a list [x, y, yaw], found {}",
+                    match scalar_text(v) {
+                        Some(t) => format!("`{t}`"),
+                        None => kind_of(v).into(),
+                    }
+                ),
             ));
         }
     };
@@ -362,7 +366,10 @@ pub fn parse_meta(path: &Path, text: &str) -> Result<MapMeta, InputError> {
         return Err(field_err(
             path,
             "origin",
-            format!("[{}, {}, {}]: expected three finite numbers [x, y, yaw]", parts[0], parts[1], parts[2]),
+            format!(
+                "[{}, {}, {}]: expected three finite numbers [x, y, yaw]",
+                parts[0], parts[1], parts[2]
+            ),
         ));
     }
     let negate = need("negate")?;
@@ -399,7 +406,13 @@ pub fn parse_meta(path: &Path, text: &str) -> Result<MapMeta, InputError> {
             Some("scale") => Mode::Scale,
             Some("raw") => Mode::Raw,
             Some(o) => return Err(field_err(path, "mode", format!("`{o}`: allowed trinary, scale, raw"))),
-            None => return Err(field_err(path, "mode", format!("expected trinary, scale or raw, found {}", kind_of(v)))),
+            None => {
+                return Err(field_err(
+                    path,
+                    "mode",
+                    format!("expected trinary, scale or raw, found {}", kind_of(v)),
+                ));
+            }
         },
     };
     Ok(MapMeta {

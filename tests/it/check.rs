@@ -269,13 +269,13 @@ fn the_bundled_scenes_give_the_same_report_on_one_and_two_threads() {
     // Sweep files, design studies and maps for `ameoba route` are recognised and skipped
     // with a note, not failed as bad scenes.
     let notes = reports[0]["not_scenes"].as_array().unwrap();
-    assert_eq!(notes.len(), 9, "{notes:?}");
+    assert_eq!(notes.len(), 17, "{notes:?}");
     assert!(
         notes
             .iter()
             .filter(|n| n[1].as_str().unwrap().contains("ameoba route"))
             .count()
-            == 4,
+            == 12,
         "{notes:?}"
     );
     assert!(

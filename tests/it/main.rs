@@ -23,6 +23,7 @@ mod patch;
 mod properties;
 mod radius;
 mod readme;
+mod real_maps;
 mod record;
 mod robots;
 mod schedule;

@@ -100,9 +100,15 @@ fn the_map_server_test_map_reads_to_its_cell_array_from_png_bmp_and_pgm() {
         ((3, 7), [1.558002568448, 3.699741574084]),
     ] {
         let got = l.grid.center(c, r);
-        assert!((got[0] - want[0]).abs() < 1e-9 && (got[1] - want[1]).abs() < 1e-9, "{c},{r}: {got:?}");
+        assert!(
+            (got[0] - want[0]).abs() < 1e-9 && (got[1] - want[1]).abs() < 1e-9,
+            "{c},{r}: {got:?}"
+        );
         let got = map.center(c as i64, r as i64);
-        assert!((got.x - want[0]).abs() < 1e-9 && (got.y - want[1]).abs() < 1e-9, "{c},{r}: {got:?}");
+        assert!(
+            (got.x - want[0]).abs() < 1e-9 && (got.y - want[1]).abs() < 1e-9,
+            "{c},{r}: {got:?}"
+        );
         // And back: the centre lies in its own cell.
         assert_eq!(map.cell_of(got), (c as i64, r as i64));
     }
@@ -124,7 +130,8 @@ fn a_negated_map_with_other_thresholds_reads_by_the_strict_rule() {
     let mut px: Vec<u8> = vec![0, 50, 51, 52, 100, 127, 128, 129, 200, 255];
     px.extend(testmap_rows(255).iter().map(|v| 255 - v));
     write_pgm(&d.join("testmap2.pgm"), 10, 11, &px);
-    let yaml = "image: testmap2.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 1\noccupied_thresh: 0.5\nfree_thresh: 0.2\n";
+    let yaml =
+        "image: testmap2.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 1\noccupied_thresh: 0.5\nfree_thresh: 0.2\n";
     let l = load(&d, yaml);
     assert_eq!((l.grid.width, l.grid.height), (10, 11));
     assert_eq!(l.values[..100], TESTMAP);
@@ -154,7 +161,9 @@ fn a_spectrum_reads_in_trinary_scale_and_raw_mode() {
     let px: Vec<u8> = (0..=255).collect();
     image::save_buffer(d.join("spectrum.png"), &px, 256, 1, image::ColorType::L8).unwrap();
     let yaml = |mode: &str| {
-        format!("image: spectrum.png\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: {mode}\n")
+        format!(
+            "image: spectrum.png\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: {mode}\n"
+        )
     };
     let t = load(&d, &yaml("trinary"));
     assert_eq!(t.grid.meta.mode, Mode::Trinary);
@@ -206,7 +215,9 @@ fn alpha_is_averaged_in_trinary_mode_and_unknown_in_scale_mode() {
     let px: Vec<u8> = vec![0, 255, 0, 0, 254, 0, 205, 255, 254, 255];
     image::save_buffer(d.join("a.png"), &px, 5, 1, image::ColorType::La8).unwrap();
     let yaml = |mode: &str| {
-        format!("image: a.png\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: {mode}\n")
+        format!(
+            "image: a.png\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: {mode}\n"
+        )
     };
     // Trinary: shades (0 + 0 + 0 + 255) / 4 = 63.75 -> p 0.75 occupied; 0 -> p 1
     // occupied; 762 / 4 = 190.5 -> p 0.253 unknown; 870 / 4 = 217.5 -> p 0.147 free;
@@ -260,8 +271,16 @@ fn yaml_the_map_servers_accept_is_read_the_same() {
     let l = load(&d, &extra);
     assert_eq!(l.values, plain.values);
     assert_eq!(l.grid.meta.ignored.len(), 2, "{:?}", l.grid.meta.ignored);
-    assert!(l.grid.meta.ignored[0].contains("`free_thresh_comment` (line 7)"), "{:?}", l.grid.meta.ignored);
-    assert!(l.grid.meta.ignored[1].contains("`setting` (line 8)"), "{:?}", l.grid.meta.ignored);
+    assert!(
+        l.grid.meta.ignored[0].contains("`free_thresh_comment` (line 7)"),
+        "{:?}",
+        l.grid.meta.ignored
+    );
+    assert!(
+        l.grid.meta.ignored[1].contains("`setting` (line 8)"),
+        "{:?}",
+        l.grid.meta.ignored
+    );
     // A `#` inside a quoted image name is part of the name.
     image::save_buffer(d.join("map#1.png"), &testmap_rows(255), 10, 10, image::ColorType::L8).unwrap();
     let l = load(&d, &TESTMAP_YAML.replace("image: testmap.png", "image: \"map#1.png\""));
@@ -283,23 +302,53 @@ fn bad_maps_are_refused_naming_the_file_and_the_field() {
     std::fs::write(d.join("text.png"), b"not an image at all").unwrap();
     let cases: Vec<(String, &str)> = vec![
         (TESTMAP_YAML.replace("testmap.png", "gone.png"), "field `image`: "),
-        (TESTMAP_YAML.replace("testmap.png", "short.pgm"), "short.pgm: cannot decode"),
+        (
+            TESTMAP_YAML.replace("testmap.png", "short.pgm"),
+            "short.pgm: cannot decode",
+        ),
         (TESTMAP_YAML.replace("testmap.png", "empty.pgm"), "empty.pgm"),
         (TESTMAP_YAML.replace("testmap.png", "text.png"), "field `image`"),
-        (TESTMAP_YAML.replace("resolution: 0.1", "resolution: .nan"), "field `resolution`: NaN m per cell"),
-        (TESTMAP_YAML.replace("resolution: 0.1", "resolution: nan"), "field `resolution`: NaN m per cell"),
-        (TESTMAP_YAML.replace("resolution: 0.1", "resolution: [0.1]"), "field `resolution`: expected a number, found a list"),
-        (TESTMAP_YAML.replace("resolution: 0.1", "resolution: fine"), "field `resolution`: `fine` is not a number"),
+        (
+            TESTMAP_YAML.replace("resolution: 0.1", "resolution: .nan"),
+            "field `resolution`: NaN m per cell",
+        ),
+        (
+            TESTMAP_YAML.replace("resolution: 0.1", "resolution: nan"),
+            "field `resolution`: NaN m per cell",
+        ),
+        (
+            TESTMAP_YAML.replace("resolution: 0.1", "resolution: [0.1]"),
+            "field `resolution`: expected a number, found a list",
+        ),
+        (
+            TESTMAP_YAML.replace("resolution: 0.1", "resolution: fine"),
+            "field `resolution`: `fine` is not a number",
+        ),
         ("- image: testmap.png\n- resolution: 0.1\n".into(), "must be a mapping"),
         ("just some words\n".into(), "must be a mapping"),
         ("".into(), "must be a mapping"),
         ("image: [unclosed\n".into(), "not valid YAML"),
-        (TESTMAP_YAML.replace("[2.0, 3.0, 1.0]", "[2.0, 3.0]"), "field `origin`: 2 numbers"),
-        (TESTMAP_YAML.replace("[2.0, 3.0, 1.0]", "[2.0, .inf, 1.0]"), "field `origin`"),
-        (TESTMAP_YAML.replace("[2.0, 3.0, 1.0]", "2.0"), "field `origin`: expected a list"),
-        (TESTMAP_YAML.replace("negate: 0", "negate: maybe"), "field `negate`: `maybe`"),
+        (
+            TESTMAP_YAML.replace("[2.0, 3.0, 1.0]", "[2.0, 3.0]"),
+            "field `origin`: 2 numbers",
+        ),
+        (
+            TESTMAP_YAML.replace("[2.0, 3.0, 1.0]", "[2.0, .inf, 1.0]"),
+            "field `origin`",
+        ),
+        (
+            TESTMAP_YAML.replace("[2.0, 3.0, 1.0]", "2.0"),
+            "field `origin`: expected a list",
+        ),
+        (
+            TESTMAP_YAML.replace("negate: 0", "negate: maybe"),
+            "field `negate`: `maybe`",
+        ),
         (TESTMAP_YAML.replace("negate: 0\n", ""), "field `negate`: missing"),
-        (TESTMAP_YAML.replace("free_thresh: 0.196", "free_thresh: 0.9"), "field `free_thresh`"),
+        (
+            TESTMAP_YAML.replace("free_thresh: 0.196", "free_thresh: 0.9"),
+            "field `free_thresh`",
+        ),
         (format!("{TESTMAP_YAML}mode: fancy\n"), "field `mode`: `fancy`"),
     ];
     for (yaml, want) in cases {
@@ -307,7 +356,10 @@ fn bad_maps_are_refused_naming_the_file_and_the_field() {
         std::fs::write(&y, &yaml).unwrap();
         let e = occupancy::load(&y).err().unwrap_or_else(|| panic!("{yaml:?} loaded"));
         let e = e.to_string();
-        assert!(e.contains("m.yaml") && e.contains(want), "`{want}` not in `{e}` for {yaml:?}");
+        assert!(
+            e.contains("m.yaml") && e.contains(want),
+            "`{want}` not in `{e}` for {yaml:?}"
+        );
     }
     let _ = std::fs::remove_dir_all(&d);
 }
@@ -335,7 +387,10 @@ fn the_command_line_warns_of_an_unknown_key_and_refuses_a_bad_map() {
     );
     for (yaml, want) in [
         ("- a\n- b\n".to_string(), "must be a mapping"),
-        (good.replace("resolution: 0.05", "resolution: .nan"), "field `resolution`"),
+        (
+            good.replace("resolution: 0.05", "resolution: .nan"),
+            "field `resolution`",
+        ),
     ] {
         std::fs::write(d.join("m.yaml"), yaml).unwrap();
         let o = crate::common::ameoba(&["run", scene.to_str().unwrap()]);

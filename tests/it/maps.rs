@@ -197,8 +197,8 @@ fn routes_through_the_bundled_maps() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// A start or goal off the map, in an obstacle, or with the robot's footprint across a
-/// wall is refused with exit 2, naming the flag.
+/// A start or goal off the map, in an obstacle, with the robot's footprint across a wall,
+/// or with a heading away from the route is refused with exit 2, naming the flag.
 #[test]
 fn bad_starts_and_goals_are_refused() {
     let d = temp_dir("route-bad");
@@ -209,7 +209,15 @@ fn bad_starts_and_goals_are_refused() {
         ("2.4,1.0,pi/2", "0.0,10.5", ["--goal", "unknown cell"]),
         ("2.4,0.3,pi/2", "17.65,9.0", ["--start", "blocked cell"]),
         ("3.65,2.5,0", "17.65,9.0", ["--start", "overlaps `map wall"]),
-        ("2.4,1.0", "17.65,9.0", ["--start", "expected 3"]),
+        ("2.4", "17.65,9.0", ["--start", "X,Y or X,Y,HEADING"]),
+        ("2.4,1.0,0,1", "17.65,9.0", ["--start", "X,Y or X,Y,HEADING"]),
+        // Facing east, while the route leaves room A northwards through its door: the
+        // robot cannot turn on the spot, and the message says which heading to give.
+        (
+            "2.4,1.0,0",
+            "17.65,9.0",
+            ["within 0.35 rad of 1.494", "--start 2.400,1.000,1.494"],
+        ),
     ] {
         let (code, out, err) = route("scenes/maps/office.toml", start, goal, &d);
         assert_eq!(code, 2, "{start} {goal}: {out}{err}");

@@ -214,6 +214,39 @@ fn fit(pts: &[Vector2<f64>], along: Vector2<f64>) -> Line {
     Line { p: c, d }
 }
 
+/// The heading (rad) from `start` to the first point the path keeps when it is cut into
+/// straight chords that keep `needed_m` of `clearance` (the simplification [`chain`]
+/// begins with): the direction the route leaves the start in.
+pub fn first_heading(
+    map: &MapCorridor,
+    clearance: &crate::analysis::route::clearance::Clearance,
+    needed_m: f64,
+    path: &[Vector2<f64>],
+    start: Vector2<f64>,
+) -> Option<f64> {
+    let step = 0.5 * map.resolution_m();
+    let clear = |a: Vector2<f64>, b: Vector2<f64>| {
+        let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
+        (0..=n).all(|k| {
+            let (c, r) = map.cell_of(a + (k as f64 / n as f64) * (b - a));
+            clearance.at(c, r) >= needed_m
+        })
+    };
+    let mut pts = path.to_vec();
+    *pts.first_mut()? = start;
+    let keep = simplify_open(&pts, |a, b| {
+        (a + 1..b).all(|k| point_segment_distance(pts[k], pts[a], pts[b]) <= MAX_DEVIATION_M) && clear(pts[a], pts[b])
+    });
+    // The first kept point at least a robot's half length away sets the direction.
+    let far = keep.iter().map(|k| pts[*k]).find(|p| (p - start).norm() >= 0.5)?;
+    Some(heading(far - start))
+}
+
+/// The angle between two headings (rad, 0 to pi).
+pub fn angle_between(a: f64, b: f64) -> f64 {
+    wrap(a - b).abs()
+}
+
 /// The chain of the grid path `path` (cell centres, m) from the pose `start` (x, y,
 /// heading) to `goal`, measured on `map`; its legs keep `needed_m` of `clearance`. `half_length_m`: how far the robot reaches
 /// ahead of and behind its middle; `stop_margin_m`: how far before its last segment's

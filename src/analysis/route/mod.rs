@@ -27,11 +27,17 @@ pub const MAX_ROUTES: usize = 4;
 /// A drive reaches its goal when the link's centre stops this close to it (m).
 pub const GOAL_TOLERANCE_M: f64 = 0.25;
 
+/// A start heading given with the start may differ this much from the direction the
+/// route leaves the start in (rad): the robot cannot turn on the spot.
+pub const START_HEADING_TOLERANCE_RAD: f64 = 0.35;
+
 /// Where the route starts and ends.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Request {
-    /// Start pose: x, y (m), heading (rad).
-    pub start: [f64; 3],
+    /// Start position: x, y (m).
+    pub start: [f64; 2],
+    /// Start heading (rad); `None`: along the route.
+    pub heading_rad: Option<f64>,
     /// Goal position (m).
     pub goal: [f64; 2],
     /// The optimiser's coarser search.
@@ -84,6 +90,8 @@ pub struct RoutePlan {
     pub map: std::sync::Arc<MapCorridor>,
     /// The request.
     pub request: Request,
+    /// The heading the robot starts in (rad): the request's, or the route's.
+    pub start_heading_rad: f64,
 }
 
 fn field(source: &Source, name: &str, message: String) -> InputError {
@@ -106,7 +114,11 @@ fn check_point(map: &MapCorridor, name: &str, p: Vector2<f64>) -> Result<(i64, i
     let (c, r) = map.cell_of(p);
     if !map.inside(c, r) {
         let (lo, hi) = map.extent();
-        let rotated = if map.grid.meta.origin[2] == 0.0 { "" } else { " (its corners; the map is turned by its origin's yaw)" };
+        let rotated = if map.grid.meta.origin[2] == 0.0 {
+            ""
+        } else {
+            " (its corners; the map is turned by its origin's yaw)"
+        };
         return Err(flag(
             name,
             format!(
@@ -199,13 +211,46 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
             "ameoba route takes a scene with [control] type = \"drive\", v_t_m_s and no plans".into(),
         ));
     }
-    // The start is checked where the robot is stood there.
     if let Some(v) = req.goal.iter().find(|v| !v.is_finite()) {
         return Err(flag("--goal", format!("{v} is not a finite number")));
     }
-    let (map, model) = standing_at(spec, source, req.start)?;
+    if let Some(v) = req.start.iter().chain(&req.heading_rad).find(|v| !v.is_finite()) {
+        return Err(flag("--start", format!("{v} is not a finite number")));
+    }
     let s0 = Vector2::new(req.start[0], req.start[1]);
     let g = Vector2::new(req.goal[0], req.goal[1]);
+    // The heading: the one given, checked against the route's below, or the direction
+    // the first route leaves the start in.
+    let heading = match req.heading_rad {
+        Some(h) => h,
+        None => {
+            let (robot, corridor) =
+                crate::model::compile_robot_and_corridor(&crate::analysis::drive::standing(spec), source)?;
+            let map = corridor.and_then(|c| c.map).expect("a map corridor");
+            let from = check_point(&map, "--start", s0)?;
+            let to = check_point(&map, "--goal", g)?;
+            let cl = clearance::Clearance::new(&map);
+            let needed = 0.5 * robot.track_width_m.max(robot.link_width_m) + 0.5 * map.resolution_m();
+            let grid = search::Grid {
+                clearance: &cl,
+                needed_m: needed,
+                comfortable_m: 0.5 * robot.track_width_m.max(robot.link_width_m) + 0.6,
+                avoid: Vec::new(),
+            };
+            let path: Vec<Vector2<f64>> = grid
+                .path(from, to)
+                .unwrap_or_default()
+                .iter()
+                .map(|c| map.center(c.0, c.1))
+                .collect();
+            legs::first_heading(&map, &cl, needed, &path, s0).unwrap_or_else(|| {
+                let d = g - s0;
+                d.y.atan2(d.x)
+            })
+        }
+    };
+    let start = [s0.x, s0.y, heading];
+    let (map, model) = standing_at(spec, source, start)?;
     let from = map.cell_of(s0);
     let to = check_point(&map, "--goal", g)?;
     let robot = &model.robot;
@@ -243,12 +288,27 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
             blocked: None,
         };
         let avoid_at = |p: Vector2<f64>, radius_m: f64| (map.cell_of(p), (radius_m / res).max(2.0));
+        if req.heading_rad.is_some() && attempts.is_empty() {
+            if let Some(h) = legs::first_heading(&map, &cl, grid.needed_m, &path, s0) {
+                if legs::angle_between(h, heading) > START_HEADING_TOLERANCE_RAD {
+                    return Err(flag(
+                        "--start",
+                        format!(
+                            "the route leaves the start heading {h:.3} rad ({:.3}pi); the robot stands at {heading:.3} rad and cannot turn on the spot: start with a heading within {START_HEADING_TOLERANCE_RAD} rad of {h:.3} (--start {:.3},{:.3},{h:.3}), or give no heading and it starts along the route",
+                            h / PI,
+                            s0.x,
+                            s0.y
+                        ),
+                    ));
+                }
+            }
+        }
         match legs::chain(
             &map,
             &cl,
             grid.needed_m,
             &path,
-            req.start,
+            start,
             g,
             half_length,
             stop_margin,
@@ -352,7 +412,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         }),
     };
     let driven = through.or_else(|| attempts.iter().position(|a| a.chain.is_some()));
-    let out_spec = driven.map(|i| drive_scene(spec, &attempts[i], req, v));
+    let out_spec = driven.map(|i| drive_scene(spec, &attempts[i], start, v));
     Ok(RoutePlan {
         attempts,
         driven,
@@ -360,12 +420,13 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         blocked,
         map,
         request: req,
+        start_heading_rad: heading,
     })
 }
 
 /// The drive scene of an attempt: the chain over the map, the corner plans, stopping
 /// before a blocked corner.
-fn drive_scene(spec: &SceneSpec, a: &Attempt, req: Request, v: f64) -> SceneSpec {
+fn drive_scene(spec: &SceneSpec, a: &Attempt, start: [f64; 3], v: f64) -> SceneSpec {
     let chain = a.chain.as_ref().expect("a chain");
     let mut out = spec.clone();
     let c = out.corridor.as_mut().expect("a corridor");
@@ -382,9 +443,9 @@ fn drive_scene(spec: &SceneSpec, a: &Attempt, req: Request, v: f64) -> SceneSpec
         ..ControlSpec::empty(ControlKind::Drive)
     };
     out.initial = InitialSpec {
-        x_m: Some(req.start[0]),
-        y_m: Some(req.start[1]),
-        heading: Some(Angle::from_rad(req.start[2])),
+        x_m: Some(start[0]),
+        y_m: Some(start[1]),
+        heading: Some(Angle::from_rad(start[2])),
         beta: Some(Angle::from_rad(PI)),
     };
     if out.sim.duration_s.is_none() {

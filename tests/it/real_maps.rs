@@ -1,0 +1,98 @@
+//! The real buildings' SLAM maps bundled in `assets/maps/real/` (SOURCES.md there): read
+//! as the map_servers read them, and routes over them.
+
+use std::path::Path;
+
+use ameoba::spec::occupancy;
+
+/// Every real map reads to the size and the free, occupied and unknown cell counts its
+/// source table gives (counted by an independent reader, by the map_server rule with the
+/// colour channels' mean). `uos_cic` is an RGBA PNG: the map_servers average its alpha in
+/// (trinary mode), which turns its 896,282 unknown cells (grey 205, opaque) free; its
+/// counts here are the mean of all four channels, counted with numpy.
+#[test]
+fn the_real_maps_read_to_their_published_cell_counts() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/maps/real");
+    for (yaml, size, counts) in [
+        ("intel_lab/intel.yaml", (579, 581), [192_948, 29_942, 113_509]),
+        ("gdc_3ne/3ne.yaml", (1857, 573), [456_354, 34_019, 573_688]),
+        ("yujin_rnd/yujin_rnd_hokuyo.yaml", (732, 389), [60_955, 6_895, 216_898]),
+        (
+            "uos_avz5floor/avz5floor_open.yaml",
+            (897, 481),
+            [136_657, 10_564, 284_236],
+        ),
+        ("uos_cic/cic.yaml", (980, 1477), [1_421_455, 24_858, 1_147]),
+        (
+            "iai_apartment/map_25_08_2022.yaml",
+            (918, 752),
+            [110_463, 2_130, 577_743],
+        ),
+        ("rail_ilab/ilab.yaml", (200, 300), [34_520, 3_711, 21_769]),
+        ("rail_ilab_turned/ilab_turned.yaml", (200, 300), [34_520, 3_711, 21_769]),
+    ] {
+        let g = occupancy::load(&root.join(yaml)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((g.width, g.height), size, "{yaml}");
+        assert_eq!(g.counts(), counts, "{yaml}");
+        assert!(g.meta.ignored.is_empty(), "{yaml}: {:?}", g.meta.ignored);
+    }
+}
+
+fn route(scene: &str, start: &str, goal: &str, out: &Path) -> (i32, String) {
+    let o = crate::common::ameoba(&[
+        "route",
+        scene,
+        "--start",
+        start,
+        "--goal",
+        goal,
+        "--quick",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (o.status.code().unwrap_or(-1), text)
+}
+
+fn number_after(text: &str, key: &str) -> f64 {
+    let i = text.find(key).unwrap_or_else(|| panic!("`{key}` not in {text}")) + key.len();
+    text[i..]
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+        .next()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no number after `{key}` in {text}"))
+}
+
+/// The same lab placed with an origin yaw of 0.5 rad gives the same route, turned: the
+/// start and goal are the same places in the map's own frame (turned by hand here), the
+/// route starts at a heading 0.5 rad more, and drives the same energy and time.
+#[test]
+fn a_map_turned_by_its_origin_yaw_gives_the_same_route_turned() {
+    let d = crate::common::temp_dir("real-turned");
+    let (c0, plain) = route(
+        "scenes/maps/real/rail_ilab.toml",
+        "4.28,4.08",
+        "3.5,11.5",
+        &d.join("a.toml"),
+    );
+    assert_eq!(c0, 0, "{plain}");
+    // (x, y) = (2, -1) + R(0.5) (x', y'), to 4 decimals.
+    let (c1, turned) = route(
+        "scenes/maps/real/rail_ilab_turned.toml",
+        "3.7999,4.6325",
+        "-0.4419,10.7702",
+        &d.join("b.toml"),
+    );
+    assert_eq!(c1, 0, "{turned}");
+    let h0 = number_after(&plain, "starting at heading ");
+    let h1 = number_after(&turned, "starting at heading ");
+    assert!((h1 - h0 - 0.5).abs() < 0.002, "{h0} -> {h1}");
+    let e0 = number_after(&plain, "motor energy ");
+    let e1 = number_after(&turned, "motor energy ");
+    assert!((e1 - e0).abs() <= 0.01 * e0, "{e0} J vs {e1} J");
+    let _ = std::fs::remove_dir_all(&d);
+}
