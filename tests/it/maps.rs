@@ -92,8 +92,13 @@ fn a_segment_corridor_drawn_into_a_map_drives_the_same() {
 
 /// `ameoba route` on a bundled map scene, writing the plan into `dir`.
 fn route(scene: &str, start: &str, goal: &str, dir: &Path) -> (i32, String, String) {
+    route_with(scene, start, goal, dir, &[])
+}
+
+/// [`route`] with `extra` flags: exit code, standard output, standard error.
+pub(crate) fn route_with(scene: &str, start: &str, goal: &str, dir: &Path, extra: &[&str]) -> (i32, String, String) {
     let out = dir.join("route.toml");
-    let o = crate::common::ameoba(&[
+    let mut args = vec![
         "route",
         scene,
         "--start",
@@ -102,7 +107,9 @@ fn route(scene: &str, start: &str, goal: &str, dir: &Path) -> (i32, String, Stri
         goal,
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let o = crate::common::ameoba(&args);
     (
         o.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&o.stdout).into_owned(),

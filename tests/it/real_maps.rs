@@ -38,24 +38,11 @@ fn the_real_maps_read_to_their_published_cell_counts() {
     }
 }
 
-fn route(scene: &str, start: &str, goal: &str, out: &Path) -> (i32, String) {
-    let o = crate::common::ameoba(&[
-        "route",
-        scene,
-        "--start",
-        start,
-        "--goal",
-        goal,
-        "--quick",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    (o.status.code().unwrap_or(-1), text)
+/// `ameoba route --quick`, writing into `dir`: exit code, standard output and error.
+fn route(scene: &str, start: &str, goal: &str, dir: &Path) -> (i32, String) {
+    std::fs::create_dir_all(dir).unwrap();
+    let (code, out, err) = crate::maps::route_with(scene, start, goal, dir, &["--quick"]);
+    (code, format!("{out}{err}"))
 }
 
 fn number_after(text: &str, key: &str) -> f64 {
@@ -73,19 +60,14 @@ fn number_after(text: &str, key: &str) -> f64 {
 #[test]
 fn a_map_turned_by_its_origin_yaw_gives_the_same_route_turned() {
     let d = crate::common::temp_dir("real-turned");
-    let (c0, plain) = route(
-        "scenes/maps/real/rail_ilab.toml",
-        "4.28,4.08",
-        "3.5,11.5",
-        &d.join("a.toml"),
-    );
+    let (c0, plain) = route("scenes/maps/real/rail_ilab.toml", "4.28,4.08", "3.5,11.5", &d.join("a"));
     assert_eq!(c0, 0, "{plain}");
     // (x, y) = (2, -1) + R(0.5) (x', y'), to 4 decimals.
     let (c1, turned) = route(
         "scenes/maps/real/rail_ilab_turned.toml",
         "3.7999,4.6325",
         "-0.4419,10.7702",
-        &d.join("b.toml"),
+        &d.join("b"),
     );
     assert_eq!(c1, 0, "{turned}");
     let h0 = number_after(&plain, "starting at heading ");

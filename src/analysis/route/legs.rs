@@ -214,6 +214,23 @@ fn fit(pts: &[Vector2<f64>], along: Vector2<f64>) -> Line {
     Line { p: c, d }
 }
 
+/// Whether every point of the line from `a` to `b`, sampled every half cell, lies on a
+/// cell with at least `needed_m` of `clearance`.
+fn clear_line(
+    map: &MapCorridor,
+    clearance: &crate::analysis::route::clearance::Clearance,
+    needed_m: f64,
+    a: Vector2<f64>,
+    b: Vector2<f64>,
+) -> bool {
+    let step = 0.5 * map.resolution_m();
+    let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
+    (0..=n).all(|k| {
+        let (c, r) = map.cell_of(a + (k as f64 / n as f64) * (b - a));
+        clearance.at(c, r) >= needed_m
+    })
+}
+
 /// The heading (rad) from `start` to the first point the path keeps when it is cut into
 /// straight chords that keep `needed_m` of `clearance` (the simplification [`chain`]
 /// begins with): the direction the route leaves the start in.
@@ -224,14 +241,7 @@ pub fn first_heading(
     path: &[Vector2<f64>],
     start: Vector2<f64>,
 ) -> Option<f64> {
-    let step = 0.5 * map.resolution_m();
-    let clear = |a: Vector2<f64>, b: Vector2<f64>| {
-        let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
-        (0..=n).all(|k| {
-            let (c, r) = map.cell_of(a + (k as f64 / n as f64) * (b - a));
-            clearance.at(c, r) >= needed_m
-        })
-    };
+    let clear = |a: Vector2<f64>, b: Vector2<f64>| clear_line(map, clearance, needed_m, a, b);
     let mut pts = path.to_vec();
     *pts.first_mut()? = start;
     let keep = simplify_open(&pts, |a, b| {
@@ -271,14 +281,7 @@ pub fn chain(
     if let Some(last) = pts.last_mut() {
         *last = goal;
     }
-    let step = 0.5 * map.resolution_m();
-    let chord_clear = |a: Vector2<f64>, b: Vector2<f64>| {
-        let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
-        (0..=n).all(|k| {
-            let (c, r) = map.cell_of(a + (k as f64 / n as f64) * (b - a));
-            clearance.at(c, r) >= needed_m
-        })
-    };
+    let chord_clear = |a: Vector2<f64>, b: Vector2<f64>| clear_line(map, clearance, needed_m, a, b);
     // A chord is a leg if it strays little from the path, keeps the path's clearance,
     // and has a straight strip at least CHORD_WIDTH_SHARE as wide as the narrowest place
     // the path passes there: a diagonal through a doorway, clear but grazing its jambs,

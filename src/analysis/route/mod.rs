@@ -219,46 +219,22 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
     }
     let s0 = Vector2::new(req.start[0], req.start[1]);
     let g = Vector2::new(req.goal[0], req.goal[1]);
-    // The heading: the one given, checked against the route's below, or the direction
-    // the first route leaves the start in.
-    let heading = match req.heading_rad {
-        Some(h) => h,
-        None => {
-            let (robot, corridor) =
-                crate::model::compile_robot_and_corridor(&crate::analysis::drive::standing(spec), source)?;
-            let map = corridor.and_then(|c| c.map).expect("a map corridor");
-            let from = check_point(&map, "--start", s0)?;
-            let to = check_point(&map, "--goal", g)?;
-            let cl = clearance::Clearance::new(&map);
-            let needed = 0.5 * robot.track_width_m.max(robot.link_width_m) + 0.5 * map.resolution_m();
-            let grid = search::Grid {
-                clearance: &cl,
-                needed_m: needed,
-                comfortable_m: 0.5 * robot.track_width_m.max(robot.link_width_m) + 0.6,
-                avoid: Vec::new(),
-            };
-            let path: Vec<Vector2<f64>> = grid
-                .path(from, to)
-                .unwrap_or_default()
-                .iter()
-                .map(|c| map.center(c.0, c.1))
-                .collect();
-            legs::first_heading(&map, &cl, needed, &path, s0).unwrap_or_else(|| {
-                let d = g - s0;
-                d.y.atan2(d.x)
-            })
-        }
-    };
-    let start = [s0.x, s0.y, heading];
-    let (map, model) = standing_at(spec, source, start)?;
-    let from = map.cell_of(s0);
+    // With a heading, the robot is stood at the start first (start checks, then its
+    // footprint); without one, once the first grid path gives the heading.
+    if let Some(h) = req.heading_rad {
+        standing_at(spec, source, [s0.x, s0.y, h])?;
+    }
+    let probe = crate::analysis::drive::standing(spec);
+    let (robot, corridor) = crate::model::compile_robot_and_corridor(&probe, source)?;
+    let ground = crate::model::compile_ground_params(&probe, source)?;
+    let map = corridor.and_then(|c| c.map).expect("a map corridor");
+    let from = check_point(&map, "--start", s0)?;
     let to = check_point(&map, "--goal", g)?;
-    let robot = &model.robot;
     let robot_width = robot.track_width_m.max(robot.link_width_m);
     let half_length = 0.5 * robot.joint_spacing_m + robot.track_length_m + robot.pitch_length_m;
     let robot_table = match &spec.robot.preset {
         Some(p) if spec.robot == RobotSpec::preset(p) => spec.robot.clone(),
-        _ => crate::model::robot_spec_of(robot),
+        _ => crate::model::robot_spec_of(&robot),
     };
     let v = spec.control.v_t_m_s.unwrap_or(1.0);
     let stop_margin = crate::data::plan::TurnTuning::default().stop_margin_m;
@@ -270,13 +246,37 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         comfortable_m: 0.5 * robot_width + 0.6,
         avoid: Vec::new(),
     };
+    let centres =
+        |cells: Vec<(i64, i64)>| -> Vec<Vector2<f64>> { cells.iter().map(|c| map.center(c.0, c.1)).collect() };
+    let first_path = grid.path(from, to).map(centres);
+    // The heading: the one given (checked against the route's below), or the direction
+    // the first route leaves the start in.
+    let heading = match req.heading_rad {
+        Some(h) => h,
+        None => {
+            let h = first_path
+                .as_ref()
+                .and_then(|p| legs::first_heading(&map, &cl, grid.needed_m, p, s0))
+                .unwrap_or_else(|| {
+                    let d = g - s0;
+                    d.y.atan2(d.x)
+                });
+            standing_at(spec, source, [s0.x, s0.y, h])?;
+            h
+        }
+    };
+    let start = [s0.x, s0.y, heading];
     let mut attempts: Vec<Attempt> = Vec::new();
     let mut width_cache = None;
     for _ in 0..MAX_ROUTES {
-        let Some(cells) = grid.path(from, to) else {
+        let found = if attempts.is_empty() {
+            first_path.clone()
+        } else {
+            grid.path(from, to).map(centres)
+        };
+        let Some(path) = found else {
             break;
         };
-        let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
         // Avoiding the place that blocked did not change the route: no other route.
         if attempts.iter().any(|a| a.path == path) {
             break;
@@ -331,7 +331,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
                         attempt.blocked = Some((s0, format!("the route's legs do not make a corridor ({f}: {m})")));
                     }
                     Ok(corr) => {
-                        let planned = plan_corners(&corr, &robot_table, model.ground.kind, v, req.quick)?;
+                        let planned = plan_corners(&corr, &robot_table, ground.kind, v, req.quick)?;
                         for (k, o) in planned.optima.iter().enumerate() {
                             attempt.corners.push(CornerReport {
                                 at: chain.legs[k].to,
@@ -349,7 +349,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
                             let need = crate::analysis::design::evaluate::min_width_m(
                                 cache,
                                 &robot_table,
-                                robot,
+                                &robot,
                                 c.alpha_rad.abs(),
                             )?;
                             let short = match need {
