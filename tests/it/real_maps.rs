@@ -78,3 +78,20 @@ fn a_map_turned_by_its_origin_yaw_gives_the_same_route_turned() {
     assert!((e1 - e0).abs() <= 0.01 * e0, "{e0} J vs {e1} J");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Through the Yujin office's corridor, whose scan left speckle in it: the grid path goes
+/// round the speckle, and the legs keep to it (a small jog is straightened only where the
+/// straight leg is clear, and a leg drawn across a speckle is split where the path passes
+/// it). Before, the first leg was drawn straight through a speckle, "0.000 m wide in a
+/// straight line", and the route ended there. Now every leg is drawn and the route is
+/// judged at its corners.
+#[test]
+fn legs_through_a_speckled_corridor_keep_to_the_path() {
+    let d = crate::common::temp_dir("real-speckle");
+    let (_, out) = route("scenes/maps/real/yujin_rnd.toml", "7.78,4.23", "25.63,2.08", &d);
+    assert!(!out.contains("wide in a straight line"), "{out}");
+    let legs = number_after(&out, "m of grid path, ");
+    assert!(legs >= 2.0, "{out}");
+    assert!(out.contains("corner 0 at"), "{out}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -74,6 +74,10 @@ pub struct Narrow {
     /// short for them), which merging it into its neighbours may mend; `None` for a
     /// lack of room.
     pub leg: Option<usize>,
+    /// The leg whose straight strip is narrower than the robot although the grid path it
+    /// stands for has room (it cuts across a speckle or an obstacle the path goes round),
+    /// which splitting it where the path passes that place mends.
+    pub split: Option<usize>,
 }
 
 /// Indices of the points kept on the open chain `pts` by Douglas-Peucker with a chord
@@ -309,21 +313,20 @@ pub fn chain(
         (a + 1..b).all(|k| point_segment_distance(pts[k], pts[a], pts[b]) <= MAX_DEVIATION_M)
             && good(pts[a], pts[b], a..=b)
     });
-    // Straighten small turns, the smallest first.
+    // Straighten small turns, the smallest first, where the straightened chord is as good
+    // as the two it replaces: a jog round a speckle or a small obstacle stays.
     loop {
         let turn = |k: usize| {
             let (a, b, c) = (pts[keep[k - 1]], pts[keep[k]], pts[keep[k + 1]]);
             wrap(heading(c - b) - heading(b - a)).abs()
         };
-        let Some((k, t)) = (1..keep.len().saturating_sub(1))
+        let Some((k, _)) = (1..keep.len().saturating_sub(1))
             .map(|k| (k, turn(k)))
+            .filter(|(k, t)| *t < MIN_TURN_RAD && good(pts[keep[k - 1]], pts[keep[k + 1]], keep[k - 1]..=keep[k + 1]))
             .min_by(|a, b| a.1.total_cmp(&b.1))
         else {
             break;
         };
-        if t >= MIN_TURN_RAD {
-            break;
-        }
         keep.remove(k);
     }
     let h0 = Vector2::new(start[2].cos(), start[2].sin());
@@ -368,8 +371,10 @@ pub fn chain(
         keep.splice(i..=i + 1, [mid]);
     }
     // A leg whose geometry fails is merged into its neighbours (its two corners become
-    // one) and the chain built again.
-    loop {
+    // one) and the chain built again; a leg narrower than the robot where its path has
+    // room is split where the path passes the narrow place. Each mend changes the kept
+    // points, and at most one mend per path point is tried.
+    for _ in 0..pts.len() {
         match build(
             map,
             &keep,
@@ -388,9 +393,25 @@ pub fn chain(
                     keep.remove(i);
                 }
             }
+            Err(Narrow { at, split: Some(i), .. }) if keep[i + 1] > keep[i] + 1 => {
+                let k = (keep[i] + 1..keep[i + 1])
+                    .min_by(|a, b| (pts[*a] - at).norm().total_cmp(&(pts[*b] - at).norm()))
+                    .expect("an inner point");
+                keep.insert(i + 1, k);
+            }
             r => return r,
         }
     }
+    build(
+        map,
+        &keep,
+        &line_of,
+        s0,
+        goal,
+        half_length_m,
+        stop_margin_m,
+        robot_width_m,
+    )
 }
 
 /// The chain of the legs between the path points `keep`.
@@ -427,6 +448,7 @@ fn build(
                             heading(l.d)
                         ),
                         leg: None,
+                        split: None,
                     });
                 }
                 b += half_length_m * l.d;
@@ -469,6 +491,7 @@ fn build(
                         if last { " centred on the goal" } else { "" }
                     ),
                     leg: None,
+                    split: Some(i),
                 });
             }
             if !last {
@@ -522,6 +545,7 @@ fn build(
             at,
             why: format!("leg {k} is too short for the corners at its ends: {m}"),
             leg: Some(k),
+            split: None,
         });
     }
     Ok(Chain {
@@ -542,6 +566,7 @@ fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<
             at: lines[i + 1].p,
             why: format!("legs {i} and {} are parallel", i + 1),
             leg: Some(i + 1),
+            split: None,
         })?;
         pts.push(c);
     }
@@ -563,6 +588,7 @@ fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<
                     )
                 },
                 leg: (i > 0).then_some(i),
+                split: None,
             });
         }
     }
