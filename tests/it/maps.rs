@@ -121,7 +121,7 @@ pub(crate) fn route_with(scene: &str, start: &str, goal: &str, dir: &Path, extra
 /// route (segments, start, heading) and the same turns. A snapshot: it guards the
 /// planner's answer on these maps against unintended change, nothing more; the
 /// regression scenes' [expect] tables judge the drives (`ameoba check`).
-fn same_plan(written: &Path, bundled: &str) {
+pub(crate) fn same_plan(written: &Path, bundled: &str) {
     let (a, _) = ameoba::spec::source::load(written, &[]).unwrap();
     let (b, _) = ameoba::spec::source::load(Path::new(bundled), &[]).unwrap();
     let (ca, cb) = (a.corridor.unwrap(), b.corridor.unwrap());

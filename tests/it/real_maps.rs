@@ -95,3 +95,32 @@ fn legs_through_a_speckled_corridor_keep_to_the_path() {
     assert!(out.contains("corner 0 at"), "{out}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Real-map pairs kept as regression scenes (`scenes/regression/route-*.toml`, judged
+/// by their [expect] tables in `ameoba check`): both are reached, with no start heading
+/// given, and each written plan is the bundled scene's. The plan comparison is a
+/// snapshot: it guards the planner's answer against unintended change, nothing more.
+#[test]
+fn the_real_map_regression_routes_are_reached_and_planned_as_bundled() {
+    for (scene, start, goal, bundled) in [
+        (
+            "scenes/maps/real/rail_ilab.toml",
+            "2.5,7.5",
+            "6.0,10.0",
+            "scenes/regression/route-rail-ilab.toml",
+        ),
+        (
+            "scenes/maps/real/intel_lab.toml",
+            "18.35,29.85",
+            "29.15,4.45",
+            "scenes/regression/route-intel-lab.toml",
+        ),
+    ] {
+        let d = crate::common::temp_dir("real-regression");
+        let (code, out, err) = crate::maps::route_with(scene, start, goal, &d, &[]);
+        assert_eq!(code, 0, "{out}{err}");
+        assert!(out.contains("\nreached"), "{out}");
+        crate::maps::same_plan(&d.join("route.toml"), bundled);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
