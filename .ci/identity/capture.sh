@@ -22,6 +22,8 @@ rec check "$BIN" check scenes/regression
 rec check-all "$BIN" check scenes/regression scenes/prototype-turn-half-pi.toml
 rec rrd "$BIN" run scenes/prototype-fold-turn-unfold.toml --rrd "$OUT/fold.rrd" --patch-forces
 rec rrd2 "$BIN" run scenes/regression/narrow-corridor-collides.toml --rrd "$OUT/narrow.rrd"
+rec rrd3 "$BIN" run scenes/regression/route-rail-ilab.toml --rrd "$OUT/rail.rrd"
+rec rrd4 "$BIN" run scenes/regression/route-office.toml --rrd "$OUT/office.rrd"
 rec safety "$BIN" safety --b1 0.75 --alpha 2pi/3 --beta 0.5pi
 rec safety-json "$BIN" safety --b1 0.45 --alpha pi/3 --beta 0.75pi --json
 rec validate "$BIN" validate --widths 0.3,0.5,0.7 --alphas pi/3,pi/2 --betas 0.3pi:0.9pi:0.2pi --csv "$OUT/validate.csv"

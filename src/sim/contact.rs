@@ -132,6 +132,21 @@ pub struct ContactMonitor {
     /// Scratch list of (bound, pair) for [`Self::body_clearance`], kept to not allocate
     /// in the step.
     pair_order: Vec<(f64, usize)>,
+    /// Each wall's bounding box (min x, min y, max x, max y; m): the walls do not move.
+    wall_boxes: Vec<[f64; 4]>,
+}
+
+/// The squared distance between two boxes (min x, min y, max x, max y): its root is a
+/// lower bound on the distance between any shapes inside them.
+fn box_distance2(a: [f64; 4], b: [f64; 4]) -> f64 {
+    let dx = (b[0] - a[2]).max(a[0] - b[2]).max(0.0);
+    let dy = (b[1] - a[3]).max(a[1] - b[3]).max(0.0);
+    dx * dx + dy * dy
+}
+
+fn box_of(c: &Collider) -> [f64; 4] {
+    let b = c.compute_aabb();
+    [b.mins.x as f64, b.mins.y as f64, b.maxs.x as f64, b.maxs.y as f64]
 }
 
 /// A pair is skipped only when its lower bound exceeds the body's minimum so far by this
@@ -186,7 +201,14 @@ impl ContactMonitor {
             odometer: [0.0; 3],
             pair_last: vec![(f64::NEG_INFINITY, 0.0); n_pairs],
             pair_order: Vec::with_capacity(n_pairs),
+            wall_boxes: Vec::new(),
         }
+        .with_wall_boxes(colliders)
+    }
+
+    fn with_wall_boxes(mut self, colliders: &ColliderSet) -> Self {
+        self.wall_boxes = self.walls.iter().map(|(w, _)| box_of(&colliders[*w])).collect();
+        self
     }
 
     /// The event handler to pass to the physics step.
@@ -194,17 +216,31 @@ impl ContactMonitor {
         &self.collector
     }
 
-    /// Current clearance of each body to the walls (exact, m).
+    /// Current clearance of each body to the walls (exact, m). The wall with the
+    /// nearest bounding box is measured first; its distance bounds the answer, and a
+    /// wall whose box lies farther than the least distance found cannot be nearer and is
+    /// not measured: on a map of thousands of walls only the few near the robot are.
     pub fn clearance_now(&self, colliders: &ColliderSet) -> [f64; 3] {
         let mut out = [f64::INFINITY; 3];
         for (h, body, _) in &self.parts {
             let c = &colliders[*h];
-            for (w, _) in &self.walls {
-                let wc = &colliders[*w];
-                if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
-                    out[*body] = out[*body].min(d.distance.max(0.0) as f64);
+            let part_box = box_of(c);
+            let measure = |w: usize| {
+                let wc = &colliders[self.walls[w].0];
+                parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape())
+                    .map_or(f64::INFINITY, |d| d.distance.max(0.0) as f64)
+            };
+            let bound2 = |w: usize| box_distance2(part_box, self.wall_boxes[w]);
+            let Some(nearest) = (0..self.walls.len()).min_by(|a, b| bound2(*a).total_cmp(&bound2(*b))) else {
+                continue;
+            };
+            let mut m = measure(nearest);
+            for w in 0..self.walls.len() {
+                if w != nearest && bound2(w) <= (m + PAIR_BOUND_MARGIN_M).powi(2) {
+                    m = m.min(measure(w));
                 }
             }
+            out[*body] = out[*body].min(m);
         }
         out
     }
