@@ -15,7 +15,7 @@
 //! | `world` | static: a y-flip (scale `(1, -1, 1)`) so the viewer's y-down 2D view shows +y up |
 //! | `world/walls` | static: corridor walls (line strips), when the scene has a corridor |
 //! | `world/map`, `world/map/image` | static: an occupancy map's image under the top view (free white, occupied dark, unknown grey), placed by its resolution and origin |
-//! | `world/route`, `world/route/corners` | static: a drive's route (the segments' centreline) and its corners, each labelled with its angle and the turn planned (beta, fold) |
+//! | `world/route`, `world/route/corners`, `world/route/corner_labels` | static: a drive's route (the segments' centreline), its corners (green where a turn is planned), and their labels, "k: beta 0.56pi" with the beta planned there; corners whose labels would cover each other at the top view's fit share one label at their middle ("1, 2: beta 0.56pi, 0.61pi") |
 //! | `world/route/blocked` | static: the corner a drive stops before (no safe turn), with the reason; also an `events` entry |
 //! | `world/robot/{module1,module2,link}` | body pose (transform: translation, rotation about z) |
 //! | `world/robot/{module1,module2,link}/body` | static boxes in body frame (a module: its track and its arm) |

@@ -59,37 +59,64 @@ impl Recorder {
             "world/route",
             &LineStrips2D::new([line])
                 .with_colors([[40, 90, 220]])
-                .with_radii([0.03]),
+                // At least 1.5 points wide on screen, also over a map of a whole building.
+                .with_radii([if c.map.is_some() {
+                    crate::output::rr::components::Radius::new_ui_points(1.5)
+                } else {
+                    crate::output::rr::components::Radius::from(0.03)
+                }]),
         )
         .map_err(rr_err)?;
-        let corners: Vec<(P2, String, [u8; 3])> = c
+        let corners: Vec<(Vector2<f64>, Option<f64>)> = c
             .corners
             .iter()
             .enumerate()
             .map(|(k, corner)| {
-                let at = p2(c.segments[k].end);
-                match plans.get(k) {
-                    Some(p) => {
-                        let beta = if corner.alpha_rad > 0.0 {
-                            2.0 * PI - p.beta_rad
-                        } else {
-                            p.beta_rad
-                        };
-                        (at, format!("{k}: beta {:.2}pi", beta / PI), [30, 160, 60])
+                // Not driven: the blocked corner is marked on its own, the ones after it
+                // are never reached.
+                let beta = plans.get(k).map(|p| {
+                    if corner.alpha_rad > 0.0 {
+                        2.0 * PI - p.beta_rad
+                    } else {
+                        p.beta_rad
                     }
-                    // Not driven: the blocked corner is marked on its own, the ones
-                    // after it are never reached.
-                    None => (at, String::new(), [150, 150, 150]),
-                }
+                });
+                (c.segments[k].end, beta)
             })
             .collect();
         if !corners.is_empty() {
+            // The top view fits the map (or the route): the labels' size on screen is a
+            // share of that extent.
+            let pts: Vec<Vector2<f64>> = match &c.map {
+                Some(m) => {
+                    let (lo, hi) = m.extent();
+                    vec![lo, hi]
+                }
+                None => c.segments.iter().flat_map(|s| [s.start, s.end]).collect(),
+            };
+            let span = |f: fn(&Vector2<f64>) -> f64| {
+                let v = pts.iter().map(f);
+                v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min)
+            };
+            let extent_m = span(|p| p.x).max(span(|p| p.y)).max(1.0);
+            let labels = corner_labels(&corners, extent_m);
             rec.log_static(
                 "world/route/corners",
-                &Points2D::new(corners.iter().map(|c| c.0))
-                    .with_labels(corners.iter().map(|c| c.1.clone()))
-                    .with_colors(corners.iter().map(|c| c.2))
+                &Points2D::new(corners.iter().map(|c| p2(c.0)))
+                    .with_colors(
+                        corners
+                            .iter()
+                            .map(|c| if c.1.is_some() { [30, 160, 60] } else { [150, 150, 150] }),
+                    )
                     .with_radii([0.06]),
+            )
+            .map_err(rr_err)?;
+            rec.log_static(
+                "world/route/corner_labels",
+                &Points2D::new(labels.iter().map(|l| p2(l.0)))
+                    .with_labels(labels.iter().map(|l| l.1.clone()))
+                    .with_colors([[30, 160, 60]])
+                    .with_radii([0.0]),
             )
             .map_err(rr_err)?;
         }
@@ -118,5 +145,100 @@ impl Recorder {
             self.event(0.0, 0, TextLogLevel_ERROR, text);
         }
         Ok(())
+    }
+}
+
+/// A label's width per character and its height, as shares of the extent the top view
+/// fits (the viewer draws labels at a fixed size on screen: about 12 px characters in a
+/// view some 500 px across).
+const LABEL_CHAR_SHARE: f64 = 0.016;
+const LABEL_HEIGHT_SHARE: f64 = 0.05;
+
+/// The corners' labels (where, text) for a top view fitting `extent_m`: one per corner,
+/// "k: beta 0.56pi", unless labels would cover each other, when the corners they stand for
+/// share one label at their middle ("1, 2: beta 0.56pi, 0.61pi"). Corners not driven
+/// (`None`) are not labelled.
+pub(super) fn corner_labels(corners: &[(Vector2<f64>, Option<f64>)], extent_m: f64) -> Vec<(Vector2<f64>, String)> {
+    use std::f64::consts::PI;
+    let text = |group: &[usize]| {
+        let ks: Vec<String> = group.iter().map(|k| k.to_string()).collect();
+        let betas: Vec<String> = group
+            .iter()
+            .map(|k| format!("{:.2}pi", corners[*k].1.unwrap_or(0.0) / PI))
+            .collect();
+        format!("{}: beta {}", ks.join(", "), betas.join(", "))
+    };
+    let middle = |group: &[usize]| group.iter().map(|k| corners[*k].0).sum::<Vector2<f64>>() / group.len() as f64;
+    let size = |group: &[usize]| {
+        Vector2::new(
+            text(group).chars().count() as f64 * LABEL_CHAR_SHARE * extent_m,
+            LABEL_HEIGHT_SHARE * extent_m,
+        )
+    };
+    let overlap = |a: &[usize], b: &[usize]| {
+        let d = middle(a) - middle(b);
+        let s = 0.5 * (size(a) + size(b));
+        d.x.abs() < s.x && d.y.abs() < s.y
+    };
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for k in (0..corners.len()).filter(|k| corners[*k].1.is_some()) {
+        groups.push(vec![k]);
+        // Merging moves a label: merge again until none covers another.
+        while let Some((i, j)) = (0..groups.len())
+            .flat_map(|i| (i + 1..groups.len()).map(move |j| (i, j)))
+            .find(|(i, j)| overlap(&groups[*i], &groups[*j]))
+        {
+            let g = groups.remove(j);
+            groups[i].extend(g);
+            groups[i].sort_unstable();
+        }
+    }
+    groups.iter().map(|g| (middle(g), text(g))).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn covers(a: &(Vector2<f64>, String), b: &(Vector2<f64>, String), extent_m: f64) -> bool {
+        let w = |l: &(Vector2<f64>, String)| l.1.chars().count() as f64 * LABEL_CHAR_SHARE * extent_m;
+        let d = a.0 - b.0;
+        d.x.abs() < 0.5 * (w(a) + w(b)) && d.y.abs() < LABEL_HEIGHT_SHARE * extent_m
+    }
+
+    /// Two corners half a metre apart on a 50 m map share a label; 20 m apart they have
+    /// one each; a corner not driven has none; and no two labels cover each other.
+    #[test]
+    fn labels_that_would_cover_each_other_are_merged() {
+        let b = Some(0.56 * std::f64::consts::PI);
+        let near = [(Vector2::new(10.0, 10.0), b), (Vector2::new(10.5, 10.0), b)];
+        let l = corner_labels(&near, 50.0);
+        assert_eq!(l.len(), 1, "{l:?}");
+        assert_eq!(l[0].1, "0, 1: beta 0.56pi, 0.56pi");
+        assert!((l[0].0 - Vector2::new(10.25, 10.0)).norm() < 1e-12);
+        let far = [
+            (Vector2::new(10.0, 10.0), b),
+            (Vector2::new(30.0, 10.0), b),
+            (Vector2::new(30.0, 40.0), None),
+        ];
+        let l = corner_labels(&far, 50.0);
+        assert_eq!(
+            l.iter().map(|l| l.1.as_str()).collect::<Vec<_>>(),
+            ["0: beta 0.56pi", "1: beta 0.56pi"]
+        );
+        // A row of corners 2 m apart: merged until no label covers another.
+        let row: Vec<_> = (0..12).map(|k| (Vector2::new(2.0 * k as f64, 5.0), b)).collect();
+        let l = corner_labels(&row, 50.0);
+        assert!(l.len() > 1 && l.len() < 12, "{l:?}");
+        for i in 0..l.len() {
+            for j in i + 1..l.len() {
+                assert!(!covers(&l[i], &l[j], 50.0), "{:?} {:?}", l[i], l[j]);
+            }
+        }
+        let labelled: usize = l
+            .iter()
+            .map(|l| l.1.split(':').next().unwrap().split(", ").count())
+            .sum();
+        assert_eq!(labelled, 12);
     }
 }
