@@ -19,6 +19,7 @@ mod map_server;
 mod maps;
 mod optimize;
 mod outputs;
+mod passage;
 mod patch;
 mod properties;
 mod radius;

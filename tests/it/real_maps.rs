@@ -124,3 +124,90 @@ fn the_real_map_regression_routes_are_reached_and_planned_as_bundled() {
         let _ = std::fs::remove_dir_all(&d);
     }
 }
+
+/// The real maps, their scenes and map files.
+pub(crate) const REAL: [(&str, &str); 7] = [
+    ("intel_lab", "intel_lab/intel.yaml"),
+    ("gdc_3ne", "gdc_3ne/3ne.yaml"),
+    ("yujin_rnd", "yujin_rnd/yujin_rnd_hokuyo.yaml"),
+    ("uos_avz5floor", "uos_avz5floor/avz5floor_open.yaml"),
+    ("uos_cic", "uos_cic/cic.yaml"),
+    ("iai_apartment", "iai_apartment/map_25_08_2022.yaml"),
+    ("rail_ilab", "rail_ilab/ilab.yaml"),
+];
+
+/// Clearance a place for a route needs (m): the robot's half length (0.575 m) and a
+/// margin, room to stand in any heading.
+pub(crate) const OPEN_M: f64 = 0.7;
+
+/// The pairs across each building: four places by farthest-point sampling
+/// ([`crate::passage::Field::places`]), each joined to the next and the last to the
+/// first; with each pair's narrowest passage on its widest path.
+pub(crate) fn pairs() -> Vec<(&'static str, [f64; 2], [f64; 2], f64, usize, f64)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/maps/real");
+    let mut out = Vec::new();
+    for (name, yaml) in REAL {
+        let g = occupancy::load(&root.join(yaml)).unwrap();
+        let f = crate::passage::Field::new(&g);
+        let places = f.places(OPEN_M, 0.146, 4);
+        let at = |p: (usize, usize)| {
+            let c = g.center(p.0, p.1);
+            [(c[0] * 100.0).round() / 100.0, (c[1] * 100.0).round() / 100.0]
+        };
+        for k in 0..places.len() {
+            let (a, b) = (places[k], places[(k + 1) % places.len()]);
+            let (width, _) = f.narrowest(a, b).expect("joined");
+            out.push((name, at(a), at(b), width, g.width * g.height, g.meta.resolution_m));
+        }
+    }
+    out
+}
+
+/// The table of real-map pairs: map, cells, resolution, the independent narrowest
+/// passage, and what `ameoba route` makes of the pair (with no start heading). Prints
+/// only; run with `--ignored --nocapture`.
+#[test]
+#[ignore]
+fn real_map_pairs_table() {
+    println!("| map | cells | res (m) | start | goal | passage (m) | outcome |");
+    println!("|---|---|---|---|---|---|---|");
+    for (name, a, b, width, cells, res) in pairs() {
+        let d = crate::common::temp_dir("real-pairs");
+        let scene = format!("scenes/maps/real/{name}.toml");
+        let t = std::time::Instant::now();
+        let (code, out, err) = crate::maps::route_with(
+            &scene,
+            &format!("{},{}", a[0], a[1]),
+            &format!("{},{}", b[0], b[1]),
+            &d,
+            &["--quick"],
+        );
+        let text = format!("{out}{err}");
+        let outcome = text
+            .lines()
+            .rev()
+            .find(|l| l.starts_with("reached") || l.starts_with("blocked") || l.contains("error"))
+            .unwrap_or("?");
+        let energy = text
+            .find("motor energy ")
+            .map(|_| number_after(&text, "motor energy "))
+            .unwrap_or(f64::NAN);
+        println!(
+            "| {name} | {cells} | {res} | {:.2},{:.2} | {:.2},{:.2} | {width:.3} | {code} {outcome} ({energy:.1} J, {:.1} s) |",
+            a[0],
+            a[1],
+            b[0],
+            b[1],
+            t.elapsed().as_secs_f64()
+        );
+        if code != 0 {
+            for l in text
+                .lines()
+                .filter(|l| l.contains("blocked at") || l.starts_with("route "))
+            {
+                println!("|  |  |  |  |  |  | {l} |");
+            }
+        }
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}

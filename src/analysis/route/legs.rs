@@ -26,12 +26,23 @@ pub const MAX_DEVIATION_M: f64 = 0.5;
 /// A leg's straight strip is at least this share of twice its path's least clearance.
 pub const CHORD_WIDTH_SHARE: f64 = 0.75;
 
+/// A jog is straightened where the straight leg is at least this share of twice its
+/// path's least clearance.
+pub const JOG_WIDTH_SHARE: f64 = 0.5;
+
+/// A piece's line is the fit to its middle half unless another candidate's strip is
+/// wider by more than this (m).
+pub const LINE_CHOICE_M: f64 = 0.05;
+
 /// Turns below this are straightened out (rad).
 pub const MIN_TURN_RAD: f64 = 0.15;
 
 /// A leg between two corners turning the same way shorter than this is merged into one
 /// corner (m).
 pub const MERGE_LEG_M: f64 = 1.5;
+
+/// How much shorter than its length a leg's width is kept, where its length bounds it (m).
+pub const ROOM_SLACK_M: f64 = 0.1;
 
 /// Each side of a leg is measured to at most this distance (m).
 pub const MAX_SIDE_M: f64 = 2.0;
@@ -152,28 +163,88 @@ impl Strip {
     }
 }
 
-/// The strip along `l` between the projections of `a` and `b`, from stations every half
-/// cell.
+/// The free strip along `l` between the projections of `a` and `b`: every blocked cell
+/// (the outside of the map counts as blocked) whose square reaches into the slab between
+/// those ends and within [`MAX_SIDE_M`] of the line blocks the offsets its square covers
+/// across the line, widened by the walls' tracing error. The strip is the free interval
+/// of offsets that holds the line; if a blocked cell lies on the line itself (the line
+/// cuts a speckle or a wall's corner the grid path went round), the widest free interval
+/// whose near edge lies within [`MAX_DEVIATION_M`] of it, which the line then moves to.
 fn strip(map: &MapCorridor, l: &Line, a: Vector2<f64>, b: Vector2<f64>) -> Strip {
     let (a, b) = (l.project(a), l.project(b));
-    let len = (b - a).dot(&l.d);
-    let stations = ((len / (0.5 * map.resolution_m())).ceil() as usize).max(1);
-    let mut s = Strip {
-        left: (MAX_SIDE_M, a),
-        right: (MAX_SIDE_M, a),
-    };
-    for k in 0..=stations {
-        let p = a + (len * k as f64 / stations as f64) * l.d;
-        let dl = free_distance(map, p, l.left());
-        let dr = free_distance(map, p, -l.left());
-        if dl < s.left.0 {
-            s.left = (dl, p);
-        }
-        if dr < s.right.0 {
-            s.right = (dr, p);
+    let len = (b - a).dot(&l.d).max(0.0);
+    let n = l.left();
+    let res = map.resolution_m();
+    // A cell's square projected on the line's direction and across it: half extents.
+    let (ht, ho) = (
+        0.5 * res * (l.d.x.abs() + l.d.y.abs()),
+        0.5 * res * (n.x.abs() + n.y.abs()),
+    );
+    let reach = ho + WALL_ERROR_CELLS * res;
+    // Blocked offsets: (lowest, highest offset covered, where along the line).
+    let mut blocked: Vec<(f64, f64, Vector2<f64>)> = Vec::new();
+    let side = MAX_SIDE_M + reach;
+    let corners = [a + side * n, a - side * n, b + side * n, b - side * n];
+    let cells: Vec<(i64, i64)> = corners.iter().map(|p| map.cell_of(*p)).collect();
+    let (c0, c1) = (
+        cells.iter().map(|c| c.0).min().unwrap() - 1,
+        cells.iter().map(|c| c.0).max().unwrap() + 1,
+    );
+    let (r0, r1) = (
+        cells.iter().map(|c| c.1).min().unwrap() - 1,
+        cells.iter().map(|c| c.1).max().unwrap() + 1,
+    );
+    for r in r0..=r1 {
+        for c in c0..=c1 {
+            if !map.is_blocked(c, r) {
+                continue;
+            }
+            let q = map.center(c, r) - a;
+            let t = q.dot(&l.d);
+            if t < -ht || t > len + ht {
+                continue;
+            }
+            let o = q.dot(&n);
+            if o.abs() > side {
+                continue;
+            }
+            blocked.push((o - reach, o + reach, a + t.clamp(0.0, len) * l.d));
         }
     }
-    s
+    blocked.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // The free intervals between the blocked ones, within MAX_SIDE_M each side: (low,
+    // its bounding point, high, its bounding point).
+    let mut gaps: Vec<((f64, Vector2<f64>), (f64, Vector2<f64>))> = Vec::new();
+    let mut low = (-MAX_SIDE_M, a);
+    for (lo, hi, at) in &blocked {
+        if *lo > low.0 {
+            gaps.push((low, (lo.min(MAX_SIDE_M), *at)));
+        }
+        if *hi > low.0 {
+            low = (*hi, *at);
+        }
+    }
+    if low.0 < MAX_SIDE_M {
+        gaps.push((low, (MAX_SIDE_M, a)));
+    }
+    let holding = gaps.iter().find(|g| g.0.0 <= 0.0 && g.1.0 >= 0.0);
+    let near = || {
+        gaps.iter()
+            .filter(|g| g.0.0.abs().min(g.1.0.abs()) <= MAX_DEVIATION_M)
+            .max_by(|x, y| (x.1.0 - x.0.0).total_cmp(&(y.1.0 - y.0.0)))
+    };
+    match holding.or_else(near) {
+        // Offsets to the left are positive: the strip reaches `high` to the left and
+        // `-low` to the right of the line.
+        Some((lo, hi)) => Strip {
+            left: *hi,
+            right: (-lo.0, lo.1),
+        },
+        None => Strip {
+            left: (0.0, a),
+            right: (0.0, a),
+        },
+    }
 }
 
 /// The width of the straight strip along the chord from `a` to `b`; `None` for a chord
@@ -261,8 +332,9 @@ pub fn angle_between(a: f64, b: f64) -> f64 {
     wrap(a - b).abs()
 }
 
-/// The chain of the grid path `path` (cell centres, m) from the pose `start` (x, y,
-/// heading) to `goal`, measured on `map`; its legs keep `needed_m` of `clearance`. `half_length_m`: how far the robot reaches
+/// The chain of the grid path `path` (cell centres, m) from `start` (m), the robot
+/// heading `heading_rad` there (`None`: the first leg's line is fitted to its path, and
+/// the robot starts along it), to `goal`, measured on `map`; its legs keep `needed_m` of `clearance`. `half_length_m`: how far the robot reaches
 /// ahead of and behind its middle; `stop_margin_m`: how far before its last segment's
 /// end the drive stops; `robot_width_m`: the narrowest strip it fits.
 #[allow(clippy::too_many_arguments)]
@@ -271,13 +343,14 @@ pub fn chain(
     clearance: &crate::analysis::route::clearance::Clearance,
     needed_m: f64,
     path: &[Vector2<f64>],
-    start: [f64; 3],
+    start: Vector2<f64>,
+    heading_rad: Option<f64>,
     goal: Vector2<f64>,
     half_length_m: f64,
     stop_margin_m: f64,
     robot_width_m: f64,
 ) -> Result<Chain, Narrow> {
-    let s0 = Vector2::new(start[0], start[1]);
+    let s0 = start;
     let mut pts = path.to_vec();
     if let Some(first) = pts.first_mut() {
         *first = s0;
@@ -309,6 +382,21 @@ pub fn chain(
             .fold(f64::INFINITY, f64::min);
         width >= CHORD_WIDTH_SHARE * (2.0 * path_min).min(2.0 * MAX_SIDE_M)
     };
+    // A straight leg over a jog: clear, and at least half as wide as the narrowest place
+    // the path passes there (the jog's step comes off the width).
+    let jog_good = |pa: Vector2<f64>, pb: Vector2<f64>, range: std::ops::RangeInclusive<usize>| {
+        if !chord_clear(pa, pb) {
+            return false;
+        }
+        let Some(width) = chord_width(map, pa, pb) else {
+            return true;
+        };
+        let path_min = pts[range]
+            .iter()
+            .map(|p| cell_clearance(*p))
+            .fold(f64::INFINITY, f64::min);
+        width >= JOG_WIDTH_SHARE * (2.0 * path_min).min(2.0 * MAX_SIDE_M)
+    };
     let mut keep = simplify_open(&pts, |a, b| {
         (a + 1..b).all(|k| point_segment_distance(pts[k], pts[a], pts[b]) <= MAX_DEVIATION_M)
             && good(pts[a], pts[b], a..=b)
@@ -329,20 +417,69 @@ pub fn chain(
         };
         keep.remove(k);
     }
-    let h0 = Vector2::new(start[2].cos(), start[2].sin());
-    // Leg i's line: along the start heading for the first, else fitted to the middle half
-    // of its path.
+    // A jog: a short leg between opposite turns (the path stepping sideways round a
+    // speckle or a wall's offset), removed with both its corners where the straight chord
+    // over it is as good as the legs it replaces.
+    loop {
+        let turn = |k: usize| wrap(heading(pts[keep[k + 1]] - pts[keep[k]]) - heading(pts[keep[k]] - pts[keep[k - 1]]));
+        let jog = (1..keep.len().saturating_sub(2)).find(|&i| {
+            (pts[keep[i + 1]] - pts[keep[i]]).norm() < MERGE_LEG_M
+                && turn(i) * turn(i + 1) < 0.0
+                && jog_good(pts[keep[i - 1]], pts[keep[i + 2]], keep[i - 1]..=keep[i + 2])
+        });
+        let Some(i) = jog else { break };
+        keep.drain(i..=i + 1);
+    }
+    // Leg i's line: through the start along its heading for the first (fitted to its
+    // path if the heading is free), else fitted to the middle half of its path.
     let line_of = |keep: &[usize], i: usize| {
         let (a, b) = (keep[i], keep[i + 1]);
         if i == 0 {
-            return Line { p: s0, d: h0 };
+            return match heading_rad {
+                Some(h) => Line {
+                    p: s0,
+                    d: Vector2::new(h.cos(), h.sin()),
+                },
+                // A single leg runs from the start to the goal.
+                None if keep.len() == 2 => Line {
+                    p: s0,
+                    d: (goal - s0).try_normalize(1e-12).unwrap_or(Vector2::x()),
+                },
+                None => Line {
+                    p: s0,
+                    ..fit(&pts[a..=b], pts[b] - s0)
+                },
+            };
         }
+        // The line fitted to the middle half of the piece, unless the fit to all of it or
+        // its chord has a clearly wider strip between the piece's ends (a piece whose
+        // path bends within a cell or two fits askew).
         let q = (b - a) / 4;
-        let mut l = fit(&pts[a + q..=b - q], pts[b] - pts[a]);
-        if i + 2 == keep.len() {
-            l.p = goal;
+        let along = pts[b] - pts[a];
+        let last = i + 2 == keep.len();
+        let mut best: Option<(f64, Line)> = None;
+        for mut l in [
+            fit(&pts[a + q..=b - q], along),
+            fit(&pts[a..=b], along),
+            Line {
+                p: pts[a],
+                d: along.try_normalize(1e-12).unwrap_or(Vector2::x()),
+            },
+        ] {
+            if last {
+                l.p = goal;
+            }
+            let st = strip(map, &l, pts[a], pts[b]);
+            let w = if last {
+                2.0 * st.left.0.min(st.right.0)
+            } else {
+                st.width()
+            };
+            if best.as_ref().is_none_or(|b| w > b.0 + LINE_CHOICE_M) {
+                best = Some((w, l));
+            }
         }
-        l
+        best.expect("a line").1
     };
     // A short leg between two corners turning the same way (a junction cut across by
     // the grid path) becomes one corner where its neighbours' lines meet, if the robot's
@@ -379,12 +516,17 @@ pub fn chain(
             map,
             &keep,
             &line_of,
+            heading_rad.is_none(),
             s0,
             goal,
             half_length_m,
             stop_margin_m,
             robot_width_m,
         ) {
+            // The first leg's end behind the start: its corner goes, the first leg runs on.
+            Err(Narrow { leg: Some(0), .. }) if keep.len() > 2 => {
+                keep.remove(1);
+            }
             Err(Narrow { leg: Some(i), .. }) if keep.len() > 2 && i >= 1 && i < keep.len() - 1 => {
                 if i + 1 < keep.len() - 1 {
                     let mid = (keep[i] + keep[i + 1]) / 2;
@@ -406,6 +548,7 @@ pub fn chain(
         map,
         &keep,
         &line_of,
+        heading_rad.is_none(),
         s0,
         goal,
         half_length_m,
@@ -420,6 +563,7 @@ fn build(
     map: &MapCorridor,
     keep: &[usize],
     line_of: &dyn Fn(&[usize], usize) -> Line,
+    free_heading: bool,
     s0: Vector2<f64>,
     goal: Vector2<f64>,
     half_length_m: f64,
@@ -459,7 +603,8 @@ fn build(
             // follows the path, which wanders within a cell or two); the last one about
             // the goal, for its widest strip centred there.
             let measure = |s: &Strip| if last { 2.0 * s.left.0.min(s.right.0) } else { s.width() };
-            if pass == 0 && i > 0 {
+            // (A single leg holds both the start and the goal: it does not turn.)
+            if pass == 0 && (i > 0 || free_heading) && n_legs > 1 {
                 let mut best = (measure(&strip(map, l, a, b)), 0.0);
                 for k in 1..=ROTATE_STEPS {
                     for sign in [1.0, -1.0] {
@@ -519,7 +664,29 @@ fn build(
             b += stop_margin_m * l.d;
         }
         let h = heading(l.d);
-        let width = legs[i].width_m;
+        // The turns take about half a leg's width before and after each corner (the
+        // optimiser centres its turns): a leg is given at most the width its length has
+        // room for, from the start to the first corner, between corners, and from the
+        // last corner to the goal. A narrower strip than the map's is safe, the walls
+        // only nearer.
+        let room = match (i, n_legs) {
+            (_, 1) => f64::INFINITY,
+            (0, _) => 2.0 * (ends[0].1 - ends[0].0).norm() - ROOM_SLACK_M,
+            (i, n) if i == n - 1 => 2.0 * (ends[i].1 - ends[i].0).norm() - ROOM_SLACK_M,
+            _ => (ends[i].1 - ends[i].0).norm() - ROOM_SLACK_M,
+        };
+        if room < robot_width_m {
+            return Err(Narrow {
+                at: 0.5 * (ends[i].0 + ends[i].1),
+                why: format!(
+                    "leg {i} is {:.3} m long: too short for the turns at its ends, which take about half its width each",
+                    (ends[i].1 - ends[i].0).norm()
+                ),
+                leg: Some(i),
+                split: None,
+            });
+        }
+        let width = legs[i].width_m.min(room);
         segments.push(SegmentSpec {
             turn: (i > 0).then(|| Angle::from_rad(wrap(h - prev_heading))),
             length_m: ((b - a).dot(&l.d) * 1000.0).round() / 1000.0,
@@ -587,7 +754,7 @@ fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<
                         pts[i].x, pts[i].y
                     )
                 },
-                leg: (i > 0).then_some(i),
+                leg: Some(i),
                 split: None,
             });
         }
@@ -603,8 +770,7 @@ mod tests {
 
     /// An L of corridors, 0.8 m east then 0.6 m north, at 5 cm: the chain has two legs
     /// meeting at the junction's middle, turning pi/2 left, each as wide as its corridor
-    /// less the stated margins (the walls' 0.454 cells and the rays' quarter cell, each
-    /// side).
+    /// less the walls' tracing error (0.454 cells) each side.
     #[test]
     fn an_l_corridor_gives_one_corner_and_its_widths() {
         let (w, h) = (130usize, 160usize);
@@ -636,18 +802,30 @@ mod tests {
             .path(map.cell_of(Vector2::new(1.2, 1.4)), map.cell_of(goal))
             .expect("a path");
         let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
-        let c = chain(&map, &cl, needed, &path, start, goal, 0.575, 0.6, 0.146).expect("a chain");
+        let c = chain(
+            &map,
+            &cl,
+            needed,
+            &path,
+            Vector2::new(start[0], start[1]),
+            Some(start[2]),
+            goal,
+            0.575,
+            0.6,
+            0.146,
+        )
+        .expect("a chain");
         assert_eq!(c.legs.len(), 2, "{c:?}");
         let corner = c.legs[0].to;
         assert!((corner - Vector2::new(5.7, 1.4)).norm() < 0.1, "{corner:?}");
-        let margin = 2.0 * (WALL_ERROR_CELLS + 0.25) * 0.05;
+        let margin = 2.0 * WALL_ERROR_CELLS * 0.05;
         assert!(
-            (c.legs[0].width_m - (0.8 - margin)).abs() < 0.03,
+            (c.legs[0].width_m - (0.8 - margin)).abs() < 0.005,
             "{}",
             c.legs[0].width_m
         );
         assert!(
-            (c.legs[1].width_m - (0.6 - margin)).abs() < 0.03,
+            (c.legs[1].width_m - (0.6 - margin)).abs() < 0.005,
             "{}",
             c.legs[1].width_m
         );

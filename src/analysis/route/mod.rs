@@ -265,7 +265,6 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
             h
         }
     };
-    let start = [s0.x, s0.y, heading];
     let mut attempts: Vec<Attempt> = Vec::new();
     let mut width_cache = None;
     for _ in 0..MAX_ROUTES {
@@ -308,7 +307,8 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
             &cl,
             grid.needed_m,
             &path,
-            start,
+            s0,
+            req.heading_rad,
             g,
             half_length,
             stop_margin,
@@ -412,7 +412,16 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         }),
     };
     let driven = through.or_else(|| attempts.iter().position(|a| a.chain.is_some()));
-    let out_spec = driven.map(|i| drive_scene(spec, &attempts[i], start, v));
+    // With no heading given, the robot starts along the driven route's first leg.
+    let heading = match (req.heading_rad, driven) {
+        (None, Some(i)) => {
+            let h = attempts[i].chain.as_ref().expect("a chain").heading_rad;
+            standing_at(spec, source, [s0.x, s0.y, h])?;
+            h
+        }
+        _ => heading,
+    };
+    let out_spec = driven.map(|i| drive_scene(spec, &attempts[i], [s0.x, s0.y, heading], v));
     Ok(RoutePlan {
         attempts,
         driven,
