@@ -3,13 +3,14 @@
 //!
 //! The path's cell centres are simplified (Douglas-Peucker, a chord kept while it strays
 //! at most [`MAX_DEVIATION_M`] from the path and keeps the clearance the path needs
-//! everywhere along it), turns under [`MIN_TURN_RAD`] merged into straight legs, and each leg's
-//! direction fitted to the path's middle half (the first leg runs along the start
-//! heading, and the path holding steers the robot onto the leg's middle). Each leg is
-//! then measured: at stations every half cell along it, rays left
-//! and right to the first blocked cell; the narrowest left and right distances bound the
-//! widest straight strip along the leg that no station sees blocked. The leg moves to the
-//! strip's middle and takes its width; corners are where consecutive legs meet.
+//! everywhere along it), turns under [`MIN_TURN_RAD`] merged into straight legs, jogs
+//! straightened where the straight leg keeps room, and each leg's line the widest of its
+//! fits (the first leg runs along the start heading, or, with none given, along its
+//! chord). Each leg is then measured across: the blocked cells in its slab block the
+//! offsets they cover, and the free interval that holds the line (or, if the line cuts a
+//! blocked cell, the widest one next to it) is its strip. The leg moves to the strip's
+//! middle and takes its width, at most what its length leaves for the turns at its ends;
+//! corners are where consecutive legs meet.
 
 use std::f64::consts::PI;
 
@@ -445,10 +446,24 @@ pub fn chain(
                     p: s0,
                     d: (goal - s0).try_normalize(1e-12).unwrap_or(Vector2::x()),
                 },
-                None => Line {
-                    p: s0,
-                    ..fit(&pts[a..=b], pts[b] - s0)
-                },
+                // The chord to the piece's end (clear, by step 1), or the fit to the
+                // piece through the start if its strip is clearly wider.
+                None => {
+                    let chord = Line {
+                        p: s0,
+                        d: (pts[b] - s0).try_normalize(1e-12).unwrap_or(Vector2::x()),
+                    };
+                    let fitted = Line {
+                        p: s0,
+                        ..fit(&pts[a..=b], pts[b] - s0)
+                    };
+                    let w = |l: &Line| strip(map, l, s0, pts[b]).width();
+                    if w(&fitted) > w(&chord) + LINE_CHOICE_M {
+                        fitted
+                    } else {
+                        chord
+                    }
+                }
             };
         }
         // The line fitted to the middle half of the piece, unless the fit to all of it or
@@ -516,7 +531,6 @@ pub fn chain(
             map,
             &keep,
             &line_of,
-            heading_rad.is_none(),
             s0,
             goal,
             half_length_m,
@@ -548,7 +562,6 @@ pub fn chain(
         map,
         &keep,
         &line_of,
-        heading_rad.is_none(),
         s0,
         goal,
         half_length_m,
@@ -563,7 +576,6 @@ fn build(
     map: &MapCorridor,
     keep: &[usize],
     line_of: &dyn Fn(&[usize], usize) -> Line,
-    free_heading: bool,
     s0: Vector2<f64>,
     goal: Vector2<f64>,
     half_length_m: f64,
@@ -604,7 +616,7 @@ fn build(
             // the goal, for its widest strip centred there.
             let measure = |s: &Strip| if last { 2.0 * s.left.0.min(s.right.0) } else { s.width() };
             // (A single leg holds both the start and the goal: it does not turn.)
-            if pass == 0 && (i > 0 || free_heading) && n_legs > 1 {
+            if pass == 0 && i > 0 && n_legs > 1 {
                 let mut best = (measure(&strip(map, l, a, b)), 0.0);
                 for k in 1..=ROTATE_STEPS {
                     for sign in [1.0, -1.0] {
