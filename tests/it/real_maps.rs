@@ -163,12 +163,14 @@ pub(crate) fn pairs() -> Vec<(&'static str, [f64; 2], [f64; 2], f64, usize, f64)
     out
 }
 
-/// The table of real-map pairs: map, cells, resolution, the independent narrowest
-/// passage, and what `ameoba route` makes of the pair (with no start heading). Prints
-/// only; run with `--ignored --nocapture`.
+/// Every real-map pair the robot fits through by the independent measure (its narrowest
+/// passage at least the robot's 0.146 m) is reached by `ameoba route --quick` with no
+/// start heading; a pair it does not fit through may only be blocked, and a blocked
+/// route must be blocked by the robot: a corner with no safe turn. Prints the table
+/// (map, cells, resolution, pair, passage, outcome, energy, wall time; `--nocapture`).
 #[test]
-#[ignore]
-fn real_map_pairs_table() {
+fn every_real_map_pair_the_robot_fits_through_is_reached() {
+    let mut wrong = Vec::new();
     println!("| map | cells | res (m) | start | goal | passage (m) | outcome |");
     println!("|---|---|---|---|---|---|---|");
     for (name, a, b, width, cells, res) in pairs() {
@@ -208,6 +210,12 @@ fn real_map_pairs_table() {
                 println!("|  |  |  |  |  |  | {l} |");
             }
         }
+        let reached = code == 0 && outcome.starts_with("reached");
+        let by_the_robot = outcome.starts_with("blocked") && outcome.contains("no safe turn");
+        if !(reached || (width < 0.146 && code != 0) || (width >= 0.146 && by_the_robot)) {
+            wrong.push(format!("{name} {a:?} -> {b:?} (passage {width:.3} m): {outcome}"));
+        }
         let _ = std::fs::remove_dir_all(&d);
     }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }

@@ -156,12 +156,23 @@ const LABEL_HEIGHT_SHARE: f64 = 0.05;
 
 /// The corners' labels (where, text) for a top view fitting `extent_m`: one per corner,
 /// "k: beta 0.56pi", unless labels would cover each other, when the corners they stand for
-/// share one label at their middle ("1, 2: beta 0.56pi, 0.61pi"). Corners not driven
+/// share one label at their middle ("1, 2: beta 0.56pi, 0.61pi", or "3-7" for more than
+/// two). Corners not driven
 /// (`None`) are not labelled.
 pub(super) fn corner_labels(corners: &[(Vector2<f64>, Option<f64>)], extent_m: f64) -> Vec<(Vector2<f64>, String)> {
     use std::f64::consts::PI;
+    // Up to two corners name their betas; more name their numbers only ("3-7" for a run),
+    // so that a merged label does not grow over its neighbours.
     let text = |group: &[usize]| {
         let ks: Vec<String> = group.iter().map(|k| k.to_string()).collect();
+        if group.len() > 2 {
+            let run = group.windows(2).all(|w| w[1] == w[0] + 1);
+            return if run {
+                format!("{}-{}", group[0], group[group.len() - 1])
+            } else {
+                ks.join(", ")
+            };
+        }
         let betas: Vec<String> = group
             .iter()
             .map(|k| format!("{:.2}pi", corners[*k].1.unwrap_or(0.0) / PI))
@@ -229,16 +240,21 @@ mod tests {
         // A row of corners 2 m apart: merged until no label covers another.
         let row: Vec<_> = (0..12).map(|k| (Vector2::new(2.0 * k as f64, 5.0), b)).collect();
         let l = corner_labels(&row, 50.0);
-        assert!(l.len() > 1 && l.len() < 12, "{l:?}");
+        assert!(l.len() < 12, "{l:?}");
         for i in 0..l.len() {
             for j in i + 1..l.len() {
                 assert!(!covers(&l[i], &l[j], 50.0), "{:?} {:?}", l[i], l[j]);
             }
         }
-        let labelled: usize = l
-            .iter()
-            .map(|l| l.1.split(':').next().unwrap().split(", ").count())
-            .sum();
-        assert_eq!(labelled, 12);
+        let named = |t: &str| -> Vec<usize> {
+            let ks = t.split(':').next().unwrap();
+            match ks.split_once('-') {
+                Some((a, b)) => (a.parse().unwrap()..=b.parse().unwrap()).collect(),
+                None => ks.split(", ").map(|k| k.parse().unwrap()).collect(),
+            }
+        };
+        let mut labelled: Vec<usize> = l.iter().flat_map(|l| named(&l.1)).collect();
+        labelled.sort_unstable();
+        assert_eq!(labelled, (0..12).collect::<Vec<_>>());
     }
 }
