@@ -134,6 +134,61 @@ pub struct ContactMonitor {
     pair_order: Vec<(f64, usize)>,
     /// Each wall's bounding box (min x, min y, max x, max y; m): the walls do not move.
     wall_boxes: Vec<[f64; 4]>,
+    /// The walls by the buckets of a uniform grid their boxes overlap.
+    wall_grid: WallGrid,
+}
+
+/// Walls bucketed on a uniform grid over their bounding boxes' union: a wall is in
+/// every bucket its box overlaps.
+#[derive(Debug, Default)]
+struct WallGrid {
+    /// The grid's lower-left corner (m).
+    origin: [f64; 2],
+    /// Bucket size (m).
+    cell_m: f64,
+    /// Buckets across and up.
+    n: [usize; 2],
+    /// Wall indices per bucket, row by row.
+    buckets: Vec<Vec<u32>>,
+}
+
+/// Bucket size of [`WallGrid`] (m): about a robot's length.
+const WALL_BUCKET_M: f64 = 1.0;
+
+impl WallGrid {
+    fn new(boxes: &[[f64; 4]]) -> Self {
+        if boxes.is_empty() {
+            return Self::default();
+        }
+        let lo = [0, 1].map(|k| boxes.iter().map(|b| b[k]).fold(f64::INFINITY, f64::min));
+        let hi = [2, 3].map(|k| boxes.iter().map(|b| b[k]).fold(f64::NEG_INFINITY, f64::max));
+        let n = [0, 1].map(|k| (((hi[k] - lo[k]) / WALL_BUCKET_M).floor() as usize + 1).min(4096));
+        let cell_m = ((hi[0] - lo[0]) / n[0] as f64)
+            .max((hi[1] - lo[1]) / n[1] as f64)
+            .max(WALL_BUCKET_M);
+        let mut g = Self {
+            origin: lo,
+            cell_m,
+            n,
+            buckets: vec![Vec::new(); n[0] * n[1]],
+        };
+        for (w, b) in boxes.iter().enumerate() {
+            let (c0, r0, c1, r1) = g.range(*b);
+            for r in r0..=r1 {
+                for c in c0..=c1 {
+                    g.buckets[r * g.n[0] + c].push(w as u32);
+                }
+            }
+        }
+        g
+    }
+
+    /// The buckets a box overlaps, clamped to the grid: (first column, first row, last
+    /// column, last row).
+    fn range(&self, b: [f64; 4]) -> (usize, usize, usize, usize) {
+        let at = |v: f64, k: usize| (((v - self.origin[k]) / self.cell_m).floor().max(0.0) as usize).min(self.n[k] - 1);
+        (at(b[0], 0), at(b[1], 1), at(b[2], 0), at(b[3], 1))
+    }
 }
 
 /// The squared distance between two boxes (min x, min y, max x, max y): its root is a
@@ -202,12 +257,14 @@ impl ContactMonitor {
             pair_last: vec![(f64::NEG_INFINITY, 0.0); n_pairs],
             pair_order: Vec::with_capacity(n_pairs),
             wall_boxes: Vec::new(),
+            wall_grid: WallGrid::default(),
         }
         .with_wall_boxes(colliders)
     }
 
     fn with_wall_boxes(mut self, colliders: &ColliderSet) -> Self {
         self.wall_boxes = self.walls.iter().map(|(w, _)| box_of(&colliders[*w])).collect();
+        self.wall_grid = WallGrid::new(&self.wall_boxes);
         self
     }
 
@@ -216,29 +273,56 @@ impl ContactMonitor {
         &self.collector
     }
 
-    /// Current clearance of each body to the walls (exact, m). The wall with the
-    /// nearest bounding box is measured first; its distance bounds the answer, and a
-    /// wall whose box lies farther than the least distance found cannot be nearer and is
+    /// Current clearance of each body to the walls (exact, m). The walls in the buckets
+    /// round each part are measured, the ring widened until the least distance found is
+    /// within it; a wall whose box lies farther than that distance cannot be nearer and is
     /// not measured: on a map of thousands of walls only the few near the robot are.
     pub fn clearance_now(&self, colliders: &ColliderSet) -> [f64; 3] {
         let mut out = [f64::INFINITY; 3];
+        if self.walls.is_empty() {
+            return out;
+        }
+        let g = &self.wall_grid;
+        let mut seen = vec![false; self.walls.len()];
         for (h, body, _) in &self.parts {
             let c = &colliders[*h];
             let part_box = box_of(c);
-            let measure = |w: usize| {
-                let wc = &colliders[self.walls[w].0];
-                parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape())
-                    .map_or(f64::INFINITY, |d| d.distance.max(0.0) as f64)
-            };
-            let bound2 = |w: usize| box_distance2(part_box, self.wall_boxes[w]);
-            let Some(nearest) = (0..self.walls.len()).min_by(|a, b| bound2(*a).total_cmp(&bound2(*b))) else {
-                continue;
-            };
-            let mut m = measure(nearest);
-            for w in 0..self.walls.len() {
-                if w != nearest && bound2(w) <= (m + PAIR_BOUND_MARGIN_M).powi(2) {
-                    m = m.min(measure(w));
+            seen.fill(false);
+            let mut m = f64::INFINITY;
+            let mut reach = g.cell_m;
+            loop {
+                let b = [
+                    part_box[0] - reach,
+                    part_box[1] - reach,
+                    part_box[2] + reach,
+                    part_box[3] + reach,
+                ];
+                let (c0, r0, c1, r1) = g.range(b);
+                for r in r0..=r1 {
+                    for col in c0..=c1 {
+                        for &w in &g.buckets[r * g.n[0] + col] {
+                            let w = w as usize;
+                            if seen[w] {
+                                continue;
+                            }
+                            seen[w] = true;
+                            if box_distance2(part_box, self.wall_boxes[w]) > (m + PAIR_BOUND_MARGIN_M).powi(2) {
+                                continue;
+                            }
+                            let wc = &colliders[self.walls[w].0];
+                            if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape())
+                            {
+                                m = m.min(d.distance.max(0.0) as f64);
+                            }
+                        }
+                    }
                 }
+                // Every wall not seen has its box beyond `reach` of the part's.
+                let whole = c0 == 0 && r0 == 0 && c1 == g.n[0] - 1 && r1 == g.n[1] - 1;
+                if m <= reach || whole {
+                    break;
+                }
+                reach *= 2.0;
             }
             out[*body] = out[*body].min(m);
         }
@@ -439,6 +523,68 @@ impl ContactMonitor {
             module2: m2,
             link: l,
             overall: m1.min(m2).min(l),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::corridor::Wall;
+    use nalgebra::Vector2;
+
+    /// The bucketed clearance against measuring every wall: 300 short walls scattered
+    /// over 40 x 30 m and one long one across them, a box part at 200 poses over and
+    /// beyond them; the same distances to f32 rounding.
+    #[test]
+    fn the_bucketed_clearance_is_the_least_distance_to_every_wall() {
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut walls: Vec<Wall> = (0..300)
+            .map(|k| {
+                let p = Vector2::new(40.0 * rnd(), 30.0 * rnd());
+                let q = p + Vector2::new(rnd() - 0.5, rnd() - 0.5);
+                Wall {
+                    name: format!("wall {k}"),
+                    points: vec![p, q, q + Vector2::new(0.2, 0.0)],
+                }
+            })
+            .collect();
+        walls.push(Wall {
+            name: "long".into(),
+            points: vec![Vector2::new(-5.0, 15.0), Vector2::new(45.0, 16.0)],
+        });
+        let corridor = Corridor {
+            walls,
+            segments: Vec::new(),
+            corners: Vec::new(),
+            map: None,
+        };
+        for _ in 0..200 {
+            let at = Vector2::new(60.0 * rnd() - 10.0, 50.0 * rnd() - 10.0);
+            let mut colliders = ColliderSet::new();
+            let part = colliders.insert(
+                ColliderBuilder::cuboid(0.3, 0.1)
+                    .translation(rapier2d::math::Vector::new(at.x as f32, at.y as f32))
+                    .rotation((6.0 * rnd()) as f32)
+                    .build(),
+            );
+            let monitor = ContactMonitor::new(&corridor, &mut colliders, vec![(part, 0, "track")], [0.4; 3]);
+            let fast = monitor.clearance_now(&colliders)[0];
+            let c = &colliders[part];
+            let all = monitor
+                .walls
+                .iter()
+                .filter_map(|(w, _)| {
+                    let wc = &colliders[*w];
+                    parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()).ok()
+                })
+                .map(|d| d.distance.max(0.0) as f64)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(fast, all, "at {at:?}");
         }
     }
 }
