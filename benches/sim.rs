@@ -24,6 +24,12 @@
 //! - `map/step_{segments,map}`: a simulated second of the drive through three corners in
 //!   its segment corridor and in that corridor drawn into a 1 cm map (the same motion;
 //!   the map's walls are 34 colliders against the segments' 3).
+//! - `real_map/{map}/{load,plan,drive,record}`: each real building's SLAM map
+//!   (`assets/maps/real`) and the first of its regression routes
+//!   (`scenes/regression/route-real-*-1.toml`): the map read, classified and its walls
+//!   traced; the route planned with no start heading (`--quick`: grid search, legs, the
+//!   corners optimised); the planned drive simulated; the same drive recorded to a
+//!   temporary `.rrd`. Run alone with `cargo bench --bench sim -- real_map`.
 
 use std::hint::black_box;
 
@@ -349,6 +355,71 @@ fn maps(c: &mut Criterion) {
     g.finish();
 }
 
+/// The real maps and the first regression route across each: scene, start, goal.
+const REAL_ROUTES: [(&str, [f64; 2], [f64; 2]); 7] = [
+    ("intel_lab", [56.05, 2.15], [1.55, 1.85]),
+    ("gdc_3ne", [27.23, -0.67], [-57.08, -11.27]),
+    ("yujin_rnd", [32.08, 3.83], [0.53, -0.02]),
+    ("uos_avz5floor", [1.08, 20.38], [43.68, 9.13]),
+    ("uos_cic", [0.68, 0.68], [48.33, 0.68]),
+    ("iai_apartment", [0.96, 4.40], [1.74, 0.70]),
+    ("rail_ilab", [6.83, 13.78], [4.13, 1.48]),
+];
+
+fn real_maps(c: &mut Criterion) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let rrd = std::env::temp_dir().join(format!("ameoba-bench-real-{}.rrd", std::process::id()));
+    for (name, start, goal) in REAL_ROUTES {
+        let scene = root.join(format!("scenes/maps/real/{name}.toml"));
+        let (spec, source) = ameoba::spec::source::load(&scene, &[]).expect("the real map's scene");
+        let yaml = scene
+            .parent()
+            .expect("a directory")
+            .join(spec.corridor.as_ref().and_then(|c| c.map.clone()).expect("a map"));
+        let mut g = c.benchmark_group(format!("real_map/{name}"));
+        g.sample_size(10);
+        g.bench_function("load", |b| {
+            b.iter(|| {
+                let grid = ameoba::spec::occupancy::load(&yaml).expect("loads");
+                let m = ameoba::data::map::MapCorridor::new(grid, yaml.clone(), false);
+                black_box(m.walls().len())
+            })
+        });
+        let req = ameoba::analysis::route::Request {
+            start,
+            heading_rad: None,
+            goal,
+            quick: true,
+        };
+        g.bench_function("plan", |b| {
+            b.iter(|| {
+                black_box(
+                    ameoba::analysis::route::plan_route(&spec, &source, req)
+                        .expect("plans")
+                        .driven,
+                )
+            })
+        });
+        let plan = ameoba::analysis::route::plan_route(&spec, &source, req).expect("plans");
+        let model = ameoba::model::compile(plan.spec.as_ref().expect("a drive"), &source).expect("compiles");
+        g.bench_function("drive", |b| {
+            b.iter(|| black_box(ameoba::run::run_model(model.clone()).summary.energy.electrical_j))
+        });
+        g.bench_function("record", |b| {
+            b.iter(|| {
+                let mut rec =
+                    ameoba::output::record::Recorder::start(&model, &ameoba::output::record::RecordOptions::file(&rrd))
+                        .expect("recording starts");
+                let o = ameoba::run::run_model_with(model.clone(), &mut rec);
+                rec.finish(o.fault.as_ref()).expect("recording finishes");
+                black_box(o.summary.energy.electrical_j)
+            })
+        });
+        g.finish();
+    }
+    let _ = std::fs::remove_file(&rrd);
+}
+
 criterion_group!(
     benches,
     steady_turn,
@@ -358,6 +429,7 @@ criterion_group!(
     sweep_scaling,
     optimizer,
     design,
-    maps
+    maps,
+    real_maps
 );
 criterion_main!(benches);
