@@ -35,6 +35,10 @@ pub const JOG_WIDTH_SHARE: f64 = 0.5;
 /// wider by more than this (m).
 pub const LINE_CHOICE_M: f64 = 0.05;
 
+/// A first leg held to the start heading is split at the last path point within this
+/// distance of its line (m).
+pub const SPLIT_DEPART_M: f64 = 0.1;
+
 /// Turns below this are straightened out (rad).
 pub const MIN_TURN_RAD: f64 = 0.15;
 
@@ -526,7 +530,13 @@ pub fn chain(
     // one) and the chain built again; a leg narrower than the robot where its path has
     // room is split where the path passes the narrow place. Each mend changes the kept
     // points, and at most one mend per path point is tried.
+    // A mend that brings back kept points already tried goes round in a circle: the
+    // reason then stands.
+    let mut tried: std::collections::HashSet<Vec<usize>> = std::collections::HashSet::new();
     for _ in 0..pts.len() {
+        if !tried.insert(keep.clone()) {
+            break;
+        }
         match build(
             map,
             &keep,
@@ -569,9 +579,21 @@ pub fn chain(
                         return Ok(c);
                     }
                 }
-                let k = (keep[i] + 1..keep[i + 1])
-                    .min_by(|a, b| (pts[*a] - at).norm().total_cmp(&(pts[*b] - at).norm()))
-                    .expect("an inner point");
+                // The first leg held to the start heading: split where the path leaves
+                // its line for good (a bend the heading does not follow: the last point
+                // within reach of the line), else at the path point nearest the narrow
+                // place.
+                let held = (i == 0).then_some(heading_rad).flatten().and_then(|h| {
+                    let n = Vector2::new(-h.sin(), h.cos());
+                    (keep[0] + 1..keep[1])
+                        .rev()
+                        .find(|k| ((pts[*k] - s0).dot(&n)).abs() <= SPLIT_DEPART_M)
+                });
+                let k = held.unwrap_or_else(|| {
+                    (keep[i] + 1..keep[i + 1])
+                        .min_by(|a, b| (pts[*a] - at).norm().total_cmp(&(pts[*b] - at).norm()))
+                        .expect("an inner point")
+                });
                 keep.insert(i + 1, k);
             }
             r => return on_the_map(map, &pts, r),
@@ -924,7 +946,7 @@ mod properties {
     /// A corridor 10 m long at 5 cm cells: straight for `bend_x_m`, then turned by
     /// `bend_rad`, `width_m` wide, with speckles (squares of one or two cells) at the
     /// given places along and across it, each on one side of the middle so a way stays.
-    fn speckled(width_m: f64, bend_x_m: f64, bend_rad: f64, speckles: &[(f64, f64, bool)]) -> MapCorridor {
+    pub(super) fn speckled(width_m: f64, bend_x_m: f64, bend_rad: f64, speckles: &[(f64, f64, bool)]) -> MapCorridor {
         let (w, h) = (220usize, 160usize);
         let res = 0.05;
         let y0 = 4.0;
@@ -984,8 +1006,9 @@ mod properties {
         MapCorridor::new(grid, "m.yaml".into(), false)
     }
 
-    /// With a start heading given the legs still fail here on gentle bends (a single leg
-    /// along the heading, the goal off it): not yet checked.
+    /// With a start heading given, a bend soon after the start past which the path runs
+    /// parallel to the heading but beside it can still end in one leg along the heading,
+    /// the goal off it: not yet checked here.
     const GIVEN_HEADING: bool = false;
 
     /// Over random speckled corridors (a fixed seed: the same cases every run), whatever
