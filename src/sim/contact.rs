@@ -6,10 +6,10 @@
 //! body whose clearance was `c` when last measured, and which has since moved by at most
 //! `D` (speed plus yaw rate times its radius, summed over the steps), is at least `c - D`
 //! from every wall; only when `c - D` drops below the minimum found so far is it measured
-//! again. When it is, each part-wall pair has the same kind of bound (its last distance
-//! minus how far the body may have moved since); pairs are measured nearest bound first
-//! and a pair whose bound is beyond the least distance already found is not measured
-//! (the far wall, mostly). The minimum is therefore exact at step resolution.
+//! again. When it is, the walls come from a grid of buckets round each part, the ring
+//! widened until the least distance found lies within it, and a wall whose bounding box
+//! lies beyond that distance is not measured (the far walls, mostly). The minimum is
+//! therefore exact at step resolution.
 
 use std::sync::mpsc::{Receiver, channel};
 
@@ -125,13 +125,9 @@ pub struct ContactMonitor {
     radius: [f64; 3],
     /// Distance each body could have moved since the start (the bound's sum, never reset).
     odometer: [f64; 3],
-    /// For each (part, wall) pair, in `parts` x `walls` order: the distance when last
-    /// measured and the body's odometer then. `distance - (odometer now - then)` is a lower
-    /// bound on the pair's distance now.
-    pair_last: Vec<(f64, f64)>,
-    /// Scratch list of (bound, pair) for [`Self::body_clearance`], kept to not allocate
-    /// in the step.
-    pair_order: Vec<(f64, usize)>,
+    /// Scratch flags, one per wall, for the bucket search (kept to not allocate in the
+    /// step).
+    seen: Vec<bool>,
     /// Each wall's bounding box (min x, min y, max x, max y; m): the walls do not move.
     wall_boxes: Vec<[f64; 4]>,
     /// The walls by the buckets of a uniform grid their boxes overlap.
@@ -237,7 +233,6 @@ impl ContactMonitor {
                 c.set_active_events(ActiveEvents::COLLISION_EVENTS);
             }
         }
-        let n_pairs = parts.len() * corridor.walls.len();
         let (tx, rx) = channel();
         let (ftx, _frx) = channel();
         let (stx, _srx) = channel();
@@ -254,8 +249,7 @@ impl ContactMonitor {
             last_at: [0.0; 3],
             radius,
             odometer: [0.0; 3],
-            pair_last: vec![(f64::NEG_INFINITY, 0.0); n_pairs],
-            pair_order: Vec::with_capacity(n_pairs),
+            seen: vec![false; corridor.walls.len()],
             wall_boxes: Vec::new(),
             wall_grid: WallGrid::default(),
         }
@@ -279,89 +273,71 @@ impl ContactMonitor {
     /// not measured: on a map of thousands of walls only the few near the robot are.
     pub fn clearance_now(&self, colliders: &ColliderSet) -> [f64; 3] {
         let mut out = [f64::INFINITY; 3];
-        if self.walls.is_empty() {
-            return out;
-        }
-        let g = &self.wall_grid;
         let mut seen = vec![false; self.walls.len()];
         for (h, body, _) in &self.parts {
-            let c = &colliders[*h];
-            let part_box = box_of(c);
-            seen.fill(false);
-            let mut m = f64::INFINITY;
-            let mut reach = g.cell_m;
-            loop {
-                let b = [
-                    part_box[0] - reach,
-                    part_box[1] - reach,
-                    part_box[2] + reach,
-                    part_box[3] + reach,
-                ];
-                let (c0, r0, c1, r1) = g.range(b);
-                for r in r0..=r1 {
-                    for col in c0..=c1 {
-                        for &w in &g.buckets[r * g.n[0] + col] {
-                            let w = w as usize;
-                            if seen[w] {
-                                continue;
-                            }
-                            seen[w] = true;
-                            if box_distance2(part_box, self.wall_boxes[w]) > (m + PAIR_BOUND_MARGIN_M).powi(2) {
-                                continue;
-                            }
-                            let wc = &colliders[self.walls[w].0];
-                            if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape())
-                            {
-                                m = m.min(d.distance.max(0.0) as f64);
-                            }
-                        }
-                    }
-                }
-                // Every wall not seen has its box beyond `reach` of the part's.
-                let whole = c0 == 0 && r0 == 0 && c1 == g.n[0] - 1 && r1 == g.n[1] - 1;
-                if m <= reach || whole {
-                    break;
-                }
-                reach *= 2.0;
-            }
-            out[*body] = out[*body].min(m);
+            out[*body] = out[*body].min(self.part_clearance(colliders, *h, &mut seen));
         }
         out
     }
 
-    /// The body's clearance: the least distance of its parts to the walls. Pairs are
-    /// measured nearest-bound first; a pair whose lower bound (its last distance minus
-    /// how far the body may have moved since) is already beyond the least distance
-    /// found cannot be the minimum and is not measured (the far wall, mostly), so the
-    /// value is the same as measuring every pair.
-    fn body_clearance(&mut self, colliders: &ColliderSet, body: usize) -> f64 {
-        let n_walls = self.walls.len();
-        let odometer = self.odometer[body];
-        let mut pairs = std::mem::take(&mut self.pair_order);
-        pairs.clear();
-        for (k, (_, b, _)) in self.parts.iter().enumerate() {
-            if *b == body {
-                for w in 0..n_walls {
-                    let (d, at) = self.pair_last[k * n_walls + w];
-                    pairs.push((d - (odometer - at), k * n_walls + w));
+    /// The least distance of one part to the walls (exact, m), by the bucket search of
+    /// [`Self::clearance_now`]; `seen` is scratch, one flag per wall.
+    fn part_clearance(&self, colliders: &ColliderSet, h: ColliderHandle, seen: &mut [bool]) -> f64 {
+        let mut m = f64::INFINITY;
+        if self.walls.is_empty() {
+            return m;
+        }
+        let g = &self.wall_grid;
+        let c = &colliders[h];
+        let part_box = box_of(c);
+        seen.fill(false);
+        let mut reach = g.cell_m;
+        loop {
+            let b = [
+                part_box[0] - reach,
+                part_box[1] - reach,
+                part_box[2] + reach,
+                part_box[3] + reach,
+            ];
+            let (c0, r0, c1, r1) = g.range(b);
+            for r in r0..=r1 {
+                for col in c0..=c1 {
+                    for &w in &g.buckets[r * g.n[0] + col] {
+                        let w = w as usize;
+                        if seen[w] {
+                            continue;
+                        }
+                        seen[w] = true;
+                        if box_distance2(part_box, self.wall_boxes[w]) > (m + PAIR_BOUND_MARGIN_M).powi(2) {
+                            continue;
+                        }
+                        let wc = &colliders[self.walls[w].0];
+                        if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
+                            m = m.min(d.distance.max(0.0) as f64);
+                        }
+                    }
                 }
             }
-        }
-        pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        let mut m = f64::INFINITY;
-        for &(bound, p) in &pairs {
-            if bound > m + PAIR_BOUND_MARGIN_M {
-                break;
+            // Every wall not seen has its box beyond `reach` of the part's.
+            let whole = c0 == 0 && r0 == 0 && c1 == g.n[0] - 1 && r1 == g.n[1] - 1;
+            if m <= reach || whole {
+                return m;
             }
-            let c = &colliders[self.parts[p / n_walls].0];
-            let wc = &colliders[self.walls[p % n_walls].0];
-            if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
-                let d = d.distance.max(0.0) as f64;
-                self.pair_last[p] = (d, odometer);
-                m = m.min(d);
-            }
+            reach *= 2.0;
         }
-        self.pair_order = pairs;
+    }
+
+    /// The body's clearance: the least distance of its parts to the walls, each by the
+    /// bucket search of [`Self::clearance_now`] (exact).
+    fn body_clearance(&mut self, colliders: &ColliderSet, body: usize) -> f64 {
+        let mut seen = std::mem::take(&mut self.seen);
+        let m = self
+            .parts
+            .iter()
+            .filter(|(_, b, _)| *b == body)
+            .map(|(h, _, _)| self.part_clearance(colliders, *h, &mut seen))
+            .fold(f64::INFINITY, f64::min);
+        self.seen = seen;
         m
     }
 
