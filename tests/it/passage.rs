@@ -89,6 +89,17 @@ impl Field {
         }
     }
 
+    /// The eight neighbours of cell index `i` that lie on the map.
+    fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> + use<> {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let (c, r) = ((i as i64) % w, (i as i64) / w);
+        [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
+            .into_iter()
+            .map(move |(dc, dr)| (c + dc, r + dr))
+            .filter(move |(nc, nr)| *nc >= 0 && *nr >= 0 && *nc < w && *nr < h)
+            .map(move |(nc, nr)| (nr * w + nc) as usize)
+    }
+
     /// The width of a passage whose middle cell has squared clearance `d2` (m).
     pub fn width_m(&self, d2: u32) -> f64 {
         ((2.0 * (d2 as f64).sqrt() - 1.0) * self.resolution_m).max(0.0)
@@ -116,13 +127,7 @@ impl Field {
             if i == ib {
                 break;
             }
-            let (c, r) = ((i % w) as i64, (i / w) as i64);
-            for (dc, dr) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                let (nc, nr) = (c + dc, r + dr);
-                if nc < 0 || nr < 0 || nc >= w as i64 || nr >= self.height as i64 {
-                    continue;
-                }
-                let j = nr as usize * w + nc as usize;
+            for j in self.neighbours(i) {
                 let v = bn.min(self.d2[j]);
                 if v > best[j] {
                     best[j] = v;
@@ -165,13 +170,7 @@ impl Field {
                 if self.d2[i] as f64 >= open2 {
                     open += 1;
                 }
-                let (c, r) = ((i % w) as i64, (i / w) as i64);
-                for (dc, dr) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                    let (nc, nr) = (c + dc, r + dr);
-                    if nc < 0 || nr < 0 || nc >= w as i64 || nr >= self.height as i64 {
-                        continue;
-                    }
-                    let j = nr as usize * w + nc as usize;
+                for j in self.neighbours(i) {
                     if comp[j] == usize::MAX && passable(j) {
                         comp[j] = id;
                         stack.push(j);
