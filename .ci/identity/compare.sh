@@ -11,6 +11,7 @@ mask() { # file -> masked text on stdout
     *) sed -E \
         -e "s%$A%<OUT>%g; s%$B%<OUT>%g" -e 's/^Usage: [^ ]+ /Usage: ameoba /' \
         -e 's/(error in )[0-9.]+ s$/\1<T> s/' \
+        -e 's/( expectations?, )[0-9.]+ s\)$/\1<T> s)/' -e 's/( threads, )[0-9.]+ s\)$/\1<T> s)/' \
         -e 's/, [0-9.]+ s on ([0-9]+) threads/, <T> s on \1 threads/' \
         -e 's/(substeps reference \()[0-9.]+ s\)/\1<T> s)/' \
         -e 's/^(\| [0-9.]+ \| [0-9]+ \| [0-9]+ \| [^|]+\| [^|]+\| )[0-9.]+ (\|.*)$/\1<T> \2/' \

@@ -188,16 +188,17 @@ pub fn standing_at(
     Ok((map, model))
 }
 
-/// Plans a route for `spec` (a drive scene whose corridor is a map without segments).
-pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<RoutePlan, InputError> {
-    let Some(cspec) = spec.corridor.as_ref().filter(|c| c.map.is_some()) else {
+/// The request checked against the scene: a drive scene over a map without segments,
+/// and finite numbers.
+fn check_request(spec: &SceneSpec, source: &Source, req: &Request) -> Result<(), InputError> {
+    if spec.corridor.as_ref().filter(|c| c.map.is_some()).is_none() {
         return Err(field(
             source,
             "corridor.map",
             "ameoba route needs a map: [corridor] map = \"MAP.yaml\"".into(),
         ));
-    };
-    if !cspec.segment.is_empty() {
+    }
+    if spec.corridor.as_ref().is_some_and(|c| !c.segment.is_empty()) {
         return Err(field(
             source,
             "corridor.segment",
@@ -217,6 +218,185 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
     if let Some(v) = req.start.iter().chain(&req.heading_rad).find(|v| !v.is_finite()) {
         return Err(flag("--start", format!("{v} is not a finite number")));
     }
+    Ok(())
+}
+
+/// What every route tried shares: the map and its clearance, the robot and how it
+/// drives, and the request.
+struct Planner<'a> {
+    map: &'a MapCorridor,
+    clearance: &'a clearance::Clearance,
+    robot: crate::data::robot::Robot,
+    /// The robot as the optimiser's scenes give it.
+    robot_table: RobotSpec,
+    ground: crate::spec::scene::GroundKind,
+    v_m_s: f64,
+    size: legs::RobotSize,
+    req: Request,
+    /// The widths the robot needs at a corner's angle, found once each.
+    width_cache: Option<crate::analysis::design::evaluate::Cache>,
+}
+
+impl Planner<'_> {
+    fn start(&self) -> Vector2<f64> {
+        Vector2::new(self.req.start[0], self.req.start[1])
+    }
+
+    fn site<'g>(&'g self, grid: &search::Grid<'g>) -> legs::Site<'g> {
+        legs::Site {
+            map: self.map,
+            clearance: self.clearance,
+            needed_m: grid.needed_m,
+        }
+    }
+
+    /// The grid search's disc round `p`, `radius_m` across (at least two cells).
+    fn avoid_at(&self, p: Vector2<f64>, radius_m: f64) -> ((i64, i64), f64) {
+        (self.map.cell_of(p), (radius_m / self.map.resolution_m()).max(2.0))
+    }
+
+    /// A start heading given must be within [`START_HEADING_TOLERANCE_RAD`] of the
+    /// direction the route `path` leaves the start in.
+    fn check_heading(&self, grid: &search::Grid, path: &[Vector2<f64>], heading: f64) -> Result<(), InputError> {
+        let s0 = self.start();
+        let Some(h) = legs::first_heading(&self.site(grid), path, s0) else {
+            return Ok(());
+        };
+        if legs::angle_between(h, heading) <= START_HEADING_TOLERANCE_RAD {
+            return Ok(());
+        }
+        Err(flag(
+            "--start",
+            format!(
+                "the route leaves the start heading {h:.3} rad ({:.3}pi); the robot stands at {heading:.3} rad and cannot turn on the spot: start with a heading within {START_HEADING_TOLERANCE_RAD} rad of {h:.3} (--start {:.3},{:.3},{h:.3}), or give no heading and it starts along the route",
+                h / PI,
+                s0.x,
+                s0.y
+            ),
+        ))
+    }
+
+    /// The route along the grid path `path`: its legs, its corridor and each corner's
+    /// turn; where it is blocked, the place the next search avoids is added to `grid`.
+    fn attempt(&mut self, grid: &mut search::Grid, path: Vec<Vector2<f64>>) -> Result<Attempt, InputError> {
+        let (s0, g) = (self.start(), Vector2::new(self.req.goal[0], self.req.goal[1]));
+        let mut attempt = Attempt {
+            path,
+            chain: None,
+            corners: Vec::new(),
+            blocked: None,
+        };
+        let grid_path = legs::GridPath::new(&attempt.path, s0, self.req.heading_rad, g);
+        let chain = match legs::chain(&self.site(grid), &grid_path, &self.size) {
+            Err(n) => {
+                grid.avoid.push(self.avoid_at(n.at, 0.5 * self.size.width_m + 0.1));
+                attempt.blocked = Some((n.at, n.why));
+                return Ok(attempt);
+            }
+            Ok(chain) => chain,
+        };
+        let corridor = Corridor::chain(
+            chain.start,
+            chain.heading_rad,
+            &chain.segments,
+            crate::spec::corridor::Ends::Open,
+            self.size.width_m,
+        );
+        let corr = match corridor {
+            Err((f, m)) => {
+                attempt.blocked = Some((s0, format!("the route's legs do not make a corridor ({f}: {m})")));
+                return Ok(attempt);
+            }
+            Ok(corr) => corr,
+        };
+        let planned = plan_corners(&corr, &self.robot_table, self.ground, self.v_m_s, self.req.quick)?;
+        for (k, o) in planned.optima.iter().enumerate() {
+            attempt.corners.push(CornerReport {
+                at: chain.legs[k].to,
+                alpha_rad: corr.corners[k].alpha_rad,
+                widths_m: [corr.segments[k].width_m, corr.segments[k + 1].width_m],
+                plan: o.best.as_ref().map(crate::analysis::drive::plan_of),
+                energy_j: o.best.as_ref().map(|b| b.total_j),
+                why_none: o.best.is_none().then(|| o.why_none.clone().unwrap_or_default()),
+            });
+        }
+        if let Some((k, why)) = &planned.stop {
+            let c = &attempt.corners[*k];
+            attempt.blocked = Some((c.at, self.no_safe_turn(*k, c, why)?));
+            // Avoid the way out of the corner, not the way in: a disc across the start of
+            // the leg after it.
+            let after = &chain.legs[*k + 1];
+            let dir = (after.to - after.from).normalize();
+            let reach = (0.5 * c.widths_m[1] + 0.15).min(0.5 * (after.to - after.from).norm());
+            grid.avoid
+                .push(self.avoid_at(c.at + reach * dir, 0.5 * c.widths_m[1] + 0.1));
+        }
+        attempt.chain = Some(chain);
+        Ok(attempt)
+    }
+
+    /// Why corner `k` blocks: the optimiser's reason, and the width the robot needs at
+    /// the corner's angle beside the widths it has.
+    fn no_safe_turn(&mut self, k: usize, c: &CornerReport, why: &str) -> Result<String, InputError> {
+        let cache = self
+            .width_cache
+            .get_or_insert_with(crate::analysis::design::evaluate::Cache::memory);
+        let need =
+            crate::analysis::design::evaluate::min_width_m(cache, &self.robot_table, &self.robot, c.alpha_rad.abs())?;
+        let short = match need {
+            Some(w) => format!(
+                "; at this angle the robot needs about {w:.3} m on both sides (quick search), {:.3} m more than the narrower side here",
+                (w - c.widths_m[0].min(c.widths_m[1])).max(0.0)
+            ),
+            None => "; no width up to 3 m lets it turn this angle".into(),
+        };
+        Ok(format!(
+            "corner {k} at ({:.2}, {:.2}) turns {:.3}pi from {:.3} m into {:.3} m: no safe turn ({why}){short}",
+            c.at.x,
+            c.at.y,
+            c.alpha_rad / PI,
+            c.widths_m[0],
+            c.widths_m[1]
+        ))
+    }
+}
+
+/// Why no route gets through, if none of `attempts` does: the first route's reason and
+/// how many others were tried, or no grid path at all.
+fn blocked_of(
+    attempts: &[Attempt],
+    s0: Vector2<f64>,
+    needed_m: f64,
+    robot_width_m: f64,
+) -> Option<(Vector2<f64>, String)> {
+    if attempts.iter().any(|a| a.blocked.is_none() && a.chain.is_some()) {
+        return None;
+    }
+    Some(match attempts.first() {
+        None => (
+            s0,
+            format!(
+                "no route: the cells with {needed_m:.3} m clearance (half the robot's {robot_width_m:.3} m width and half a cell) do not join the start and the goal"
+            ),
+        ),
+        Some(a) => {
+            let (at, why) = a.blocked.clone().expect("blocked");
+            let others = attempts.len() - 1;
+            let tail = if others == 0 {
+                " No other route avoids that place.".to_string()
+            } else {
+                format!(" {others} next-best route(s) tried, each blocked too.")
+            };
+            (at, format!("{why}.{tail}"))
+        }
+    })
+}
+
+/// Plans a route for `spec` (a drive scene whose corridor is a map without segments):
+/// the grid path, its legs and corners, and where one is blocked, the next-best routes
+/// around that place, up to [`MAX_ROUTES`].
+pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<RoutePlan, InputError> {
+    check_request(spec, source, &req)?;
     let s0 = Vector2::new(req.start[0], req.start[1]);
     let g = Vector2::new(req.goal[0], req.goal[1]);
     // With a heading, the robot is stood at the start first (start checks, then its
@@ -237,9 +417,23 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         _ => crate::model::robot_spec_of(&robot),
     };
     let v = spec.control.v_t_m_s.unwrap_or(1.0);
-    let stop_margin = crate::data::plan::TurnTuning::default().stop_margin_m;
     let cl = clearance::Clearance::new(&map);
     let res = map.resolution_m();
+    let mut planner = Planner {
+        map: &map,
+        clearance: &cl,
+        robot,
+        robot_table,
+        ground: ground.kind,
+        v_m_s: v,
+        size: legs::RobotSize {
+            width_m: robot_width,
+            half_length_m: half_length,
+            stop_margin_m: crate::data::plan::TurnTuning::default().stop_margin_m,
+        },
+        req,
+        width_cache: None,
+    };
     let mut grid = search::Grid {
         clearance: &cl,
         needed_m: 0.5 * robot_width + 0.5 * res,
@@ -256,7 +450,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         None => {
             let h = first_path
                 .as_ref()
-                .and_then(|p| legs::first_heading(&map, &cl, grid.needed_m, p, s0))
+                .and_then(|p| legs::first_heading(&planner.site(&grid), p, s0))
                 .unwrap_or_else(|| {
                     let d = g - s0;
                     d.y.atan2(d.x)
@@ -266,7 +460,6 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         }
     };
     let mut attempts: Vec<Attempt> = Vec::new();
-    let mut width_cache = None;
     for _ in 0..MAX_ROUTES {
         let found = if attempts.is_empty() {
             first_path.clone()
@@ -280,137 +473,18 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         if attempts.iter().any(|a| a.path == path) {
             break;
         }
-        let mut attempt = Attempt {
-            path: path.clone(),
-            chain: None,
-            corners: Vec::new(),
-            blocked: None,
-        };
-        let avoid_at = |p: Vector2<f64>, radius_m: f64| (map.cell_of(p), (radius_m / res).max(2.0));
         if req.heading_rad.is_some() && attempts.is_empty() {
-            if let Some(h) = legs::first_heading(&map, &cl, grid.needed_m, &path, s0) {
-                if legs::angle_between(h, heading) > START_HEADING_TOLERANCE_RAD {
-                    return Err(flag(
-                        "--start",
-                        format!(
-                            "the route leaves the start heading {h:.3} rad ({:.3}pi); the robot stands at {heading:.3} rad and cannot turn on the spot: start with a heading within {START_HEADING_TOLERANCE_RAD} rad of {h:.3} (--start {:.3},{:.3},{h:.3}), or give no heading and it starts along the route",
-                            h / PI,
-                            s0.x,
-                            s0.y
-                        ),
-                    ));
-                }
-            }
+            planner.check_heading(&grid, &path, heading)?;
         }
-        match legs::chain(
-            &map,
-            &cl,
-            grid.needed_m,
-            &path,
-            s0,
-            req.heading_rad,
-            g,
-            half_length,
-            stop_margin,
-            robot_width,
-        ) {
-            Err(n) => {
-                grid.avoid.push(avoid_at(n.at, 0.5 * robot_width + 0.1));
-                attempt.blocked = Some((n.at, n.why));
-            }
-            Ok(chain) => {
-                let corridor = Corridor::chain(
-                    chain.start,
-                    chain.heading_rad,
-                    &chain.segments,
-                    crate::spec::corridor::Ends::Open,
-                    robot_width,
-                );
-                match corridor {
-                    Err((f, m)) => {
-                        attempt.blocked = Some((s0, format!("the route's legs do not make a corridor ({f}: {m})")));
-                    }
-                    Ok(corr) => {
-                        let planned = plan_corners(&corr, &robot_table, ground.kind, v, req.quick)?;
-                        for (k, o) in planned.optima.iter().enumerate() {
-                            attempt.corners.push(CornerReport {
-                                at: chain.legs[k].to,
-                                alpha_rad: corr.corners[k].alpha_rad,
-                                widths_m: [corr.segments[k].width_m, corr.segments[k + 1].width_m],
-                                plan: o.best.as_ref().map(crate::analysis::drive::plan_of),
-                                energy_j: o.best.as_ref().map(|b| b.total_j),
-                                why_none: o.best.is_none().then(|| o.why_none.clone().unwrap_or_default()),
-                            });
-                        }
-                        if let Some((k, why)) = &planned.stop {
-                            let c = &attempt.corners[*k];
-                            let cache =
-                                width_cache.get_or_insert_with(crate::analysis::design::evaluate::Cache::memory);
-                            let need = crate::analysis::design::evaluate::min_width_m(
-                                cache,
-                                &robot_table,
-                                &robot,
-                                c.alpha_rad.abs(),
-                            )?;
-                            let short = match need {
-                                Some(w) => format!(
-                                    "; at this angle the robot needs about {w:.3} m on both sides (quick search), {:.3} m more than the narrower side here",
-                                    (w - c.widths_m[0].min(c.widths_m[1])).max(0.0)
-                                ),
-                                None => "; no width up to 3 m lets it turn this angle".into(),
-                            };
-                            attempt.blocked = Some((
-                                c.at,
-                                format!(
-                                    "corner {k} at ({:.2}, {:.2}) turns {:.3}pi from {:.3} m into {:.3} m: no safe turn ({why}){short}",
-                                    c.at.x,
-                                    c.at.y,
-                                    c.alpha_rad / PI,
-                                    c.widths_m[0],
-                                    c.widths_m[1]
-                                ),
-                            ));
-                            // Avoid the way out of the corner, not the way in: a disc across
-                            // the start of the leg after it.
-                            let after = &chain.legs[*k + 1];
-                            let dir = (after.to - after.from).normalize();
-                            let reach = (0.5 * c.widths_m[1] + 0.15).min(0.5 * (after.to - after.from).norm());
-                            grid.avoid.push(avoid_at(c.at + reach * dir, 0.5 * c.widths_m[1] + 0.1));
-                        }
-                        attempt.chain = Some(chain);
-                    }
-                }
-            }
-        }
+        let attempt = planner.attempt(&mut grid, path)?;
         let done = attempt.blocked.is_none();
         attempts.push(attempt);
         if done {
             break;
         }
     }
+    let blocked = blocked_of(&attempts, s0, grid.needed_m, robot_width);
     let through = attempts.iter().position(|a| a.blocked.is_none() && a.chain.is_some());
-    let blocked = match through {
-        Some(_) => None,
-        None => Some(match attempts.first() {
-            None => (
-                s0,
-                format!(
-                    "no route: the cells with {:.3} m clearance (half the robot's {:.3} m width and half a cell) do not join the start and the goal",
-                    grid.needed_m, robot_width
-                ),
-            ),
-            Some(a) => {
-                let (at, why) = a.blocked.clone().expect("blocked");
-                let others = attempts.len() - 1;
-                let tail = if others == 0 {
-                    " No other route avoids that place.".to_string()
-                } else {
-                    format!(" {others} next-best route(s) tried, each blocked too.")
-                };
-                (at, format!("{why}.{tail}"))
-            }
-        }),
-    };
     let driven = through.or_else(|| attempts.iter().position(|a| a.chain.is_some()));
     // With no heading given, the robot starts along the driven route's first leg.
     let heading = match (req.heading_rad, driven) {

@@ -41,17 +41,20 @@ mod chains {
             .path(map.cell_of(Vector2::new(1.2, 1.4)), map.cell_of(goal))
             .expect("a path");
         let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
+        let site = Site {
+            map: &map,
+            clearance: &cl,
+            needed_m: needed,
+        };
+        let robot = RobotSize {
+            width_m: 0.146,
+            half_length_m: 0.575,
+            stop_margin_m: 0.6,
+        };
         let c = chain(
-            &map,
-            &cl,
-            needed,
-            &path,
-            Vector2::new(start[0], start[1]),
-            Some(start[2]),
-            goal,
-            0.575,
-            0.6,
-            0.146,
+            &site,
+            &GridPath::new(&path, Vector2::new(start[0], start[1]), Some(start[2]), goal),
+            &robot,
         )
         .expect("a chain");
         assert_eq!(c.legs.len(), 2, "{c:?}");
@@ -197,7 +200,19 @@ mod properties {
             };
             let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
             let heading = (!heading_free && GIVEN_HEADING).then_some(0.0);
-            match chain(&map, &cl, needed, &path, start, heading, goal, 0.575, 0.6, robot_width) {
+            match chain(
+                &Site {
+                    map: &map,
+                    clearance: &cl,
+                    needed_m: needed,
+                },
+                &GridPath::new(&path, start, heading, goal),
+                &RobotSize {
+                    width_m: robot_width,
+                    half_length_m: 0.575,
+                    stop_margin_m: 0.6,
+                },
+            ) {
                 Ok(ch) => {
                     prop_assert!(!ch.legs.is_empty());
                     prop_assert_eq!(ch.legs.len(), ch.segments.len());
