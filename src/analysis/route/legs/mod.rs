@@ -177,4 +177,6 @@ fn on_the_map(map: &MapCorridor, path: &GridPath, mut n: Narrow) -> Narrow {
 }
 
 #[cfg(test)]
+mod stage_tests;
+#[cfg(test)]
 mod tests;
