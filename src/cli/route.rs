@@ -113,6 +113,17 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
         m.resolution_m(),
         if m.unknown_free { "free" } else { "blocks" }
     );
+    if let Some(t) = &plan.start_turn {
+        let _ = writeln!(
+            stdout,
+            "start   heading {:.3} rad, away from the route, which leaves the start along {:.3} rad: the robot drives {:.2} m straight ahead to ({:.2}, {:.2}) and turns there onto it",
+            plan.start_heading_rad,
+            t.route_rad,
+            (t.at - nalgebra::Vector2::new(req.start[0], req.start[1])).norm(),
+            t.at.x,
+            t.at.y
+        );
+    }
     for (i, a) in plan.attempts.iter().enumerate() {
         let length: f64 = a.path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
         let next = if i > 0 { " (the next-best route)" } else { "" };

@@ -218,17 +218,86 @@ fn bad_starts_and_goals_are_refused() {
         ("3.65,2.5,0", "17.65,9.0", ["--start", "overlaps `map wall"]),
         ("2.4", "17.65,9.0", ["--start", "X,Y or X,Y,HEADING"]),
         ("2.4,1.0,0,1", "17.65,9.0", ["--start", "X,Y or X,Y,HEADING"]),
-        // Facing east, while the route leaves room A northwards through its door: the
-        // robot cannot turn on the spot, and the message says which heading to give.
+        // Facing west, 0.7 m from the box in room A, while the route leaves the room
+        // northwards through its door: the robot cannot turn on the spot nor drive ahead
+        // to turn, and the message says which headings to give.
         (
-            "2.4,1.0,0",
+            "2.4,1.0,pi",
             "17.65,9.0",
-            ["within 0.35 rad of 1.494", "--start 2.400,1.000,1.494"],
+            [
+                "only 0.60 m is clear, where a turn needs 0.5 m",
+                "--start 2.400,1.000,1.494",
+            ],
         ),
     ] {
         let (code, out, err) = route("scenes/maps/office.toml", start, goal, &d);
         assert_eq!(code, 2, "{start} {goal}: {out}{err}");
         assert!(want.iter().all(|w| err.contains(w)), "{want:?} not in {err}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Every point `(x, y)` a text names.
+fn points_named(text: &str) -> Vec<(f64, f64)> {
+    text.split('(')
+        .skip(1)
+        .filter_map(|t| {
+            let (x, rest) = t.split_once(", ")?;
+            let y = rest.split(')').next()?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect()
+}
+
+/// A start heading away from the route. Facing east in room A, while the route leaves it
+/// northwards through its door, the robot drives ahead to the room's widest place straight
+/// ahead and turns there onto the route: a left turn first, and the route reached from
+/// the heading given. On a real map, facing a way that would take a U-turn, the heading
+/// is refused naming the headings along the route; every point either names lies on its
+/// map. (Against the drawn room: along y = 1 the clearance peaks midway between the
+/// box's east edge at x = 1.70 m and the east wall at x = 3.90 m, at x = 2.80, before the
+/// nearest place allowed, 0.5 m ahead; so the robot turns at x = 2.90, the nearest.)
+#[test]
+fn a_start_heading_away_from_the_route_begins_with_a_turn_or_names_the_headings() {
+    let d = temp_dir("route-turn-first");
+    let (code, out, err) = route_with("scenes/maps/office.toml", "2.4,1.0,0", "17.65,9.0", &d, &["--quick"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("\nreached"), "{out}");
+    let line = out.lines().find(|l| l.starts_with("start ")).expect("the start line");
+    assert!(
+        line.contains("away from the route, which leaves the start along 1.494 rad"),
+        "{line}"
+    );
+    let (x, y) = points_named(line)[0];
+    assert!((x - 2.9).abs() < 0.026 && (y - 1.0).abs() < 1e-9, "{line}");
+    let driven = out.lines().filter(|l| l.starts_with("route ")).last().expect("a route");
+    assert!(driven.contains("starting at heading 0.000 rad"), "{driven}");
+    let first_turn = out
+        .lines()
+        .skip_while(|l| *l != driven)
+        .find(|l| l.trim_start().starts_with("corner 0 "))
+        .expect("a first corner");
+    assert!(first_turn.contains(": +0."), "{first_turn}");
+    let written = std::fs::read_to_string(d.join("route.toml")).unwrap();
+    assert!(written.contains("heading 0.0000 rad"), "{written}");
+    // A U-turn on a real map: refused, naming the headings; every point on the map
+    // (579 x 581 cells of 0.1 m from the origin).
+    let (code, out, err) = route_with(
+        "scenes/maps/real/intel_lab.toml",
+        "56.05,2.15,-1.0",
+        "1.55,1.85",
+        &d,
+        &["--quick"],
+    );
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(err.contains("within 0.35 rad of 2.191"), "{err}");
+    let named = points_named(&err);
+    assert!(named.len() >= 4, "{err}");
+    for (x, y) in named {
+        assert!(
+            (0.0..=57.9).contains(&x) && (0.0..=58.1).contains(&y),
+            "({x}, {y}) in {err}"
+        );
     }
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -31,6 +31,21 @@ pub const GOAL_TOLERANCE_M: f64 = 0.25;
 /// route leaves the start in (rad): the robot cannot turn on the spot.
 pub const START_HEADING_TOLERANCE_RAD: f64 = 0.35;
 
+/// A robot whose start heading points away from the route turns onto it no nearer than
+/// this straight ahead of the start (m).
+pub const TURN_AHEAD_MIN_M: f64 = 0.5;
+
+/// How the route begins when the start heading points away from it: the robot drives
+/// straight ahead to `at` and turns there onto the route, its first corner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartTurn {
+    /// The place straight ahead where it turns (m).
+    pub at: Vector2<f64>,
+    /// The direction the route leaves the start in (rad), which a heading within
+    /// [`START_HEADING_TOLERANCE_RAD`] of would start along with no turn.
+    pub route_rad: f64,
+}
+
 /// Where the route starts and ends.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Request {
@@ -92,6 +107,8 @@ pub struct RoutePlan {
     pub request: Request,
     /// The heading the robot starts in (rad): the request's, or the route's.
     pub start_heading_rad: f64,
+    /// With a start heading away from the route, the turn it begins with.
+    pub start_turn: Option<StartTurn>,
 }
 
 fn field(source: &Source, name: &str, message: String) -> InputError {
@@ -255,25 +272,54 @@ impl Planner<'_> {
         (self.map.cell_of(p), (radius_m / self.map.resolution_m()).max(2.0))
     }
 
-    /// A start heading given must be within [`START_HEADING_TOLERANCE_RAD`] of the
-    /// direction the route `path` leaves the start in.
-    fn check_heading(&self, grid: &search::Grid, path: &[Vector2<f64>], heading: f64) -> Result<(), InputError> {
+    /// The direction the route `path` leaves the start in, where a start `heading`
+    /// given is more than [`START_HEADING_TOLERANCE_RAD`] from it.
+    fn heading_away(&self, grid: &search::Grid, path: &[Vector2<f64>], heading: f64) -> Option<f64> {
+        let h = legs::first_heading(&self.site(grid), path, self.start())?;
+        (legs::angle_between(h, heading) > START_HEADING_TOLERANCE_RAD).then_some(h)
+    }
+
+    /// The headings the route can start from, as the message's tail names them.
+    fn headings_hint(&self, route_rad: f64) -> String {
         let s0 = self.start();
-        let Some(h) = legs::first_heading(&self.site(grid), path, s0) else {
-            return Ok(());
-        };
-        if legs::angle_between(h, heading) <= START_HEADING_TOLERANCE_RAD {
-            return Ok(());
+        format!(
+            "start with a heading within {START_HEADING_TOLERANCE_RAD} rad of {route_rad:.3} (--start {:.3},{:.3},{route_rad:.3}), or give no heading and it starts along the route",
+            s0.x, s0.y
+        )
+    }
+
+    /// Where a robot standing at the start along `heading`, away from the route, turns
+    /// onto it: the place with the most clearance straight ahead (the nearest of equals),
+    /// at least [`TURN_AHEAD_MIN_M`] ahead, with the robot's half length clear beyond it
+    /// (the way ahead keeps the clearance the search needs, on the map). The points from
+    /// the start to it, a cell apart; if there is none, how far ahead is clear (m).
+    fn turning_place(&self, grid: &search::Grid, heading: f64) -> Result<Vec<Vector2<f64>>, f64> {
+        let (s0, site) = (self.start(), self.site(grid));
+        let d = Vector2::new(heading.cos(), heading.sin());
+        let step = self.map.resolution_m();
+        let mut ray: Vec<(Vector2<f64>, f64)> = Vec::new();
+        loop {
+            let p = s0 + (ray.len() as f64 * step) * d;
+            let (col, row) = self.map.cell_of(p);
+            let c = site.clearance_at(p);
+            if c < grid.needed_m || !self.map.inside(col, row) {
+                break;
+            }
+            ray.push((p, c));
         }
-        Err(flag(
-            "--start",
-            format!(
-                "the route leaves the start heading {h:.3} rad ({:.3}pi); the robot stands at {heading:.3} rad and cannot turn on the spot: start with a heading within {START_HEADING_TOLERANCE_RAD} rad of {h:.3} (--start {:.3},{:.3},{h:.3}), or give no heading and it starts along the route",
-                h / PI,
-                s0.x,
-                s0.y
-            ),
-        ))
+        let clear_m = ray.len() as f64 * step;
+        let mut best: Option<(usize, f64)> = None;
+        for (i, (_, c)) in ray.iter().enumerate() {
+            let ahead = i as f64 * step;
+            if ahead >= TURN_AHEAD_MIN_M
+                && ahead + self.size.half_length_m <= clear_m
+                && best.is_none_or(|(_, b)| *c > b)
+            {
+                best = Some((i, *c));
+            }
+        }
+        let (i, _) = best.ok_or(clear_m)?;
+        Ok(ray[..=i].iter().map(|(p, _)| *p).collect())
     }
 
     /// The route along the grid path `path`: its legs, its corridor and each corner's
@@ -442,7 +488,42 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
     };
     let centres =
         |cells: Vec<(i64, i64)>| -> Vec<Vector2<f64>> { cells.iter().map(|c| map.center(c.0, c.1)).collect() };
-    let first_path = grid.path(from, to).map(centres);
+    let mut first_path = grid.path(from, to).map(centres);
+    // A heading given away from the route: the robot drives straight ahead to a place
+    // with room and turns there onto the route, searched from that place; with no such
+    // place, the heading is refused naming the headings the route starts from.
+    let (mut origin, mut lead, mut start_turn) = (from, Vec::new(), None);
+    if let (Some(h), Some(path)) = (req.heading_rad, &first_path) {
+        if let Some(route_rad) = planner.heading_away(&grid, path, h) {
+            let refused = |why: &str| {
+                flag(
+                    "--start",
+                    format!(
+                        "the route leaves the start along {route_rad:.3} rad ({:.3}pi); the robot stands at {h:.3} rad and cannot turn on the spot, {why}: {}",
+                        route_rad / PI,
+                        planner.headings_hint(route_rad)
+                    ),
+                )
+            };
+            let ray = planner.turning_place(&grid, h).map_err(|clear_m| {
+                refused(&format!(
+                    "and straight ahead only {clear_m:.2} m is clear, where a turn needs {TURN_AHEAD_MIN_M} m and the robot's half length {:.3} m beyond",
+                    planner.size.half_length_m
+                ))
+            })?;
+            let at = *ray.last().expect("a turning place");
+            origin = map.cell_of(at);
+            lead = ray[..ray.len() - 1].to_vec();
+            first_path = grid.path(origin, to).map(centres).map(|p| [lead.clone(), p].concat());
+            if first_path.is_none() {
+                return Err(refused(&format!(
+                    "and no route leads on from ({:.2}, {:.2}) straight ahead",
+                    at.x, at.y
+                )));
+            }
+            start_turn = Some(StartTurn { at, route_rad });
+        }
+    }
     // The heading: the one given (checked against the route's below), or the direction
     // the first route leaves the start in.
     let heading = match req.heading_rad {
@@ -464,7 +545,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         let found = if attempts.is_empty() {
             first_path.clone()
         } else {
-            grid.path(from, to).map(centres)
+            grid.path(origin, to).map(centres).map(|p| [lead.clone(), p].concat())
         };
         let Some(path) = found else {
             break;
@@ -472,9 +553,6 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         // Avoiding the place that blocked did not change the route: no other route.
         if attempts.iter().any(|a| a.path == path) {
             break;
-        }
-        if req.heading_rad.is_some() && attempts.is_empty() {
-            planner.check_heading(&grid, &path, heading)?;
         }
         let attempt = planner.attempt(&mut grid, path)?;
         let done = attempt.blocked.is_none();
@@ -484,6 +562,22 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         }
     }
     let blocked = blocked_of(&attempts, s0, grid.needed_m, robot_width);
+    // A route begun with a turn that does not get through refuses the heading: the
+    // headings along the route start with no turn.
+    if let (Some((_, why)), Some(t)) = (&blocked, &start_turn) {
+        return Err(flag(
+            "--start",
+            format!(
+                "the route leaves the start along {:.3} rad ({:.3}pi); the robot stands at {heading:.3} rad and cannot turn on the spot, and the route begun with a turn at ({:.2}, {:.2}) straight ahead does not get through ({}): {}",
+                t.route_rad,
+                t.route_rad / PI,
+                t.at.x,
+                t.at.y,
+                why.trim_end_matches('.'),
+                planner.headings_hint(t.route_rad)
+            ),
+        ));
+    }
     let through = attempts.iter().position(|a| a.blocked.is_none() && a.chain.is_some());
     let driven = through.or_else(|| attempts.iter().position(|a| a.chain.is_some()));
     // With no heading given, the robot starts along the driven route's first leg.
@@ -504,6 +598,7 @@ pub fn plan_route(spec: &SceneSpec, source: &Source, req: Request) -> Result<Rou
         map,
         request: req,
         start_heading_rad: heading,
+        start_turn,
     })
 }
 

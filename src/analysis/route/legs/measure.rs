@@ -105,16 +105,32 @@ pub fn measure(site: &Site, path: &GridPath, pieces: &Pieces, robot: &RobotSize)
             let width = measure(&s);
             let narrowest = if s.left.0 < s.right.0 { s.left.1 } else { s.right.1 };
             if width < robot.width_m {
+                // Every point named lies on the map: an end past its edge is named where
+                // the leg leaves the map, a narrow place past it by the nearest path point.
+                let (from, to) = (
+                    on_map_towards(site, path, ends[i].0, ends[i].1),
+                    on_map_towards(site, path, ends[i].1, ends[i].0),
+                );
+                let past = if (from, to) != ends[i] {
+                    " (running on past the map's edge)"
+                } else {
+                    ""
+                };
+                let at = if site.on_map(narrowest) {
+                    narrowest
+                } else {
+                    path.nearest(narrowest).unwrap_or(s0)
+                };
                 return Err(Narrow {
-                    at: narrowest,
+                    at,
                     why: format!(
-                        "leg {i} ({:.2}, {:.2}) -> ({:.2}, {:.2}) is {width:.3} m wide in a straight line at ({:.2}, {:.2}){}; the robot is {:.3} m wide",
-                        ends[i].0.x,
-                        ends[i].0.y,
-                        ends[i].1.x,
-                        ends[i].1.y,
-                        narrowest.x,
-                        narrowest.y,
+                        "leg {i} ({:.2}, {:.2}) -> ({:.2}, {:.2}){past} is {width:.3} m wide in a straight line at ({:.2}, {:.2}){}; the robot is {:.3} m wide",
+                        from.x,
+                        from.y,
+                        to.x,
+                        to.y,
+                        at.x,
+                        at.y,
                         if last { " centred on the goal" } else { "" },
                         robot.width_m
                     ),
@@ -140,11 +156,16 @@ pub fn measure(site: &Site, path: &GridPath, pieces: &Pieces, robot: &RobotSize)
         let width = 2.0 * s.left.0.min(s.right.0).max(0.0);
         let narrowest = if s.left.0 < s.right.0 { s.left.1 } else { s.right.1 };
         if width < robot.width_m {
+            let at = if site.on_map(narrowest) {
+                narrowest
+            } else {
+                path.nearest(narrowest).unwrap_or(s0)
+            };
             return Err(Narrow {
-                at: narrowest,
+                at,
                 why: format!(
                     "leg {i} is {width:.3} m wide in a straight line at ({:.2}, {:.2}); the robot is {:.3} m wide",
-                    narrowest.x, narrowest.y, robot.width_m
+                    at.x, at.y, robot.width_m
                 ),
                 leg: None,
                 split: Some(i),
@@ -158,6 +179,28 @@ pub fn measure(site: &Site, path: &GridPath, pieces: &Pieces, robot: &RobotSize)
         };
     }
     Ok(Legs { lines, ends, legs })
+}
+
+/// `p` if it lies on the map; else, if `q` does, the point nearest `p` on the way from
+/// `p` to `q` that does; else the path point nearest `p`.
+fn on_map_towards(site: &Site, path: &GridPath, p: Vector2<f64>, q: Vector2<f64>) -> Vector2<f64> {
+    if site.on_map(p) {
+        return p;
+    }
+    if !site.on_map(q) {
+        return path.nearest(p).unwrap_or(path.start);
+    }
+    // Bisect between an off-map end and an on-map one.
+    let (mut off, mut on) = (p, q);
+    for _ in 0..40 {
+        let m = 0.5 * (off + on);
+        if site.on_map(m) {
+            on = m;
+        } else {
+            off = m;
+        }
+    }
+    on
 }
 
 /// Each leg's ends: the start's projection, the corners (consecutive lines' crossings),

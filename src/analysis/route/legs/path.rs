@@ -25,6 +25,12 @@ impl Site<'_> {
         self.clearance.at(c, r)
     }
 
+    /// Whether `p` lies on the map (in one of its cells).
+    pub fn on_map(&self, p: Vector2<f64>) -> bool {
+        let (c, r) = self.map.cell_of(p);
+        self.map.inside(c, r)
+    }
+
     /// Whether the line from `a` to `b` keeps the needed clearance all along.
     pub fn clear(&self, a: Vector2<f64>, b: Vector2<f64>) -> bool {
         super::strip::clear_line(self.map, self.clearance, self.needed_m, a, b)
