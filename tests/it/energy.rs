@@ -157,6 +157,14 @@ pub(crate) fn bundled_ledgers(set: &[&str]) -> Vec<(std::path::PathBuf, ameoba::
     let mut out = Vec::new();
     for path in scenes {
         let model = ameoba::model::load(&path, &set).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        // How far from the world's origin the robot goes: its start, and the ends of its
+        // corridor's segments (a route over a map runs along them).
+        let far_m = model
+            .corridor
+            .iter()
+            .flat_map(|c| c.segments.iter().flat_map(|s| [s.start.norm(), s.end.norm()]))
+            .fold(model.initial.x_m.hypot(model.initial.y_m), f64::max);
+        let arm_m = model.robot.arm_m();
         let o = ameoba::run::run_model(model);
         assert!(o.fault.is_none(), "{}: {:?}", path.display(), o.fault);
         let e = o.summary.energy;
@@ -178,8 +186,15 @@ pub(crate) fn bundled_ledgers(set: &[&str]) -> Vec<(std::path::PathBuf, ameoba::
         );
         // rapier's f32 rounds an impulse to about 1e-6 of itself: hard wall contacts
         // (several N s in a step, a route over a map under model B) are held to that
-        // share of their size; a contact impulse left unbooked would miss by all of it.
-        let allowed = 1e-5 * (1.0 + e.max_constraint_impulse_n_s);
+        // share of their size. It also rounds positions to an ulp of their distance from
+        // the world's origin (f32::EPSILON of it, within a factor of two), so the lever
+        // arms its solver takes from the anchors' and centres' positions are off by up
+        // to a few ulps there: on a map tens of metres across, the angular impulses by
+        // that share of the largest impulse, over the arm length (at 88 m, 1.6e-5 N s
+        // of 0.2; the same route with the map's origin moved 44 m nearer, 5.2e-6). A
+        // contact impulse left unbooked would miss by all of itself.
+        let lever = 4.0 * f64::from(f32::EPSILON) * far_m / arm_m;
+        let allowed = 1e-5 * (1.0 + e.max_constraint_impulse_n_s) + lever * e.max_constraint_impulse_n_s;
         assert!(
             e.max_impulse_mismatch_n_s <= allowed,
             "{}: booked impulses differ from the momentum change by {:.3e} N s (allowed {allowed:.3e})",
