@@ -13,7 +13,8 @@ use super::strip::{Line, fit, strip};
 /// clearly wider; a single piece from the start to the goal), else the fit to the middle
 /// half of its path, unless the fit to all of it or its chord has a strip wider by more
 /// than [`LINE_CHOICE_M`] (a piece whose path bends within a cell or two fits askew).
-/// The last piece's line runs through the goal.
+/// The last piece's line runs through the goal. With the pieces chorded, the second
+/// piece's line is its chord (to the goal, if it is the last).
 pub(super) fn line_of(site: &Site, path: &GridPath, pieces: &Pieces, i: usize) -> Line {
     let (pts, keep, s0, goal) = (&path.points, &pieces.keep, path.start, path.goal);
     let (a, b) = (keep[i], keep[i + 1]);
@@ -50,6 +51,13 @@ pub(super) fn line_of(site: &Site, path: &GridPath, pieces: &Pieces, i: usize) -
     let q = (b - a) / 4;
     let along = pts[b] - pts[a];
     let last = i + 2 == keep.len();
+    if i == 1 && pieces.chorded {
+        let end = if last { goal } else { pts[b] };
+        return Line {
+            p: if last { goal } else { pts[a] },
+            d: (end - pts[a]).try_normalize(1e-12).unwrap_or(Vector2::x()),
+        };
+    }
     let mut best: Option<(f64, Line)> = None;
     for mut l in [
         fit(&pts[a + q..=b - q], along),

@@ -87,7 +87,9 @@ pub fn measure(site: &Site, path: &GridPath, pieces: &Pieces, robot: &RobotSize)
             // The last leg keeps the goal on it, centred: the robot stops there.
             let measure = |s: &Strip| if last { 2.0 * s.left.0.min(s.right.0) } else { s.width() };
             // (A single leg holds both the start and the goal: it does not turn.)
-            if pass == 0 && i > 0 && n_legs > 1 {
+            // (A chorded second leg keeps its chord, which meets the first where the
+            // path leaves it.)
+            if pass == 0 && i > 0 && n_legs > 1 && !(i == 1 && pieces.chorded) {
                 let mut best = (measure(&strip(map, l, a, b)), 0.0);
                 for k in 1..=ROTATE_STEPS {
                     for sign in [1.0, -1.0] {

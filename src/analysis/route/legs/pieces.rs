@@ -17,6 +17,10 @@ use crate::data::corridor::{intersect, point_segment_distance};
 pub struct Pieces {
     /// The path points kept (indices into [`GridPath::points`]).
     pub keep: Vec<usize>,
+    /// The second leg runs along its chord, not its fit: after a first leg held to the
+    /// start heading, where the fitted line met the first leg's behind the start or not
+    /// at all (a gentle bend soon after the start).
+    pub chorded: bool,
 }
 
 /// Indices of the points kept on the open chain `pts` by Douglas-Peucker with a chord
@@ -107,7 +111,7 @@ impl Pieces {
             };
             keep.remove(k);
         }
-        let mut pieces = Pieces { keep };
+        let mut pieces = Pieces { keep, chorded: false };
         // A jog: a short leg between opposite turns (the path stepping sideways round a
         // speckle or a wall's offset), removed with both its corners where the straight
         // chord over it is as good as the legs it replaces.
@@ -203,6 +207,13 @@ impl Pieces {
     pub(super) fn mended(&self, path: &GridPath, narrow: &Narrow) -> Option<Pieces> {
         let mut keep = self.keep.clone();
         let pts = &path.points;
+        // After a first leg held to the start heading, the second leg's line that meets
+        // it behind the start (or is parallel to it) is first drawn along its chord,
+        // which meets it where the path leaves it.
+        let held = path.heading_rad.is_some() && keep.len() > 2;
+        if held && !self.chorded && matches!(narrow.leg, Some(0) | Some(1)) {
+            return Some(Pieces { keep, chorded: true });
+        }
         match (narrow.leg, narrow.split) {
             (Some(0), _) if keep.len() > 2 => {
                 keep.remove(1);
@@ -235,7 +246,9 @@ impl Pieces {
             }
             _ => return None,
         }
-        Some(Pieces { keep })
+        // The second leg stays chorded while its piece stays.
+        let chorded = self.chorded && keep.get(1..3) == self.keep.get(1..3);
+        Some(Pieces { keep, chorded })
     }
 }
 

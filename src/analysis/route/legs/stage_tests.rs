@@ -196,6 +196,7 @@ mod pieces_stage {
         let pts = polyline(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [2.0, 1.0], [2.0, 2.0]]);
         let keep = Pieces {
             keep: vec![0, 20, 40, 60, 80],
+            chorded: false,
         };
         let p = GridPath::new(&pts, pts[0], None, pts[80]);
         let at = pts[33];
@@ -219,7 +220,10 @@ mod pieces_stage {
         // Held to heading 0, the path leaves the line y = 0 at point 20 (then rises 5 cm a
         // point): points 21 and 22 are within 0.1 m of it, 23 is not.
         let held = GridPath::new(&pts, pts[0], Some(0.0), pts[80]);
-        let one = Pieces { keep: vec![0, 40, 80] };
+        let one = Pieces {
+            keep: vec![0, 40, 80],
+            chorded: false,
+        };
         assert_eq!(
             one.mended(&held, &narrow(None, Some(0), pts[5])).unwrap().keep,
             vec![0, 22, 40, 80]

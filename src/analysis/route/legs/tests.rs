@@ -145,17 +145,63 @@ mod properties {
         MapCorridor::new(grid, "m.yaml".into(), false)
     }
 
-    /// With a start heading given, a bend soon after the start past which the path runs
-    /// parallel to the heading but beside it can still end in one leg along the heading,
-    /// the goal off it: not yet checked here.
-    const GIVEN_HEADING: bool = false;
+    /// A corridor 0.85 m wide bent by 0.14 rad at x = 3 m, a speckle just past the bend,
+    /// the start heading along the first stretch. The goal is 0.36 m off the heading's
+    /// line, so one leg along the heading cannot hold it; split where the path leaves the
+    /// line, the second leg's fit runs along one row of cells round the speckle, parallel
+    /// to the first, and once turned to its widest strip meets the first behind the
+    /// start. Drawn along its chord instead, it meets the first where the path leaves it:
+    /// two legs, the corner on the first leg past the start, the second leg through the
+    /// goal, turning left by more than 0.05 rad. (Found by the property below.)
+    #[test]
+    fn a_second_leg_that_meets_a_held_first_leg_behind_the_start_runs_along_its_chord() {
+        let bend = 0.13964560854991023f64;
+        let map = speckled(
+            0.8511171337536619,
+            3.0,
+            bend,
+            &[(1.5 + 0.8712384667426629 * 3.1, -0.4, false)],
+        );
+        let cl = Clearance::new(&map);
+        let needed = 0.5 * 0.146 + 0.025;
+        let g = Grid {
+            clearance: &cl,
+            needed_m: needed,
+            comfortable_m: needed + 0.6,
+            avoid: Vec::new(),
+        };
+        let start = Vector2::new(1.0, 4.0);
+        let goal = Vector2::new(3.0 + 2.6 * bend.cos(), 4.0 + 2.6 * bend.sin());
+        let cells = g.path(map.cell_of(start), map.cell_of(goal)).expect("a path");
+        let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
+        let site = Site {
+            map: &map,
+            clearance: &cl,
+            needed_m: needed,
+        };
+        let robot = RobotSize {
+            width_m: 0.146,
+            half_length_m: 0.575,
+            stop_margin_m: 0.6,
+        };
+        let c = chain(&site, &GridPath::new(&path, start, Some(0.0), goal), &robot).expect("a chain");
+        assert_eq!(c.legs.len(), 2, "{c:?}");
+        let corner = c.legs[0].to;
+        assert!(corner.x > start.x && corner.x < goal.x, "{corner:?}");
+        let last = &c.legs[1];
+        let d = (last.to - last.from).normalize();
+        assert!((goal - last.from).perp(&d).abs() < 1e-6, "{c:?}");
+        assert!(c.segments[1].turn.expect("a turn").rad > 0.05, "{c:?}");
+    }
 
     /// Over random speckled corridors (a fixed seed: the same cases every run), whatever
     /// the legs: every leg's centreline and the whole of its strip lie on free cells of
     /// the map (none crosses a blocked cell, none reaches past the map), a chain has at
     /// least one leg, a segment per leg and each segment no wider than its leg's strip;
-    /// and where the grid path has the robot's room all along, a chain is drawn. The
-    /// speckles lie at least 1 m before the goal: one nearer the goal can still leave the
+    /// and where the grid path has the robot's room all along, a chain is drawn. Half
+    /// the cases start with no heading, half with the heading along the first stretch
+    /// (0 rad), the goal off its line past the bend. The speckles lie at least 1 m before
+    /// the goal: one nearer the goal can still leave the
     /// last leg askew (docs/MODEL.md section 12.3, stated limits).
     #[test]
     fn legs_over_speckled_corridors_keep_to_free_cells() {
@@ -199,7 +245,7 @@ mod properties {
                 return Ok(());
             };
             let path: Vec<Vector2<f64>> = cells.iter().map(|c| map.center(c.0, c.1)).collect();
-            let heading = (!heading_free && GIVEN_HEADING).then_some(0.0);
+            let heading = (!heading_free).then_some(0.0);
             match chain(
                 &Site {
                     map: &map,
