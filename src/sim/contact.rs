@@ -125,9 +125,8 @@ pub struct ContactMonitor {
     radius: [f64; 3],
     /// Distance each body could have moved since the start (the bound's sum, never reset).
     odometer: [f64; 3],
-    /// Scratch flags, one per wall, for the bucket search (kept to not allocate in the
-    /// step).
-    seen: Vec<bool>,
+    /// Scratch for the bucket search (kept to not allocate in the step).
+    scratch: Scratch,
     /// Each wall's bounding box (min x, min y, max x, max y; m): the walls do not move.
     wall_boxes: Vec<[f64; 4]>,
     /// The walls by the buckets of a uniform grid their boxes overlap.
@@ -146,6 +145,15 @@ struct WallGrid {
     n: [usize; 2],
     /// Wall indices per bucket, row by row.
     buckets: Vec<Vec<u32>>,
+}
+
+/// The bucket search's lists of wall indices: this ring's, and the ring before's.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    ring: Vec<u32>,
+    done: Vec<u32>,
+    /// This ring's new walls with their boxes' squared distance to the part.
+    nearest: Vec<(f64, u32)>,
 }
 
 /// Bucket size of [`WallGrid`] (m): about a robot's length.
@@ -249,7 +257,7 @@ impl ContactMonitor {
             last_at: [0.0; 3],
             radius,
             odometer: [0.0; 3],
-            seen: vec![false; corridor.walls.len()],
+            scratch: Scratch::default(),
             wall_boxes: Vec::new(),
             wall_grid: WallGrid::default(),
         }
@@ -273,16 +281,20 @@ impl ContactMonitor {
     /// not measured: on a map of thousands of walls only the few near the robot are.
     pub fn clearance_now(&self, colliders: &ColliderSet) -> [f64; 3] {
         let mut out = [f64::INFINITY; 3];
-        let mut seen = vec![false; self.walls.len()];
+        let mut scratch = Scratch::default();
         for (h, body, _) in &self.parts {
-            out[*body] = out[*body].min(self.part_clearance(colliders, *h, &mut seen));
+            out[*body] = out[*body].min(self.part_clearance(colliders, *h, &mut scratch));
         }
         out
     }
 
     /// The least distance of one part to the walls (exact, m), by the bucket search of
-    /// [`Self::clearance_now`]; `seen` is scratch, one flag per wall.
-    fn part_clearance(&self, colliders: &ColliderSet, h: ColliderHandle, seen: &mut [bool]) -> f64 {
+    /// [`Self::clearance_now`]. The walls of a ring are listed, sorted and deduplicated
+    /// (a wall lies in every bucket its box overlaps), and those the ring before measured
+    /// are skipped: the work is the walls near the part, not every wall of the map. The
+    /// rest are measured nearest box first, so the first walls measured bound the others
+    /// out; the order they are measured in does not change the least distance.
+    fn part_clearance(&self, colliders: &ColliderSet, h: ColliderHandle, scratch: &mut Scratch) -> f64 {
         let mut m = f64::INFINITY;
         if self.walls.is_empty() {
             return m;
@@ -290,7 +302,8 @@ impl ContactMonitor {
         let g = &self.wall_grid;
         let c = &colliders[h];
         let part_box = box_of(c);
-        seen.fill(false);
+        let Scratch { ring, done, nearest } = scratch;
+        done.clear();
         let mut reach = g.cell_m;
         loop {
             let b = [
@@ -300,24 +313,39 @@ impl ContactMonitor {
                 part_box[3] + reach,
             ];
             let (c0, r0, c1, r1) = g.range(b);
+            ring.clear();
             for r in r0..=r1 {
                 for col in c0..=c1 {
-                    for &w in &g.buckets[r * g.n[0] + col] {
-                        let w = w as usize;
-                        if seen[w] {
-                            continue;
-                        }
-                        seen[w] = true;
-                        if box_distance2(part_box, self.wall_boxes[w]) > (m + PAIR_BOUND_MARGIN_M).powi(2) {
-                            continue;
-                        }
-                        let wc = &colliders[self.walls[w].0];
-                        if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
-                            m = m.min(d.distance.max(0.0) as f64);
-                        }
-                    }
+                    ring.extend_from_slice(&g.buckets[r * g.n[0] + col]);
                 }
             }
+            ring.sort_unstable();
+            ring.dedup();
+            // `done` (the ring before, sorted) is a subset of this ring: walk both.
+            // `done` (the ring before, sorted) is a subset of this ring: walk both. The
+            // walls new to this ring are measured nearest box first, until a box lies
+            // beyond the least distance found (its wall, and every one after, is farther).
+            nearest.clear();
+            let mut j = 0;
+            for &w in ring.iter() {
+                while j < done.len() && done[j] < w {
+                    j += 1;
+                }
+                if done.get(j) != Some(&w) {
+                    nearest.push((box_distance2(part_box, self.wall_boxes[w as usize]), w));
+                }
+            }
+            nearest.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            for &(d2, w) in nearest.iter() {
+                if d2 > (m + PAIR_BOUND_MARGIN_M).powi(2) {
+                    break;
+                }
+                let wc = &colliders[self.walls[w as usize].0];
+                if let Ok(d) = parry2d::query::distance(c.position(), c.shape(), wc.position(), wc.shape()) {
+                    m = m.min(d.distance.max(0.0) as f64);
+                }
+            }
+            std::mem::swap(ring, done);
             // Every wall not seen has its box beyond `reach` of the part's.
             let whole = c0 == 0 && r0 == 0 && c1 == g.n[0] - 1 && r1 == g.n[1] - 1;
             if m <= reach || whole {
@@ -330,14 +358,14 @@ impl ContactMonitor {
     /// The body's clearance: the least distance of its parts to the walls, each by the
     /// bucket search of [`Self::clearance_now`] (exact).
     fn body_clearance(&mut self, colliders: &ColliderSet, body: usize) -> f64 {
-        let mut seen = std::mem::take(&mut self.seen);
+        let mut scratch = std::mem::take(&mut self.scratch);
         let m = self
             .parts
             .iter()
             .filter(|(_, b, _)| *b == body)
-            .map(|(h, _, _)| self.part_clearance(colliders, *h, &mut seen))
+            .map(|(h, _, _)| self.part_clearance(colliders, *h, &mut scratch))
             .fold(f64::INFINITY, f64::min);
-        self.seen = seen;
+        self.scratch = scratch;
         m
     }
 

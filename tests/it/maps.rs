@@ -367,6 +367,36 @@ fn a_recorded_route_shows_the_map_the_route_and_where_it_is_blocked() {
         assert!(r.statics.iter().any(|s| s == want), "{want} not among {:?}", r.statics);
     }
     assert!(r.rows.get("/events").copied().unwrap_or(0) >= 3, "{:?}", r.rows);
+    // The image is the map: a PNG whose pixels, top row first, are the cells read from
+    // the map's own files, free white (255), occupied dark (40), unknown grey (170).
+    let component = ameoba::output::rr::EncodedImage::descriptor_blob().component;
+    let blob: Vec<u8> = crate::common::recording_chunks(&rrd)
+        .iter()
+        .filter(|c| c.entity_path().to_string() == "/world/map/image")
+        .flat_map(|c| {
+            c.iter_component::<ameoba::output::rr::components::Blob>(component)
+                .collect::<Vec<_>>()
+        })
+        .flat_map(|batch| batch.iter().map(|b| b.0.to_vec()).collect::<Vec<_>>())
+        .next_back()
+        .expect("the map image's blob");
+    assert_eq!(&blob[1..4], b"PNG");
+    let img = image::load_from_memory(&blob).unwrap().to_luma8();
+    let grid = ameoba::spec::occupancy::load(std::path::Path::new("assets/maps/no-route.yaml")).unwrap();
+    assert_eq!((img.width() as usize, img.height() as usize), (grid.width, grid.height));
+    for (k, cell) in grid.cells.iter().enumerate() {
+        let (col, row) = (k % grid.width, k / grid.width);
+        let want = match cell {
+            ameoba::spec::occupancy::Cell::Free => 255,
+            ameoba::spec::occupancy::Cell::Occupied => 40,
+            ameoba::spec::occupancy::Cell::Unknown => 170,
+        };
+        assert_eq!(
+            img.get_pixel(col as u32, (grid.height - 1 - row) as u32).0[0],
+            want,
+            "cell {col},{row}"
+        );
+    }
     // A segment corridor's drive has a route but neither a map nor a blocked corner.
     let o = crate::common::ameoba(&[
         "run",

@@ -9,6 +9,20 @@ use super::*;
 /// Grey levels of the map image: free, occupied, unknown.
 const MAP_GREYS: [u8; 3] = [255, 40, 170];
 
+/// The map's grey image as a PNG, fast compression: a building's map is mostly runs of
+/// one grey, so the file carries a few tens of kB instead of a byte per cell (690 kB for
+/// a 0.02 m apartment), which the encoder, the file and its sync would otherwise pay for.
+fn map_png(grey: &[u8], w: usize, h: usize) -> Result<crate::output::rr::EncodedImage, String> {
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let mut png = Vec::new();
+    PngEncoder::new_with_quality(&mut png, CompressionType::Fast, FilterType::Sub)
+        .write_image(grey, w as u32, h as u32, image::ExtendedColorType::L8)
+        .map_err(|e| format!("cannot encode the map image: {e}"))?;
+    Ok(crate::output::rr::EncodedImage::from_file_contents(png)
+        .with_media_type(crate::output::rr::components::MediaType::PNG))
+}
+
 impl Recorder {
     pub(super) fn log_route(&mut self) -> Result<(), String> {
         use std::f64::consts::PI;
@@ -41,11 +55,8 @@ impl Recorder {
                 ),
             )
             .map_err(rr_err)?;
-            rec.log_static(
-                "world/map/image",
-                &crate::output::rr::Image::from_l8(bytes, [w as u32, h as u32]).with_draw_order(-10.0),
-            )
-            .map_err(rr_err)?;
+            rec.log_static("world/map/image", &map_png(&bytes, w, h)?.with_draw_order(-10.0))
+                .map_err(rr_err)?;
         }
         let crate::data::plan::ControlProgram::Drive { plans, stop, .. } = &self.model.control else {
             return Ok(());
