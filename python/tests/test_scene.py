@@ -1,0 +1,46 @@
+"""Scenes from Python give the command line's numbers and errors."""
+
+import json
+import pathlib
+import subprocess
+
+import pytest
+
+import ameoba
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SCENE = ROOT / "scenes" / "prototype-turn-half-pi.toml"
+
+
+def cli_json(*args: str) -> dict:
+    out = subprocess.run(
+        [str(ROOT / "target" / "release" / "ameoba"), "run", *args, "--json"],
+        capture_output=True, text=True,
+    )
+    # 1 is a failed expectation: a result, with its summary printed.
+    assert out.returncode in (0, 1), out.stderr
+    return json.loads(out.stdout)
+
+
+def test_a_run_gives_the_summary_the_cli_prints_float_for_float():
+    assert ameoba.Scene.load(SCENE).run().summary == cli_json(str(SCENE))
+
+
+def test_set_is_the_cli_set():
+    got = ameoba.Scene.load(SCENE).set("control.beta", "0.6pi").run().summary
+    assert got == cli_json(str(SCENE), "--set", "control.beta=0.6pi")
+
+
+def test_a_value_out_of_range_raises_the_cli_message():
+    with pytest.raises(ameoba.SceneError) as e:
+        ameoba.Scene.load(SCENE).set("control.beta", "7pi").run()
+    text = str(e.value)
+    assert "prototype-turn-half-pi.toml" in text and "field `control.beta`" in text and "outside" in text
+
+
+def test_the_trajectory_is_numpy_columns_of_the_samples():
+    r = ameoba.Scene.load(SCENE).run()
+    t = r.trajectory["t_s"]
+    assert t.dtype.name == "float64" and t[0] == 0.0
+    assert t[-1] == r.summary["sim"]["duration_s"]
+    assert all(len(v) == len(t) for v in r.trajectory.values())
