@@ -13,7 +13,12 @@ use ameoba::error::InputError;
 use ameoba::spec::source::{self, Source};
 
 pyo3::create_exception!(_ameoba, Error, PyException, "Every error ameoba raises.");
-pyo3::create_exception!(_ameoba, SceneError, Error, "A scene, robot or value that cannot be used.");
+pyo3::create_exception!(
+    _ameoba,
+    SceneError,
+    Error,
+    "A scene, robot or value that cannot be used."
+);
 pyo3::create_exception!(_ameoba, MapError, SceneError, "An occupancy map that cannot be read.");
 pyo3::create_exception!(_ameoba, SimulationError, Error, "A simulation that could not go on.");
 
@@ -23,7 +28,10 @@ fn input_error(e: &InputError) -> PyErr {
     let is_map = match e {
         InputError::Field { field, .. } => field.starts_with("corridor.map"),
         InputError::Io { path, .. } => {
-            matches!(path.extension().and_then(|x| x.to_str()), Some("yaml" | "yml" | "pgm" | "png" | "bmp"))
+            matches!(
+                path.extension().and_then(|x| x.to_str()),
+                Some("yaml" | "yml" | "pgm" | "png" | "bmp")
+            )
         }
         _ => false,
     };
@@ -101,7 +109,10 @@ impl Scene {
         for (i, name) in ["module1", "module2", "link"].iter().enumerate() {
             cols.set_item(format!("{name}_x_m"), col(&|x| x.bodies[i].pos.x).into_pyarray(py))?;
             cols.set_item(format!("{name}_y_m"), col(&|x| x.bodies[i].pos.y).into_pyarray(py))?;
-            cols.set_item(format!("{name}_angle_rad"), col(&|x| x.bodies[i].angle_rad).into_pyarray(py))?;
+            cols.set_item(
+                format!("{name}_angle_rad"),
+                col(&|x| x.bodies[i].angle_rad).into_pyarray(py),
+            )?;
         }
         cols.set_item("v1t_m_s", col(&|x| x.command.v1t_m_s).into_pyarray(py))?;
         cols.set_item("v2t_m_s", col(&|x| x.command.v2t_m_s).into_pyarray(py))?;

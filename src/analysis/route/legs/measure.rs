@@ -118,11 +118,7 @@ pub fn measure(site: &Site, path: &GridPath, pieces: &Pieces, robot: &RobotSize)
                 } else {
                     ""
                 };
-                let at = if site.on_map(narrowest) {
-                    narrowest
-                } else {
-                    path.nearest(narrowest).unwrap_or(s0)
-                };
+                let at = named_at(site, path, narrowest, s0);
                 return Err(Narrow {
                     at,
                     why: format!(
@@ -158,11 +154,7 @@ pub fn measure(site: &Site, path: &GridPath, pieces: &Pieces, robot: &RobotSize)
         let width = 2.0 * s.left.0.min(s.right.0).max(0.0);
         let narrowest = if s.left.0 < s.right.0 { s.left.1 } else { s.right.1 };
         if width < robot.width_m {
-            let at = if site.on_map(narrowest) {
-                narrowest
-            } else {
-                path.nearest(narrowest).unwrap_or(s0)
-            };
+            let at = named_at(site, path, narrowest, s0);
             return Err(Narrow {
                 at,
                 why: format!(
@@ -238,4 +230,14 @@ fn leg_ends(lines: &[Line], s0: Vector2<f64>, goal: Vector2<f64>) -> Result<Vec<
         }
     }
     Ok((0..n).map(|i| (pts[i], pts[i + 1])).collect())
+}
+
+/// Where a message names a narrow place: the place itself on the map, else the path
+/// point nearest it (the start `s0` for an empty path), so every point printed is on it.
+fn named_at(site: &Site, path: &GridPath, p: Vector2<f64>, s0: Vector2<f64>) -> Vector2<f64> {
+    if site.on_map(p) {
+        p
+    } else {
+        path.nearest(p).unwrap_or(s0)
+    }
 }

@@ -7,6 +7,13 @@ mod chains {
     use crate::analysis::route::search::Grid;
     use crate::data::map::WALL_ERROR_CELLS;
 
+    /// The prototype's width, half length and stopping margin.
+    pub(super) const PROTOTYPE: RobotSize = RobotSize {
+        width_m: 0.146,
+        half_length_m: 0.575,
+        stop_margin_m: 0.6,
+    };
+
     /// An L of corridors, 0.8 m east then 0.6 m north, at 5 cm: the chain has two legs
     /// meeting at the junction's middle, turning pi/2 left, each as wide as its corridor
     /// less the walls' tracing error (0.454 cells) each side.
@@ -46,11 +53,7 @@ mod chains {
             clearance: &cl,
             needed_m: needed,
         };
-        let robot = RobotSize {
-            width_m: 0.146,
-            half_length_m: 0.575,
-            stop_margin_m: 0.6,
-        };
+        let robot = PROTOTYPE;
         let c = chain(
             &site,
             &GridPath::new(&path, Vector2::new(start[0], start[1]), Some(start[2]), goal),
@@ -78,6 +81,7 @@ mod chains {
 
 mod properties {
     use super::super::*;
+    use super::chains::PROTOTYPE;
     use crate::analysis::route::clearance::Clearance;
     use crate::analysis::route::search::Grid;
     use proptest::prelude::*;
@@ -179,11 +183,7 @@ mod properties {
             clearance: &cl,
             needed_m: needed,
         };
-        let robot = RobotSize {
-            width_m: 0.146,
-            half_length_m: 0.575,
-            stop_margin_m: 0.6,
-        };
+        let robot = PROTOTYPE;
         let c = chain(&site, &GridPath::new(&path, start, Some(0.0), goal), &robot).expect("a chain");
         assert_eq!(c.legs.len(), 2, "{c:?}");
         let corner = c.legs[0].to;
