@@ -1,6 +1,7 @@
 """Scenes from Python give the command line's numbers and errors."""
 
 import json
+import os
 import pathlib
 import subprocess
 
@@ -10,11 +11,13 @@ import ameoba
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCENE = ROOT / "scenes" / "prototype-turn-half-pi.toml"
+# The command line of the same build (pip builds release into the same target directory).
+BIN = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "ameoba"
 
 
 def cli_json(*args: str) -> dict:
     out = subprocess.run(
-        [str(ROOT / "target" / "release" / "ameoba"), "run", *args, "--json"],
+        [str(BIN), "run", *args, "--json"],
         capture_output=True, text=True,
     )
     # 1 is a failed expectation: a result, with its summary printed.
