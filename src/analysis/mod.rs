@@ -9,6 +9,7 @@ pub mod accuracy;
 pub mod bench;
 pub mod design;
 pub mod drive;
+pub mod env;
 pub mod optimize;
 pub mod reach;
 pub mod report;

@@ -293,6 +293,17 @@ impl Simulation {
 
     /// Advances one step, calling `observer` at its end.
     pub fn step(&mut self, observer: &mut dyn Observer) -> Result<(), SimError> {
+        self.advance(None, observer)
+    }
+
+    /// Advances one step with `command` in place of the controller's (an agent outside
+    /// the simulation driving it, as the learning environment does). The joints still
+    /// track the commanded beta at the robot's fold-rate and torque limits.
+    pub fn step_with(&mut self, command: Command, observer: &mut dyn Observer) -> Result<(), SimError> {
+        self.advance(Some(command), observer)
+    }
+
+    fn advance(&mut self, given: Option<Command>, observer: &mut dyn Observer) -> Result<(), SimError> {
         let dt = self.model.sim.dt_s;
         if crate::interrupt::requested() {
             return Err(SimError {
@@ -321,14 +332,20 @@ impl Simulation {
             beta_rad: beta_from_joints(q1, q2),
             link: pre[2],
         };
-        let cmd = self.controller.command(&obs);
-        self.max_belt_m_s = self.max_belt_m_s.max(cmd.v1t_m_s.abs()).max(cmd.v2t_m_s.abs());
-        if self.controller.phase() != self.last_phase.as_deref() {
-            self.last_phase = self.controller.phase().map(str::to_owned);
-            if let Some(p) = &self.last_phase {
-                observer.phase(obs.time_s, p);
+        let cmd = match given {
+            Some(cmd) => cmd,
+            None => {
+                let cmd = self.controller.command(&obs);
+                if self.controller.phase() != self.last_phase.as_deref() {
+                    self.last_phase = self.controller.phase().map(str::to_owned);
+                    if let Some(p) = &self.last_phase {
+                        observer.phase(obs.time_s, p);
+                    }
+                }
+                cmd
             }
-        }
+        };
+        self.max_belt_m_s = self.max_belt_m_s.max(cmd.v1t_m_s.abs()).max(cmd.v2t_m_s.abs());
 
         // Joint actuators: PD toward the (rate-limited) target, torque-limited.
         let j = &self.model.robot.joint;
