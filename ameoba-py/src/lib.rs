@@ -12,6 +12,8 @@ use pyo3::types::PyDict;
 use ameoba::error::InputError;
 use ameoba::spec::source::{self, Source};
 
+mod env;
+
 pyo3::create_exception!(_ameoba, Error, PyException, "Every error ameoba raises.");
 pyo3::create_exception!(
     _ameoba,
@@ -23,7 +25,7 @@ pyo3::create_exception!(_ameoba, MapError, SceneError, "An occupancy map that ca
 pyo3::create_exception!(_ameoba, SimulationError, Error, "A simulation that could not go on.");
 
 /// The exception for a bad input, with the text the command line prints.
-fn input_error(e: &InputError) -> PyErr {
+pub(crate) fn input_error(e: &InputError) -> PyErr {
     let text = e.to_string();
     let is_map = match e {
         InputError::Field { field, .. } => field.starts_with("corridor.map"),
@@ -40,6 +42,61 @@ fn input_error(e: &InputError) -> PyErr {
     } else {
         SceneError::new_err(text)
     }
+}
+
+/// The text of a panic's payload.
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Runs `f` without the GIL, a panic in it turned into `ameoba.Error` (the interpreter
+/// lives on): for calls that take milliseconds at most.
+pub(crate) fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)))
+        .map_err(|p| Error::new_err(format!("internal error (please report it): {}", panic_text(&*p))))
+}
+
+/// Runs `f` on a worker thread without the GIL while this thread checks Python's signals
+/// every 50 ms: Ctrl-C (KeyboardInterrupt) asks every simulation to stop at its next step
+/// boundary, waits for `f` to return and raises KeyboardInterrupt. A panic in `f` becomes
+/// `ameoba.Error`.
+pub(crate) fn interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let (out, interrupted) = py.detach(move || {
+        let mut interrupted = None;
+        let out = std::thread::scope(|s| {
+            s.spawn(move || {
+                let _ = tx.send(std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+            });
+            loop {
+                match rx.recv_timeout(std::time::Duration::from_millis(50)) {
+                    Ok(r) => break r,
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                        if interrupted.is_none() {
+                            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                                ameoba::interrupt::request();
+                                interrupted = Some(e);
+                            }
+                        }
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        break Err(
+                            Box::new("the worker thread ended without a result") as Box<dyn std::any::Any + Send>
+                        );
+                    }
+                }
+            }
+        });
+        (out, interrupted)
+    });
+    if let Some(e) = interrupted {
+        ameoba::interrupt::clear();
+        return Err(e);
+    }
+    out.map_err(|p| Error::new_err(format!("internal error (please report it): {}", panic_text(&*p))))
 }
 
 /// A scene: its text, where it came from, and the `set` overrides applied to it.
@@ -94,11 +151,11 @@ impl Scene {
     /// trajectory's columns).
     fn _run<'py>(&self, py: Python<'py>) -> PyResult<(String, Bound<'py, PyDict>)> {
         let source = self.source.clone();
-        let out = py.detach(move || -> Result<_, InputError> {
+        let out = interruptible(py, move || -> Result<_, InputError> {
             let spec = source::parse(&source)?;
             let model = ameoba::model::compile(&spec, &source)?;
             Ok(ameoba::run::run_model(model))
-        });
+        })?;
         let o = out.map_err(|e| input_error(&e))?;
         let summary = serde_json::to_string(&o.summary).map_err(|e| Error::new_err(e.to_string()))?;
         let cols = PyDict::new(py);
@@ -128,6 +185,8 @@ impl Scene {
 fn _ameoba(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<Scene>()?;
+    m.add_class::<env::Env>()?;
+    m.add_class::<env::VecEnv>()?;
     let py = m.py();
     m.add("Error", py.get_type::<Error>())?;
     m.add("SceneError", py.get_type::<SceneError>())?;

@@ -67,7 +67,7 @@ impl Default for EnvConfig {
             corridors: CorridorDistribution::default(),
             rays: 16,
             ray_range_m: 3.0,
-            control_period_s: 0.025,
+            control_period_s: 0.02,
             time_limit_s: 40.0,
             max_belt_m_s: 1.0,
             energy_weight_per_j: 0.01,

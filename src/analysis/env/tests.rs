@@ -171,14 +171,14 @@ fn an_action_drives_as_the_same_command_from_a_scene_controller() {
     // Both belts at 1 m/s in line configuration, from the agent, against the same command
     // from a constant controller in a scene of the same corridor: the same rapier world
     // stepped the same way gives the same bits. The robot goes straight: no sideways
-    // drift, and less than the belts' 1 m in the first second (it starts from rest).
+    // drift, and less than the belts' 0.8 m in its first 0.8 s (it starts from rest).
     let cfg = EnvConfig::default();
     let mut env = Env::new(cfg.clone()).unwrap();
     let (_, r0) = env.reset(Some(4)).unwrap();
     let steps = straight_ahead(&mut env, 40);
     let last = steps.last().unwrap();
     let progress = last.report.progress_m - r0.progress_m;
-    assert!((0.3..1.0).contains(&progress), "{progress}");
+    assert!((0.3..0.8).contains(&progress), "{progress}");
     assert!(f64::from(last.obs[0]).abs() < 0.01, "lateral {}", last.obs[0]);
 
     let segments = CorridorDistribution::default().draw(&mut Rng::new(4));
