@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use ameoba::error::InputError;
+use ameoba::output::record::RecordOptions;
 use ameoba::spec::source::{self, Source};
 
 mod env;
@@ -147,22 +148,55 @@ impl Scene {
         self.source.path.clone()
     }
 
-    /// Compiles and simulates the scene, without the GIL. Returns (summary JSON, the
+    /// Compiles and simulates the scene, without the GIL (Ctrl-C stops it), recording it
+    /// to `rrd` when given as `ameoba run --rrd` does. Returns (summary JSON, the
     /// trajectory's columns).
-    fn _run<'py>(&self, py: Python<'py>) -> PyResult<(String, Bound<'py, PyDict>)> {
+    #[pyo3(signature = (rrd = None, log_hz = 50.0))]
+    fn _run<'py>(&self, py: Python<'py>, rrd: Option<PathBuf>, log_hz: f64) -> PyResult<(String, Bound<'py, PyDict>)> {
         let source = self.source.clone();
         let out = interruptible(py, move || -> Result<_, InputError> {
             let spec = source::parse(&source)?;
             let model = ameoba::model::compile(&spec, &source)?;
-            Ok(ameoba::run::run_model(model))
+            let mut recorder = match rrd {
+                Some(path) => Some(ameoba::output::record::Recorder::start(
+                    &model,
+                    &RecordOptions {
+                        rate_hz: log_hz,
+                        ..RecordOptions::file(path)
+                    },
+                )?),
+                None => None,
+            };
+            let mut tap = LedgerTap {
+                every: model.sim.record_every,
+                last_step: model.sim.steps,
+                rows: vec![ameoba::sim::Ledger::default()],
+                latest: None,
+                recorder: recorder.as_mut(),
+            };
+            let o = ameoba::run::run_model_with(model, &mut tap);
+            let mut ledgers = tap.rows;
+            if ledgers.len() < o.run.samples.len() {
+                ledgers.extend(tap.latest);
+            }
+            if let Some(r) = recorder {
+                r.finish(o.fault.as_ref())?;
+            }
+            Ok((o, ledgers))
         })?;
-        let o = out.map_err(|e| input_error(&e))?;
+        let (o, ledgers) = out.map_err(|e| input_error(&e))?;
+        if let Some(f) = &o.fault {
+            if f.kind == ameoba::error::FaultKind::Interrupted {
+                return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(f.to_string()));
+            }
+        }
         let summary = serde_json::to_string(&o.summary).map_err(|e| Error::new_err(e.to_string()))?;
         let cols = PyDict::new(py);
         let s = &o.run.samples;
         let col = |f: &dyn Fn(&ameoba::sim::Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
         cols.set_item("t_s", col(&|x| x.time_s).into_pyarray(py))?;
         cols.set_item("beta_rad", col(&|x| x.beta_rad).into_pyarray(py))?;
+        cols.set_item("beta_command_rad", col(&|x| x.command.beta_rad).into_pyarray(py))?;
         for (i, name) in ["module1", "module2", "link"].iter().enumerate() {
             cols.set_item(format!("{name}_x_m"), col(&|x| x.bodies[i].pos.x).into_pyarray(py))?;
             cols.set_item(format!("{name}_y_m"), col(&|x| x.bodies[i].pos.y).into_pyarray(py))?;
@@ -170,9 +204,37 @@ impl Scene {
                 format!("{name}_angle_rad"),
                 col(&|x| x.bodies[i].angle_rad).into_pyarray(py),
             )?;
+            cols.set_item(format!("{name}_vx_m_s"), col(&|x| x.bodies[i].vel.x).into_pyarray(py))?;
+            cols.set_item(format!("{name}_vy_m_s"), col(&|x| x.bodies[i].vel.y).into_pyarray(py))?;
+            cols.set_item(
+                format!("{name}_omega_rad_s"),
+                col(&|x| x.bodies[i].omega_rad_s).into_pyarray(py),
+            )?;
         }
         cols.set_item("v1t_m_s", col(&|x| x.command.v1t_m_s).into_pyarray(py))?;
         cols.set_item("v2t_m_s", col(&|x| x.command.v2t_m_s).into_pyarray(py))?;
+        // The energy ledger at each sample (cumulative, J): each dissipating element and
+        // each source.
+        if ledgers.len() == s.len() {
+            let eta = o.model.robot.drive.efficiency;
+            let lcol = |f: &dyn Fn(&ameoba::sim::Ledger) -> f64| ledgers.iter().map(f).collect::<Vec<f64>>();
+            cols.set_item("slip_j", lcol(&|l| l.slip_j).into_pyarray(py))?;
+            cols.set_item("track_resistance_j", lcol(&|l| l.track_resistance_j).into_pyarray(py))?;
+            cols.set_item("link_resistance_j", lcol(&|l| l.link_resistance_j).into_pyarray(py))?;
+            cols.set_item("internal_loss_j", lcol(&|l| l.internal_loss_j).into_pyarray(py))?;
+            cols.set_item(
+                "contact_work_j",
+                lcol(&|l| l.contact_normal_work_j + l.contact_friction_work_j).into_pyarray(py),
+            )?;
+            cols.set_item("track1_work_j", lcol(&|l| l.track_work_j[0]).into_pyarray(py))?;
+            cols.set_item("track2_work_j", lcol(&|l| l.track_work_j[1]).into_pyarray(py))?;
+            cols.set_item(
+                "joint_work_j",
+                lcol(&|l| l.joint_work_j[0] + l.joint_work_j[1]).into_pyarray(py),
+            )?;
+            cols.set_item("kinetic_j", lcol(&|l| l.kinetic_j).into_pyarray(py))?;
+            cols.set_item("electrical_j", lcol(&|l| l.electrical_j(eta)).into_pyarray(py))?;
+        }
         Ok((summary, cols))
     }
 
@@ -181,12 +243,157 @@ impl Scene {
     }
 }
 
+/// Keeps the ledger at every recorded sample (the steps the run's trajectory keeps) and
+/// passes each step on to a recorder.
+struct LedgerTap<'a> {
+    every: u64,
+    last_step: u64,
+    rows: Vec<ameoba::sim::Ledger>,
+    latest: Option<ameoba::sim::Ledger>,
+    recorder: Option<&'a mut ameoba::output::record::Recorder>,
+}
+
+impl ameoba::sim::Observer for LedgerTap<'_> {
+    fn start(&mut self, sim: &ameoba::sim::Simulation) {
+        self.rows[0] = *sim.ledger();
+        if let Some(r) = self.recorder.as_deref_mut() {
+            r.start(sim);
+        }
+    }
+    fn step(&mut self, sim: &ameoba::sim::Simulation, info: &ameoba::sim::StepInfo) {
+        if info.step % self.every == 0 || info.step == self.last_step {
+            self.rows.push(info.ledger);
+            self.latest = None;
+        } else {
+            self.latest = Some(info.ledger);
+        }
+        if let Some(r) = self.recorder.as_deref_mut() {
+            r.step(sim, info);
+        }
+    }
+    fn phase(&mut self, time_s: f64, name: &str) {
+        if let Some(r) = self.recorder.as_deref_mut() {
+            r.phase(time_s, name);
+        }
+    }
+}
+
+/// The entity paths of an `.rrd` recording with their row counts (static entities
+/// count 0 rows), read back with rerun's decoder.
+#[pyfunction]
+fn read_rrd(py: Python<'_>, path: PathBuf) -> PyResult<std::collections::BTreeMap<String, usize>> {
+    let out = guarded(py, move || -> Result<_, String> {
+        use ameoba::output::rr::external::re_log_encoding::DecoderApp;
+        use ameoba::output::rr::external::re_log_types::{LogMsg, StoreKind};
+        let f = std::fs::File::open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let decoder = DecoderApp::decode_eager(std::io::BufReader::new(f))
+            .map_err(|e| format!("{}: not a recording: {e}", path.display()))?;
+        let mut rows = std::collections::BTreeMap::new();
+        for msg in decoder {
+            let msg = msg.map_err(|e| format!("{}: a message does not decode: {e}", path.display()))?;
+            if let LogMsg::ArrowMsg(store, arrow) = msg {
+                if store.kind() == StoreKind::Recording {
+                    let chunk = ameoba::output::rr::log::Chunk::from_arrow_msg(&arrow)
+                        .map_err(|e| format!("{}: a chunk does not decode: {e}", path.display()))?;
+                    let n = if chunk.is_static() { 0 } else { chunk.num_rows() };
+                    *rows.entry(chunk.entity_path().to_string()).or_insert(0) += n;
+                }
+            }
+        }
+        Ok(rows)
+    })?;
+    out.map_err(Error::new_err)
+}
+
+/// A Python value as a `--set` value, as a sweep file's TOML value is written.
+fn set_value(v: &Bound<'_, PyAny>) -> PyResult<String> {
+    use pyo3::types::{PyBool, PyFloat, PyInt, PyString};
+    let t = if v.is_instance_of::<PyBool>() {
+        toml::Value::Boolean(v.extract()?)
+    } else if v.is_instance_of::<PyInt>() {
+        toml::Value::Integer(v.extract()?)
+    } else if v.is_instance_of::<PyFloat>() || v.hasattr("__float__")? && !v.is_instance_of::<PyString>() {
+        toml::Value::Float(v.extract()?)
+    } else if v.is_instance_of::<PyString>() {
+        toml::Value::String(v.extract()?)
+    } else {
+        return Err(SceneError::new_err(format!(
+            "sweep: value {}: allowed a number, a bool or a string (e.g. \"pi/2\")",
+            v.repr()?
+        )));
+    };
+    Ok(ameoba::spec::sweep::set_value(&t))
+}
+
+/// Runs the grid of `axes` ((field, values) pairs, the first slowest) over `scene` on
+/// `threads` threads (None: every core); returns the header and the rows' fields as the
+/// CSV of `ameoba sweep` holds them, and the CSV text.
+#[pyfunction]
+#[pyo3(signature = (scene, axes, metrics, threads = None))]
+#[allow(clippy::type_complexity)]
+fn _sweep(
+    py: Python<'_>,
+    scene: &Scene,
+    axes: Vec<(String, Vec<Bound<'_, PyAny>>)>,
+    metrics: Vec<String>,
+    threads: Option<usize>,
+) -> PyResult<(Vec<String>, Vec<Vec<String>>, String)> {
+    let axes = axes
+        .into_iter()
+        .map(|(f, vs)| Ok((f, vs.iter().map(set_value).collect::<PyResult<Vec<_>>>()?)))
+        .collect::<PyResult<Vec<_>>>()?;
+    if threads == Some(0) {
+        return Err(SceneError::new_err(
+            "sweep: threads 0: allowed 1 or more, or None for every core",
+        ));
+    }
+    let stem = scene
+        .source
+        .path
+        .file_stem()
+        .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    let sweep =
+        ameoba::spec::sweep::Sweep::in_code(&stem, scene.source.clone(), axes, metrics).map_err(|e| input_error(&e))?;
+    let out = interruptible(py, move || -> Result<_, InputError> {
+        sweep.check_metrics()?;
+        let run = || sweep.run((0, 1), &|| {});
+        let rows = match threads {
+            None => run(),
+            Some(n) => ameoba::batch::par::thread_pool(Some(n))?.install(run),
+        };
+        Ok((sweep, rows))
+    })?;
+    let (sweep, rows) = out.map_err(|e| input_error(&e))?;
+    if rows.iter().any(|r| r.interrupted) {
+        return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err("sweep interrupted"));
+    }
+    let text = ameoba::batch::csv::csv_text(&sweep, &rows);
+    let mut header = vec!["run".to_owned()];
+    header.extend(sweep.fields.iter().cloned());
+    header.extend(["status".to_owned(), "error".to_owned()]);
+    header.extend(sweep.metrics.iter().cloned());
+    let cells = rows
+        .iter()
+        .map(|r| {
+            let mut f = vec![r.index.to_string()];
+            f.extend(r.values.iter().map(|v| ameoba::spec::sweep::display_value(v)));
+            f.push(r.status.as_str().into());
+            f.push(r.error.clone());
+            f.extend(r.metrics.iter().cloned());
+            f
+        })
+        .collect();
+    Ok((header, cells, text))
+}
+
 #[pymodule]
 fn _ameoba(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<Scene>()?;
     m.add_class::<env::Env>()?;
     m.add_class::<env::VecEnv>()?;
+    m.add_function(wrap_pyfunction!(_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(read_rrd, m)?)?;
     let py = m.py();
     m.add("Error", py.get_type::<Error>())?;
     m.add("SceneError", py.get_type::<SceneError>())?;

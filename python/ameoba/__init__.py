@@ -13,9 +13,20 @@ from typing import Any
 import numpy as np
 
 from . import _ameoba
-from ._ameoba import Error, MapError, SceneError, SimulationError, __version__
+from ._ameoba import Error, MapError, SceneError, SimulationError, __version__, read_rrd
 
-__all__ = ["Error", "MapError", "Run", "Scene", "SceneError", "SimulationError", "__version__"]
+__all__ = [
+    "Error",
+    "MapError",
+    "Run",
+    "Scene",
+    "SceneError",
+    "SimulationError",
+    "Sweep",
+    "__version__",
+    "read_rrd",
+    "sweep",
+]
 
 
 class Scene:
@@ -49,9 +60,10 @@ class Scene:
         return str(self._inner.path)
 
     def run(self) -> "Run":
-        """Compiles and simulates the scene (the GIL released while it runs)."""
+        """Compiles and simulates the scene (the GIL released while it runs; Ctrl-C stops
+        it with KeyboardInterrupt)."""
         summary, cols = self._inner._run()
-        return Run(summary=json.loads(summary), trajectory=cols)
+        return Run(summary=json.loads(summary), trajectory=cols, scene=self)
 
     def __repr__(self) -> str:
         return f"Scene({self.path!r})"
@@ -60,7 +72,75 @@ class Scene:
 @dataclass(frozen=True)
 class Run:
     """A finished run: its summary (as `ameoba run --json` prints it) and its trajectory
-    (numpy columns, one value per recorded sample)."""
+    (numpy columns, one value per recorded sample: time, beta, each body's pose and
+    velocity, the belt speeds, and the energy ledger's terms so far)."""
 
     summary: dict[str, Any]
     trajectory: dict[str, np.ndarray] = field(repr=False)
+    scene: Scene = field(repr=False)
+
+    def save_rrd(self, path: str | "os.PathLike[str]", log_hz: float = 50.0) -> None:
+        """Writes the recording `ameoba run --rrd PATH` writes. The scene is simulated
+        again with the recorder watching (runs are deterministic); the new summary is
+        checked against this one."""
+        summary, _ = self.scene._inner._run(str(path), log_hz)
+        if json.loads(summary) != self.summary:
+            raise Error(f"{path}: the recorded run differs from this one (the scene or its files changed)")
+
+
+_DEFAULT_METRICS = ["turn.radius_m", "turn.omega_rad_s", "turn.power_w", "energy.electrical_j"]
+
+
+def _column(cells: list[str]) -> np.ndarray:
+    """A CSV column as numbers where every non-empty cell is one (empty: NaN), as bools
+    where every cell is true/false, otherwise as strings."""
+    if cells and all(c in ("true", "false") for c in cells):
+        return np.array([c == "true" for c in cells])
+    try:
+        return np.array([float(c) if c != "" else np.nan for c in cells], dtype=np.float64)
+    except ValueError:
+        return np.array(cells, dtype=object)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A finished sweep: one row per grid point, in grid order, as `ameoba sweep`'s CSV."""
+
+    columns: dict[str, np.ndarray]
+    csv: str = field(repr=False)
+
+    def __len__(self) -> int:
+        return len(self.columns["run"])
+
+    def to_pandas(self):
+        """The rows as a pandas DataFrame (pandas must be installed)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns)
+
+    def to_csv(self, path: str | "os.PathLike[str]" | None = None) -> str:
+        """The CSV text `ameoba sweep` writes; written to `path` when given."""
+        if path is not None:
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(self.csv)
+        return self.csv
+
+
+def sweep(
+    scene: Scene,
+    axes: dict[str, list[Any]],
+    metrics: list[str] | None = None,
+    threads: int | None = None,
+) -> Sweep:
+    """Runs `scene` at every point of the grid `axes` ({field: values}, the first axis
+    slowest), keeping the summary `metrics` (dotted paths; default: the turn's radius,
+    rate and power and the motor energy), on `threads` threads (default: every core).
+    The rows are those of `ameoba sweep` with the same base scene, axes and metrics."""
+    header, cells, text = _ameoba._sweep(
+        scene._inner, list(axes.items()), list(metrics or _DEFAULT_METRICS), threads
+    )
+    cols = {name: _column([row[k] for row in cells]) for k, name in enumerate(header)}
+    cols["run"] = cols["run"].astype(np.int64)
+    for name in ("status", "error"):
+        cols[name] = np.array([row[header.index(name)] for row in cells], dtype=object)
+    return Sweep(columns=cols, csv=text)

@@ -77,7 +77,7 @@ impl Sweep {
     /// Checks every metric path against the summary of the base scene (compiled with the
     /// first grid point, run for 10 ms): a path must name a summary field; a path
     /// through a field that is empty for this run (`turn` of a straight run) passes.
-    fn check_metrics(&self) -> Result<(), InputError> {
+    pub fn check_metrics(&self) -> Result<(), InputError> {
         let short: Vec<String> = [
             "sim.duration_s=0.01",
             "sim.record_every=1",
@@ -88,10 +88,10 @@ impl Sweep {
         .to_vec();
         let mut overrides = self.overrides(0);
         overrides.extend(short.iter().cloned());
-        let model = match crate::model::load(&self.base, &overrides) {
+        let model = match self.compile_with(&overrides) {
             Ok(m) => m,
             // The grid point's own error shows in its row; check against the bare base.
-            Err(_) => crate::model::load(&self.base, &short)?,
+            Err(_) => self.compile_with(&short)?,
         };
         let o = crate::run::run_model(model);
         let v = serde_json::to_value(&o.summary).unwrap_or_default();
@@ -131,6 +131,22 @@ impl Sweep {
         Ok(())
     }
 
+    /// The base scene compiled with `overrides` (`path=value`) after its own: read from
+    /// its file, or from the source it was built with in code.
+    pub fn compile_with(&self, overrides: &[String]) -> Result<crate::model::Model, InputError> {
+        match &self.base_source {
+            None => crate::model::load(&self.base, overrides),
+            Some(src) => {
+                let mut source = src.clone();
+                source
+                    .overrides
+                    .extend(crate::spec::source::parse_overrides(overrides)?);
+                let spec = crate::spec::source::parse(&source)?;
+                crate::model::compile(&spec, &source)
+            }
+        }
+    }
+
     /// The CSV header.
     pub fn header(&self) -> String {
         let mut h = vec!["run".to_owned()];
@@ -152,7 +168,7 @@ impl Sweep {
             trajectory: None,
             interrupted: false,
         };
-        let model = match crate::model::load(&self.base, &self.overrides(i)) {
+        let model = match self.compile_with(&self.overrides(i)) {
             Ok(m) => m,
             Err(e) => {
                 row.error = e.to_string();
@@ -204,7 +220,8 @@ impl Sweep {
     /// threads); returns them in the order of `idx`.
     pub fn run_indices(&self, idx: &[usize], done: &(dyn Fn(&Row) + Sync)) -> Vec<Row> {
         let cost = |&i: &usize| {
-            crate::model::load(&self.base, &self.overrides(i)).map_or(0.0, |m| crate::batch::par::cost_estimate(&m))
+            self.compile_with(&self.overrides(i))
+                .map_or(0.0, |m| crate::batch::par::cost_estimate(&m))
         };
         crate::batch::par::longest_first(idx, cost, |&i| {
             let r = self.run_one(i);

@@ -10,7 +10,7 @@ use crate::spec::scene::SceneSpec;
 
 /// Where a scene came from: its path, its text and the overrides applied to it, so that
 /// errors can name the file, line and column of a field (or the `--set` that set it).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Source {
     /// Path of the scene file as given.
     pub path: PathBuf,

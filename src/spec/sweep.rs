@@ -114,6 +114,9 @@ pub struct Sweep {
     pub metrics: Vec<String>,
     /// Write trajectories.
     pub trajectories: bool,
+    /// The base scene as a source (text and overrides) when the sweep was built in code
+    /// around a scene that need not be a file; `base` then only names it.
+    pub base_source: Option<crate::spec::source::Source>,
 }
 pub(crate) fn field_err(path: &Path, field: &str, message: String) -> InputError {
     InputError::Field {
@@ -136,7 +139,7 @@ fn num(path: &Path, field: &str, n: &Num) -> Result<f64, InputError> {
 }
 
 /// Renders a TOML value as a `--set` value.
-fn set_value(v: &toml::Value) -> String {
+pub fn set_value(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => {
             // Quoted, so that e.g. "true" stays a string; pi multiples are strings too.
@@ -310,8 +313,67 @@ impl Sweep {
             values,
             metrics: spec.metrics.clone(),
             trajectories: spec.trajectories,
+            base_source: None,
         };
         Ok(sweep)
+    }
+
+    /// A sweep built in code around the scene `base` (its text and overrides): `axes` are
+    /// (field, values as `--set` values), the first axis slowest as in a sweep file. The
+    /// rows are those of a sweep file with the same base, axes and metrics.
+    pub fn in_code(
+        name: &str,
+        base: crate::spec::source::Source,
+        axes: Vec<(String, Vec<String>)>,
+        metrics: Vec<String>,
+    ) -> Result<Sweep, InputError> {
+        let path = PathBuf::from(format!("sweep of {}", base.path.display()));
+        if metrics.is_empty() {
+            return Err(field_err(
+                &path,
+                "metrics",
+                "empty: name at least one summary field".into(),
+            ));
+        }
+        let mut fields: Vec<String> = Vec::new();
+        let mut values = Vec::new();
+        for (k, (field, vals)) in axes.into_iter().enumerate() {
+            if field.trim().is_empty() || fields.contains(&field) {
+                return Err(field_err(
+                    &path,
+                    &format!("axis[{k}].field"),
+                    format!("`{field}`: allowed a dotted scene field, once"),
+                ));
+            }
+            if vals.is_empty() {
+                return Err(field_err(
+                    &path,
+                    &format!("axis[{k}].values"),
+                    "empty: allowed one or more values".into(),
+                ));
+            }
+            fields.push(field);
+            values.push(vals);
+        }
+        let count: f64 = values.iter().map(|v: &Vec<String>| v.len() as f64).product();
+        if count > MAX_RUNS as f64 {
+            return Err(field_err(
+                &path,
+                "axis",
+                format!("the grid has more than {MAX_RUNS} runs"),
+            ));
+        }
+        Ok(Sweep {
+            name: name.to_owned(),
+            path,
+            base: base.path.clone(),
+            set: Vec::new(),
+            fields,
+            values,
+            metrics,
+            trajectories: false,
+            base_source: Some(base),
+        })
     }
 
     /// Number of runs in the grid.
