@@ -9,10 +9,8 @@ import pytest
 
 import ameoba
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+from conftest import BIN, ROOT
 SCENE = ROOT / "scenes" / "prototype-turn-half-pi.toml"
-# The command line of the same build (pip builds release into the same target directory).
-BIN = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "ameoba"
 
 
 def cli_json(*args: str) -> dict:
