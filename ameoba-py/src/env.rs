@@ -268,6 +268,17 @@ impl VecEnv {
         batch(py, b, len)
     }
 
+    /// Resets environment i with `seeds[i]`.
+    fn reset_each<'py>(&self, py: Python<'py>, seeds: Vec<u64>) -> PyResult<Batch<'py>> {
+        let out = guarded(py, || {
+            let mut v = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+            let len = v.obs_len();
+            v.reset_each(&seeds).map(|b| (b, len))
+        })?;
+        let (b, len) = out.map_err(|e| input_error(&e))?;
+        batch(py, b, len)
+    }
+
     fn step<'py>(&self, py: Python<'py>, actions: PyReadonlyArray2<'py, f32>) -> PyResult<Batch<'py>> {
         let a = actions.as_slice()?.to_vec();
         let out = guarded(py, || {

@@ -128,7 +128,17 @@ class CorridorVectorEnv(VectorEnv):
         self._render_size = render_size
         self._seeded = False
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
+        """With an int `seed`, environment i is seeded `seed + i`; with a list, environment
+        i is seeded `seed[i]`; without, each goes on with its own stream."""
+        if isinstance(seed, (list, tuple, np.ndarray)):
+            seeds = [int(s) for s in seed]
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed: {len(seeds)} seeds for {self.num_envs} environments")
+            super().reset(seed=seeds[0])
+            self._seeded = True
+            obs, _, _, _, info = self._env.reset_each(seeds)
+            return obs, info
         super().reset(seed=seed)
         if seed is None and not self._seeded:
             seed = _fresh_seed(self.np_random)

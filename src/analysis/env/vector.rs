@@ -88,11 +88,31 @@ impl VecEnv {
 
     /// Resets every environment; with `seed`, environment `i` is seeded `seed + i`.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<Batch, InputError> {
+        let seeds: Vec<Option<u64>> = (0..self.envs.len())
+            .map(|i| seed.map(|s| s.wrapping_add(i as u64)))
+            .collect();
+        self.reset_with(&seeds)
+    }
+
+    /// Resets environment `i` with `seeds[i]`.
+    pub fn reset_each(&mut self, seeds: &[u64]) -> Result<Batch, InputError> {
+        if seeds.len() != self.envs.len() {
+            return Err(InputError::Field {
+                location: "environment reset".into(),
+                field: "seed".into(),
+                message: format!("{} seeds for {} environments", seeds.len(), self.envs.len()),
+            });
+        }
+        let seeds: Vec<Option<u64>> = seeds.iter().map(|&s| Some(s)).collect();
+        self.reset_with(&seeds)
+    }
+
+    fn reset_with(&mut self, seeds: &[Option<u64>]) -> Result<Batch, InputError> {
         let out: Vec<_> = self.pool.install(|| {
             self.envs
                 .par_iter_mut()
-                .enumerate()
-                .map(|(i, e)| e.reset(seed.map(|s| s.wrapping_add(i as u64))))
+                .zip(seeds.par_iter())
+                .map(|(e, s)| e.reset(*s))
                 .collect()
         });
         self.needs_reset.iter_mut().for_each(|r| *r = false);
