@@ -12,9 +12,14 @@ table (docs/PYTHON.md, "Speed"):
     python benches/python.py [--json OUT]
 """
 
+import os
+
+# numpy's OpenBLAS threads spin after a BLAS call and take a core from the vector env's
+# threads; the measurement is of ameoba, so they are kept to one.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import json
-import os
 import pathlib
 import platform
 import signal
@@ -62,10 +67,11 @@ def vector_rate(num_envs, threads, seconds):
                               vectorization_mode="vector_entry_point", threads=threads)
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
+    actions = [rng.uniform(-1, 1, (num_envs, 3)).astype(np.float32) for _ in range(64)]
     steps = 0
     t = time.perf_counter()
     while time.perf_counter() - t < seconds:
-        envs.step(rng.uniform(-1, 1, (num_envs, 3)).astype(np.float32))
+        envs.step(actions[(steps // num_envs) % 64])
         steps += num_envs
     rate = steps / (time.perf_counter() - t)
     envs.close()

@@ -218,7 +218,8 @@ pub struct Env {
     substeps: u64,
     fold_half_range_rad: f64,
     rng: Rng,
-    episode: Option<Episode>,
+    /// Boxed: taken out and put back at every step without copying the rapier world.
+    episode: Option<Box<Episode>>,
     record_next: Option<crate::output::record::RecordOptions>,
     ray_scratch: Vec<f64>,
     bounds: (Vec<f32>, Vec<f32>),
@@ -360,7 +361,7 @@ impl Env {
             None => None,
         };
         let states = sim.states();
-        let mut ep = Episode {
+        let mut ep = Box::new(Episode {
             s_m: line.locate(states[2].pos).s_m,
             line,
             walls,
@@ -375,7 +376,7 @@ impl Env {
             recorder,
             touched: false,
             sim,
-        };
+        });
         if let Some(r) = ep.recorder.as_mut() {
             r.start(&ep.sim);
         }
