@@ -142,6 +142,12 @@ impl Scene {
         source::to_toml(&spec).map_err(SceneError::new_err)
     }
 
+    /// The `set` overrides, as `path=value`, in order.
+    #[getter]
+    fn overrides(&self) -> Vec<String> {
+        self.source.overrides.iter().map(|(p, v)| format!("{p}={v}")).collect()
+    }
+
     /// The file it was read from (or the name given).
     #[getter]
     fn path(&self) -> PathBuf {
@@ -305,6 +311,22 @@ fn read_rrd(py: Python<'_>, path: PathBuf) -> PyResult<std::collections::BTreeMa
     out.map_err(Error::new_err)
 }
 
+/// What the command line prints with `--json` (or writes with `--json FILE`) for `args`
+/// (the words after `ameoba`), computed in this process: `optimize`, `steady`, `check`.
+#[pyfunction]
+fn _cli_json(py: Python<'_>, args: Vec<String>) -> PyResult<String> {
+    let out = interruptible(py, move || ameoba::cli::json_of(&args))?;
+    match out {
+        Ok(v) => serde_json::to_string(&v).map_err(|e| Error::new_err(e.to_string())),
+        Err(ameoba::error::Error::Input(e)) => Err(input_error(&e)),
+        Err(ameoba::error::Error::Sim(e)) if e.kind == ameoba::error::FaultKind::Interrupted => {
+            Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string()))
+        }
+        Err(ameoba::error::Error::Interrupted(m)) => Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(m)),
+        Err(e) => Err(SimulationError::new_err(e.to_string())),
+    }
+}
+
 /// A Python value as a `--set` value, as a sweep file's TOML value is written.
 fn set_value(v: &Bound<'_, PyAny>) -> PyResult<String> {
     use pyo3::types::{PyBool, PyFloat, PyInt, PyString};
@@ -394,6 +416,7 @@ fn _ameoba(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::VecEnv>()?;
     m.add_function(wrap_pyfunction!(_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(read_rrd, m)?)?;
+    m.add_function(wrap_pyfunction!(_cli_json, m)?)?;
     let py = m.py();
     m.add("Error", py.get_type::<Error>())?;
     m.add("SceneError", py.get_type::<SceneError>())?;

@@ -7,6 +7,7 @@ The same numbers as the command line: a scene read here and run gives the summar
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,7 +25,10 @@ __all__ = [
     "SimulationError",
     "Sweep",
     "__version__",
+    "check",
+    "optimize",
     "read_rrd",
+    "steady",
     "sweep",
 ]
 
@@ -144,3 +148,51 @@ def sweep(
     for name in ("status", "error"):
         cols[name] = np.array([row[header.index(name)] for row in cells], dtype=object)
     return Sweep(columns=cols, csv=text)
+
+
+def _flags(options: dict[str, Any]) -> list[str]:
+    """Keyword arguments as the command line's flags: `v_t=1` is `--v-t 1`, `True` a bare
+    flag, `False` and `None` no flag, a list one flag per item."""
+    out: list[str] = []
+    for key, value in options.items():
+        flag = "--" + key.replace("_", "-")
+        if value is True:
+            out.append(flag)
+        elif value is False or value is None:
+            continue
+        elif isinstance(value, (list, tuple)):
+            for v in value:
+                out += [flag, str(v)]
+        else:
+            out += [flag, str(value)]
+    return out
+
+
+def _cli(*args: str) -> dict[str, Any]:
+    return json.loads(_ameoba._cli_json(list(args)))
+
+
+def optimize(b1: float, alpha: str | float, b2: float | None = None, **options: Any) -> dict[str, Any]:
+    """The energy-optimal turn through a corner: what `ameoba optimize --b1 B1 --b2 B2
+    --alpha ALPHA --json` prints (every candidate, the best). Options are the command's
+    flags (`robot="paper-sim"`, `v_t=0.5`, `betas="0.3pi:0.7pi:0.1pi"`, `refine=0`,
+    `fold="driving"`, `ground="lumped"`, `tuning=[...]`)."""
+    return _cli("optimize", *_flags({"b1": b1, "b2": b2, "alpha": alpha, **options}))
+
+
+def steady(scene: "Scene | str | os.PathLike[str]", solve_only: bool = False) -> dict[str, Any]:
+    """The independent steady-state solution beside the simulation's steady turn: what
+    `ameoba steady SCENE --json` prints (`--solve-only`: the solver alone). A Scene's
+    `set` overrides are passed as `--set`; it must come from a file."""
+    if isinstance(scene, Scene):
+        path, sets = scene.path, scene._inner.overrides
+    else:
+        path, sets = str(scene), []
+    return _cli("steady", path, *_flags({"set": sets, "solve_only": solve_only}))
+
+
+def check(*paths: "str | os.PathLike[str]", **options: Any) -> dict[str, Any]:
+    """Scenes run and their `[expect]` tables judged: the report `ameoba check PATHS
+    --json FILE` writes (cases with their status, failures, times). Options are the
+    command's flags (`threads=2`, `filter="route"`, `timeout_s=60`, `rrd_dir="out"`)."""
+    return _cli("check", *map(str, paths), "--quiet", *_flags(options))

@@ -36,6 +36,30 @@ def summarise(name: str, res: dict, wall_s: float) -> dict:
     }
 
 
+MARK, END = "<!-- baselines -->", "<!-- /baselines -->"
+
+
+def render_table(meta: dict) -> str:
+    """The baselines as the markdown table docs/PYTHON.md holds between its markers."""
+    out = [f"Measured by `{meta['command']}` on {meta['machine']}, {meta['date']} "
+           f"(energy and time: {meta['energy and time']}):", "",
+           "| controller | corridors | success rate | motor energy (J) | time (s) | progress (fraction of the centreline) |",
+           "|---|---|---|---|---|---|"]
+    for r in meta["rows"]:
+        e = "-" if r["mean_electrical_j"] is None else f"{r['mean_electrical_j']:.1f}"
+        t = "-" if r["mean_time_s"] is None else f"{r['mean_time_s']:.1f}"
+        out.append(f"| {r['controller']} | {r['corridors']} | {r['success_rate']:.2f} | {e} | {t} | "
+                   f"{r['mean_progress_fraction']:.2f} |")
+    return "\n".join(out)
+
+
+def write_doc(path: str, meta: dict) -> None:
+    text = open(path, encoding="utf-8").read()
+    a, b = text.index(MARK) + len(MARK), text.index(END)
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(text[:a] + "\n" + render_table(meta) + "\n" + text[b:])
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--corridors", type=int, default=100)
@@ -45,6 +69,7 @@ def main() -> None:
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--out", default="baselines.json")
     p.add_argument("--plot", default="learning-curve.png")
+    p.add_argument("--doc", help="also write the table into this markdown file, between its markers")
     args = p.parse_args()
     seeds = list(range(args.corridors))
     n = len(seeds)
@@ -76,8 +101,8 @@ def main() -> None:
 
     curve = list(csv.DictReader(open(args.curve)))
     meta = {
-        "command": "python python/examples/baselines.py " + " ".join(
-            f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items()),
+        "command": "python baselines.py " + " ".join(
+            f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if v is not None and k != "doc"),
         "machine": f"{platform.machine()}, {platform.system()}, {__import__('os').cpu_count()} cores",
         "date": time.strftime("%Y-%m-%d"),
         "ameoba": ameoba.__version__,
@@ -88,6 +113,8 @@ def main() -> None:
     with open(args.out, "w") as f:
         json.dump(meta, f, indent=2)
         f.write("\n")
+    if args.doc:
+        write_doc(args.doc, meta)
 
     import matplotlib
     matplotlib.use("Agg")

@@ -2,7 +2,9 @@
 numpy alone: a linear layer and tanh from the observation (scaled by its bounds) to the
 three actions. Each generation samples a population of parameter vectors around the
 mean, drives every member through the same few training corridors at once in the native
-vector env, and refits the mean and spread to the best quarter.
+vector env, and refits the mean and spread to the best quarter. It trains on a lighter
+reward than the environment's default (contact 0.02 per step, energy 0.002 per J): with
+the defaults the population learns to avoid the walls by hardly moving.
 
     python python/examples/train_cem.py --out policy.npz --curve curve.csv
 """
@@ -65,8 +67,13 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--generations", type=int, default=40)
     p.add_argument("--population", type=int, default=32)
-    p.add_argument("--corridors", type=int, default=4, help="training corridors per generation")
+    p.add_argument("--corridors", type=int, default=6, help="training corridors per generation")
     p.add_argument("--time-limit-s", type=float, default=25.0)
+    p.add_argument("--contact-penalty", type=float, default=0.02,
+                   help="the reward's wall-contact penalty while training (the env's default: 0.1)")
+    p.add_argument("--energy-weight", type=float, default=0.002,
+                   help="the reward's weight on motor energy while training, 1/J (the env's default: 0.01)")
+    p.add_argument("--init-std", type=float, default=0.3, help="the first generation's spread")
     p.add_argument("--threads", type=int, default=0, help="0: one per core")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="policy.npz", help="the trained mean parameters")
@@ -77,13 +84,15 @@ def main() -> None:
     k = args.corridors
     envs = gymnasium.make_vec("ameoba.gym:Corridor-v0", num_envs=args.population * k,
                               vectorization_mode="vector_entry_point", threads=args.threads,
-                              time_limit_s=args.time_limit_s)
+                              time_limit_s=args.time_limit_s, contact_penalty=args.contact_penalty,
+                              energy_weight_per_j=args.energy_weight)
     space = envs.single_observation_space
     policy = Linear(space.low, space.high)
     mean = np.zeros(policy.size)
-    # Start driving forward: both belts' biases positive.
-    mean[policy.n_act * policy.n_obs : policy.n_act * policy.n_obs + 2] = 1.0
-    std = np.full(policy.size, 0.5)
+    # Start driving forward: both belts' biases at tanh^-1(0.6), the fold's at 0 (the line
+    # configuration), every weight at 0.
+    mean[policy.n_act * policy.n_obs : policy.n_act * policy.n_obs + 2] = np.arctanh(0.6)
+    std = np.full(policy.size, args.init_std)
     n_elite = max(2, args.population // 4)
     rows = []
     t0 = time.perf_counter()

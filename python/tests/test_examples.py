@@ -37,3 +37,21 @@ def test_training_and_the_baselines(tmp_path):
     table = json.loads((tmp_path / "b.json").read_text())
     assert [r["corridors"] for r in table["rows"]] == [2, 2]
     assert "expert" in out and (tmp_path / "lc.png").stat().st_size > 1000
+
+
+def test_the_baselines_table_in_the_docs_is_the_committed_data():
+    pytest.importorskip("gymnasium")
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        from baselines import END, MARK, render_table
+    finally:
+        sys.path.remove(str(EXAMPLES))
+    meta = json.loads((ROOT / "docs" / "data" / "baselines.json").read_text())
+    doc = (ROOT / "docs" / "PYTHON.md").read_text()
+    block = doc[doc.index(MARK) + len(MARK):doc.index(END)].strip()
+    assert block == render_table(meta), "regenerate with the command docs/PYTHON.md gives"
+    # The check would see a changed figure.
+    meta["rows"][0]["success_rate"] -= 0.01
+    assert render_table(meta) != block
+    # The expert is the optimiser's drive, and it is measured on the 100 corridors.
+    assert [r["corridors"] for r in meta["rows"]] == [100, 100]

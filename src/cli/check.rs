@@ -65,7 +65,19 @@ pub fn in_ci() -> bool {
     std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
 }
 
-pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
+fn options(args: &CheckArgs) -> CheckOptions {
+    CheckOptions {
+        threads: args.threads,
+        filter: args.filter.clone(),
+        allow_empty: args.allow_empty,
+        timeout_s: args.timeout_s,
+        quiet: args.quiet,
+    }
+}
+
+/// The report `check --json FILE` writes: every case judged (and, with `--rrd-dir`, the
+/// failures recorded), its flags checked as the command checks them.
+pub fn check_report(args: &CheckArgs) -> Result<crate::batch::check::Report, Error> {
     if (args.bless || args.bless_failing) && !args.force && in_ci() {
         return Err(InputError::Cli {
             flag: if args.bless { "--bless" } else { "--bless-failing" }.into(),
@@ -85,14 +97,7 @@ pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
             .into());
         }
     }
-    let opts = CheckOptions {
-        threads: args.threads,
-        filter: args.filter.clone(),
-        allow_empty: args.allow_empty,
-        timeout_s: args.timeout_s,
-        quiet: args.quiet,
-    };
-    let mut report = check(&args.paths, &opts)?;
+    let mut report = check(&args.paths, &options(args))?;
     if let Some(dir) = &args.rrd_dir {
         let pool = crate::batch::par::thread_pool(args.threads)?;
         let wanted: Vec<usize> = (0..report.cases.len())
@@ -114,6 +119,11 @@ pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
             report.cases[k].recording = r?.recording;
         }
     }
+    Ok(report)
+}
+
+pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
+    let report = check_report(args)?;
     crate::interrupt::check("the check's reports")?;
     if let Some(p) = &args.junit {
         write_atomic(p, |w| w.write_all(junit_xml(&report).as_bytes()))?;
@@ -167,7 +177,13 @@ pub(crate) fn cmd_check(args: &CheckArgs) -> Result<ExitCode, Error> {
         }
         // The blessed scenes run again: the exit code is what the files now say, not what
         // blessing meant them to say (a held design value still fails).
-        let again = check(&blessed, &CheckOptions { quiet: true, ..opts })?;
+        let again = check(
+            &blessed,
+            &CheckOptions {
+                quiet: true,
+                ..options(args)
+            },
+        )?;
         let _ = writeln!(out, "re-run of the blessed scenes:");
         let _ = write!(out, "{}", text(&again));
         let mut merged = report;

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use crate::error::InputError;
+use crate::error::{Error, InputError};
 
 mod accuracy;
 mod bench;
@@ -173,6 +173,38 @@ pub fn parse_in(flag: &str, text: &str, range: (f64, f64), closed: bool) -> Resu
                 format!("{v:.4}: allowed ({lo:.4}, {hi:.4})")
             },
         }),
+    }
+}
+
+/// The JSON a command prints with `--json` (`optimize`, `steady`) or writes with `--json
+/// FILE` (`check`), computed in this process without printing or writing anything: for
+/// the Python bindings, so that their results are the command line's. `args` are the
+/// command line after `ameoba`; errors are the command line's, and a command without a
+/// JSON result is refused.
+pub fn json_of(args: &[String]) -> Result<serde_json::Value, Error> {
+    let argv = std::iter::once("ameoba".to_owned()).chain(args.iter().cloned());
+    let cli = Cli::try_parse_from(argv).map_err(|e| InputError::Cli {
+        flag: args.first().cloned().unwrap_or_default(),
+        message: e.to_string().trim_end().trim_start_matches("error: ").to_owned(),
+    })?;
+    let to = |v: Result<serde_json::Value, serde_json::Error>| {
+        v.map_err(|e| {
+            Error::Input(InputError::Cli {
+                flag: "--json".into(),
+                message: e.to_string(),
+            })
+        })
+    };
+    match &cli.command {
+        Command::Optimize(a) if !a.table => to(serde_json::to_value(optimize::optimize_corner(a)?.4)),
+        Command::Steady(a) => steady::steady_json(a),
+        Command::Check(a) if !a.bless && !a.bless_failing => to(serde_json::to_value(check::check_report(a)?)),
+        _ => Err(InputError::Cli {
+            flag: args.first().cloned().unwrap_or_default(),
+            message: "no JSON result in process: allowed optimize (without --table), steady, check (without --bless)"
+                .into(),
+        }
+        .into()),
     }
 }
 

@@ -80,8 +80,17 @@ fn describe_best(o: &crate::analysis::optimize::Optimum) -> String {
     }
 }
 
-pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
-    use crate::analysis::optimize::{Corner, Search};
+/// What `optimize` reads from its flags, checked.
+struct Setup {
+    robot_table: crate::spec::scene::RobotSpec,
+    robot: crate::data::robot::Robot,
+    ground: crate::spec::scene::GroundKind,
+    tuning: Option<crate::spec::scene::TuningSpec>,
+    speeds: Vec<f64>,
+    search: crate::analysis::optimize::Search,
+}
+
+fn setup(args: &OptimizeArgs) -> Result<Setup, Error> {
     use std::f64::consts::PI;
     let bad = |flag: &str, m: String| InputError::Cli {
         flag: flag.into(),
@@ -94,8 +103,7 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
     if args.table && speeds.len() != 1 {
         return Err(bad("--v-t", "Table 2 takes one belt speed".into()).into());
     }
-    let v_t = speeds[0];
-    let search = Search {
+    let search = crate::analysis::optimize::Search {
         betas_rad: parse_in("--betas", &args.betas, (0.0, PI), false)?,
         offset_fracs: parse_in("--offsets", &args.offsets, (0.0, 1.0), false)?,
         refine_steps: args.refine,
@@ -112,36 +120,78 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
             })
             .collect::<Result<_, _>>()?,
     };
+    Ok(Setup {
+        robot_table,
+        robot,
+        ground,
+        tuning,
+        speeds,
+        search,
+    })
+}
+
+/// `optimize` of one corner (without `--table`), its flags checked as the command checks
+/// them: (b1, b2, alpha, the robot, the optimum `--json` prints).
+pub fn optimize_corner(
+    args: &OptimizeArgs,
+) -> Result<
+    (
+        f64,
+        f64,
+        f64,
+        crate::data::robot::Robot,
+        crate::analysis::optimize::Optimum,
+    ),
+    Error,
+> {
+    use std::f64::consts::PI;
+    let bad = |flag: &str, m: String| InputError::Cli {
+        flag: flag.into(),
+        message: m,
+    };
+    let Setup {
+        robot_table,
+        robot,
+        ground,
+        tuning,
+        speeds,
+        search,
+    } = setup(args)?;
     let min_w = robot.track_width_m.max(robot.link_width_m);
-    let corner = |b1: f64, b2: f64, alpha: f64| Corner {
-        robot: robot_table.clone(),
+    let b1 = args.b1.unwrap_or(0.0);
+    let b2 = args.b2.unwrap_or(b1);
+    for (flag, w) in [("--b1", b1), ("--b2", b2)] {
+        if !(w.is_finite() && w >= min_w && w <= 100.0) {
+            return Err(bad(
+                flag,
+                format!("{w} m: allowed [{min_w}, 100] m (the robot is {min_w} m wide)"),
+            )
+            .into());
+        }
+    }
+    let alpha = crate::spec::angle::parse_angle(args.alpha.as_deref().unwrap_or("")).map_err(|m| bad("--alpha", m))?;
+    if !(alpha > 0.0 && alpha < PI) {
+        return Err(bad("--alpha", format!("{alpha:.4} rad: allowed (0, pi)")).into());
+    }
+    let corner = crate::analysis::optimize::Corner {
+        robot: robot_table,
         ground,
         b1_m: b1,
         b2_m: b2,
         alpha_rad: alpha,
-        v_t_m_s: v_t,
-        tuning: tuning.clone(),
+        v_t_m_s: speeds[0],
+        tuning,
         sim: None,
     };
+    let o = crate::analysis::optimize::optimize_speeds(&corner, &search, &speeds)?;
+    Ok((b1, b2, alpha, robot, o))
+}
+
+pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
+    use std::f64::consts::PI;
     if !args.table {
-        let b1 = args.b1.unwrap_or(0.0);
-        let b2 = args.b2.unwrap_or(b1);
-        for (flag, w) in [("--b1", b1), ("--b2", b2)] {
-            if !(w.is_finite() && w >= min_w && w <= 100.0) {
-                return Err(bad(
-                    flag,
-                    format!("{w} m: allowed [{min_w}, 100] m (the robot is {min_w} m wide)"),
-                )
-                .into());
-            }
-        }
-        let alpha =
-            crate::spec::angle::parse_angle(args.alpha.as_deref().unwrap_or("")).map_err(|m| bad("--alpha", m))?;
-        if !(alpha > 0.0 && alpha < PI) {
-            return Err(bad("--alpha", format!("{alpha:.4} rad: allowed (0, pi)")).into());
-        }
         let t0 = std::time::Instant::now();
-        let o = crate::analysis::optimize::optimize_speeds(&corner(b1, b2, alpha), &search, &speeds)?;
+        let (b1, b2, alpha, robot, o) = optimize_corner(args)?;
         if args.json {
             println!("{}", serde_json::to_string(&o).unwrap_or_default());
         } else {
@@ -178,6 +228,15 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
         return Ok(ExitCode::SUCCESS);
     }
     // Table 2.
+    let Setup {
+        robot_table,
+        ground,
+        tuning,
+        speeds,
+        search,
+        ..
+    } = setup(args)?;
+    let v_t = speeds[0];
     let t0 = std::time::Instant::now();
     let cells = crate::analysis::optimize::table2::table2(&robot_table, ground, v_t, tuning.as_ref(), &search)?;
     crate::interrupt::check("Table 2")?;

@@ -23,16 +23,41 @@ pub struct SteadyArgs {
     pub solve_only: bool,
 }
 
+/// What `steady --json` prints: the solver's steady state (with `--solve-only`) or its
+/// comparison with the simulation's steady turn.
+pub fn steady_json(args: &SteadyArgs) -> Result<serde_json::Value, Error> {
+    use crate::analysis::steady;
+    let model = crate::model::load(&args.scene, &args.set)?;
+    let v = if args.solve_only {
+        serde_json::to_value(solve_only(args, &model)?)
+    } else {
+        serde_json::to_value(steady::compare(&model)?)
+    };
+    v.map_err(|e| {
+        Error::Input(crate::error::InputError::Cli {
+            flag: "--json".into(),
+            message: e.to_string(),
+        })
+    })
+}
+
+fn solve_only(args: &SteadyArgs, model: &crate::model::Model) -> Result<crate::analysis::steady::SteadyState, Error> {
+    use crate::analysis::steady;
+    let cmd = steady::steady_command(model)?;
+    Ok(
+        steady::solve(&model.robot, &model.ground, &cmd).map_err(|e| crate::error::InputError::Cli {
+            flag: "SCENE".into(),
+            message: format!("`{}`: no steady state: {e}", args.scene.display()),
+        })?,
+    )
+}
+
 pub(crate) fn cmd_steady(args: &SteadyArgs) -> Result<ExitCode, Error> {
     use crate::analysis::steady;
     let model = crate::model::load(&args.scene, &args.set)?;
     let mut out = std::io::stdout().lock();
     let printed = if args.solve_only {
-        let cmd = steady::steady_command(&model)?;
-        let s = steady::solve(&model.robot, &model.ground, &cmd).map_err(|e| crate::error::InputError::Cli {
-            flag: "SCENE".into(),
-            message: format!("`{}`: no steady state: {e}", args.scene.display()),
-        })?;
+        let s = solve_only(args, &model)?;
         if args.json {
             writeln!(out, "{}", serde_json::to_string(&s).unwrap_or_default())
         } else {
