@@ -124,7 +124,7 @@ def main() -> None:
     ax[0].plot(steps, [float(r["mean_return"]) for r in curve], label="population mean")
     ax[0].plot(steps, [float(r["best_return"]) for r in curve], label="best member")
     ax[0].set_xlabel("environment steps (millions)")
-    ax[0].set_ylabel("return per episode")
+    ax[0].set_ylabel("return per episode (training reward)")
     ax[0].legend()
     ax[0].grid(alpha=0.3)
     ax[1].plot(steps, [float(r["mean_success"]) for r in curve], label="population, training corridors")
