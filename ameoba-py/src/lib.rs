@@ -132,6 +132,9 @@ impl Scene {
         let mut source = self.source.clone();
         let pair = source::parse_overrides(&[format!("{path}={value}")]).map_err(|e| input_error(&e))?;
         source.overrides.extend(pair);
+        // Parsed at once (the path and the value's type); the ranges are checked when the
+        // scene compiles with every set applied, as the command line checks its --set
+        // flags together (a duration and a fit window set one after the other).
         source::parse(&source).map_err(|e| input_error(&e))?;
         Ok(Self { source })
     }

@@ -26,8 +26,11 @@ __all__ = [
     "Sweep",
     "__version__",
     "check",
+    "design",
     "optimize",
+    "reach",
     "read_rrd",
+    "route",
     "steady",
     "sweep",
 ]
@@ -52,7 +55,11 @@ class Scene:
         return cls(_ameoba.Scene.from_toml(text, name))
 
     def set(self, path: str, value: Any) -> "Scene":
-        """A copy with `path = value` set, exactly as `--set path=value`."""
+        """A copy with `path = value` set, exactly as `--set path=value`: the path and the
+        value's type are checked here, the ranges when the scene runs with every `set`
+        applied (as the command line checks its `--set` flags together)."""
+        if isinstance(value, bool):
+            value = "true" if value else "false"
         return Scene(self._inner.set(path, str(value)))
 
     def to_toml(self) -> str:
@@ -196,3 +203,54 @@ def check(*paths: "str | os.PathLike[str]", **options: Any) -> dict[str, Any]:
     --json FILE` writes (cases with their status, failures, times). Options are the
     command's flags (`threads=2`, `filter="route"`, `timeout_s=60`, `rrd_dir="out"`)."""
     return _cli("check", *map(str, paths), "--quiet", *_flags(options))
+
+
+def _pose(p: Any) -> str:
+    return p if isinstance(p, str) else ",".join(str(v) for v in p)
+
+
+def _scene_args(scene: "Scene | str | os.PathLike[str]") -> list[str]:
+    if isinstance(scene, Scene):
+        return [scene.path, *_flags({"set": scene._inner.overrides})]
+    return [str(scene)]
+
+
+def route(
+    scene: "Scene | str | os.PathLike[str]",
+    start: Any,
+    goal: Any,
+    out: "str | os.PathLike[str]" = "route.toml",
+    **options: Any,
+) -> dict[str, Any]:
+    """A route through the scene's occupancy map from `start` ((x, y) or (x, y, heading);
+    a heading may be a string such as "pi/2") to `goal` (x, y): planned, its corners'
+    turns optimised, written to `out` as a scene and driven against the map's walls.
+    Returns what `ameoba route --json` prints: the routes tried with their corners, the
+    drive, `reached` and why not. Options are the command's flags (`quick=True`,
+    `png="route.png"`, `rrd="route.rrd"`)."""
+    return _cli("route", *_scene_args(scene), "--start", _pose(start), "--goal", _pose(goal),
+                "--out", str(out), *_flags(options))
+
+
+def reach(scene: "Scene | str | os.PathLike[str]", start: Any, **options: Any) -> dict[str, Any]:
+    """Where the robot reaches on the scene's map from `start` (x, y, heading), with a
+    fixed footprint and by folding: what `ameoba reach --json` prints. Options are the
+    command's flags (`png="reach.png"`)."""
+    return _cli("reach", *_scene_args(scene), "--start", _pose(start), *_flags(options))
+
+
+def design(study: "str | os.PathLike[str]", out: "str | os.PathLike[str]", **options: Any) -> dict[str, Any]:
+    """A design study run into the directory `out`, as `ameoba design STUDY --out OUT`
+    runs it (its evaluation cache there reused). Returns the counts, the base robot's
+    place, the files written, and `front`: the columns of the front.csv it wrote (one
+    row per front member, then the base). Options are the command's flags
+    (`threads=2`, `sample=64`)."""
+    r = _cli("design", str(study), "--out", str(out), *_flags(options))
+    import csv
+
+    with open(os.path.join(str(out), "front.csv"), newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    r["front_table"] = {name: _column([row[k] for row in body]) for k, name in enumerate(header)}
+    r["front_table"]["design"] = np.array([row[0] for row in body], dtype=object)
+    return r

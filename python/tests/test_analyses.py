@@ -60,3 +60,40 @@ def test_their_errors_are_the_cli_messages():
         ameoba.optimize(0.6, "pi/2", nonsense=3)
     with pytest.raises(ameoba.SceneError, match="no-such.toml"):
         ameoba.steady("no-such.toml")
+
+
+def test_route_is_the_cli_json(tmp_path):
+    scene = str(ROOT / "scenes" / "maps" / "office.toml")
+    out = tmp_path / "route.toml"
+    got = ameoba.route(scene, (2.4, 1.0, "pi/2"), (17.65, 9.0), out=out, quick=True)
+    want = json.loads(cli("route", scene, "--start", "2.4,1.0,pi/2", "--goal", "17.65,9.0",
+                          "--out", str(out), "--quick", "--json"))
+    assert got == want
+    assert got["reached"] is True and got["why"] is None
+    assert got["drive"]["scene"] == str(out) and out.is_file()
+
+
+def test_a_blocked_route_says_why(tmp_path):
+    # The regression scene route-no-route.toml records this route: blocked at its first
+    # corner, which has no safe turn.
+    scene = str(ROOT / "scenes" / "maps" / "no-route.toml")
+    got = ameoba.route(scene, "1.5,1.5,0", "6.0,3.0", out=tmp_path / "r.toml", quick=True)
+    assert got["reached"] is False and got["why"]
+    assert got["attempts"][-1]["corners"][0]["turn"] is None
+
+
+def test_reach_is_the_cli_json():
+    scene = str(ROOT / "scenes" / "maps" / "rubble.toml")
+    got = ameoba.reach(scene, (1.3, 1.25, 0))
+    assert got == json.loads(cli("reach", scene, "--start", "1.3,1.25,0", "--json"))
+    assert got["folding_cells"] > got["fixed_cells"] > 0
+
+
+def test_design_writes_what_the_cli_writes(tmp_path):
+    study = str(ROOT / "scenes" / "design" / "prototype-corridors.toml")
+    got = ameoba.design(study, tmp_path / "py", sample=2, threads=2)
+    cli("design", study, "--out", str(tmp_path / "cli"), "--sample", "2", "--threads", "2")
+    for name in ("front.csv",):
+        assert (tmp_path / "py" / name).read_text() == (tmp_path / "cli" / name).read_text()
+    assert list(got["front_table"]["design"])[-1] == "base"
+    assert got["evaluated"] >= 2

@@ -55,3 +55,17 @@ def test_the_baselines_table_in_the_docs_is_the_committed_data():
     assert render_table(meta) != block
     # The expert is the optimiser's drive, and it is measured on the 100 corridors.
     assert [r["corridors"] for r in meta["rows"]] == [100, 100]
+
+
+def test_the_speed_table_in_the_docs_is_the_committed_data():
+    sys.path.insert(0, str(ROOT / "benches"))
+    try:
+        from python import END, MARK, render_table
+    finally:
+        sys.path.remove(str(ROOT / "benches"))
+    meta = json.loads((ROOT / "docs" / "data" / "python-bench.json").read_text())
+    doc = (ROOT / "docs" / "PYTHON.md").read_text()
+    block = doc[doc.index(MARK) + len(MARK):doc.index(END)].strip()
+    assert block == render_table(meta), "regenerate with the command docs/PYTHON.md gives"
+    meta["rows"][0]["value"] += " "
+    assert render_table(meta) != block

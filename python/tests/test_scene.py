@@ -45,3 +45,15 @@ def test_the_trajectory_is_numpy_columns_of_the_samples():
     assert t.dtype.name == "float64" and t[0] == 0.0
     assert t[-1] == r.summary["sim"]["duration_s"]
     assert all(len(v) == len(t) for v in r.trajectory.values())
+
+
+def test_python_threads_run_scenes_concurrently_with_the_same_results():
+    # The GIL is released while a scene runs: threads overlap (measured in
+    # benches/python.py) and each gets the result it gets alone.
+    from concurrent.futures import ThreadPoolExecutor
+
+    scenes = [ameoba.Scene.load(SCENE).set("control.beta", f"{b}pi") for b in (0.4, 0.5, 0.6, 0.7)]
+    alone = [s.run().summary for s in scenes]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        together = list(pool.map(lambda s: s.run().summary, scenes))
+    assert together == alone

@@ -116,10 +116,21 @@ fn report(study: &Study, result: &StudyResult, cached: usize, files: Vec<PathBuf
     }
 }
 
-pub(crate) fn cmd_design(args: &DesignArgs) -> Result<ExitCode, Error> {
-    if let Some(DesignCommand::Merge(m)) = &args.merge {
-        return cmd_merge(m);
-    }
+/// What a design run gives: the study, its result, how many answers were cached
+/// before, and the files written.
+pub struct DesignRun {
+    /// The study.
+    pub study: Study,
+    /// Its result.
+    pub result: StudyResult,
+    /// Answers the cache held before the run.
+    pub cached: usize,
+    /// The files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// A study run and its outputs written to `--out` (not a merge), as the command does.
+pub fn design_run(args: &DesignArgs) -> Result<DesignRun, Error> {
     let (Some(path), Some(out)) = (&args.study, &args.out) else {
         return Err(InputError::Cli {
             flag: "design".into(),
@@ -164,7 +175,35 @@ pub(crate) fn cmd_design(args: &DesignArgs) -> Result<ExitCode, Error> {
         crate::output::files::write_atomic(&p, |w| w.write_all(text.as_bytes()))?;
         files.push(p);
     }
-    report(&study, &result, cached, files);
+    Ok(DesignRun {
+        study,
+        result,
+        cached,
+        files,
+    })
+}
+
+/// What the Python bindings return for a design run: the counts, the base robot's place
+/// and the files written (their contents are what the command line writes).
+pub fn design_json(args: &DesignArgs) -> Result<serde_json::Value, Error> {
+    let r = design_run(args)?;
+    Ok(serde_json::json!({
+        "study": r.study.name,
+        "evaluated": r.result.evaluated.len(),
+        "simulated": r.result.simulated,
+        "cached_before": r.cached,
+        "front": r.result.front.len(),
+        "base": base_place(&r.study, &r.result),
+        "files": r.files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+    }))
+}
+
+pub(crate) fn cmd_design(args: &DesignArgs) -> Result<ExitCode, Error> {
+    if let Some(DesignCommand::Merge(m)) = &args.merge {
+        return cmd_merge(m);
+    }
+    let r = design_run(args)?;
+    report(&r.study, &r.result, r.cached, r.files);
     Ok(ExitCode::SUCCESS)
 }
 

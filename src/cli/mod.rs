@@ -176,8 +176,8 @@ pub fn parse_in(flag: &str, text: &str, range: (f64, f64), closed: bool) -> Resu
     }
 }
 
-/// The JSON a command prints with `--json` (`optimize`, `steady`) or writes with `--json
-/// FILE` (`check`), computed in this process without printing or writing anything: for
+/// The JSON a command prints with `--json` (`optimize`, `steady`, `route`, `reach`) or
+/// writes with `--json FILE` (`check`), or what a `design` run wrote, computed in this process without printing or writing anything: for
 /// the Python bindings, so that their results are the command line's. `args` are the
 /// command line after `ameoba`; errors are the command line's, and a command without a
 /// JSON result is refused.
@@ -199,9 +199,12 @@ pub fn json_of(args: &[String]) -> Result<serde_json::Value, Error> {
         Command::Optimize(a) if !a.table => to(serde_json::to_value(optimize::optimize_corner(a)?.4)),
         Command::Steady(a) => steady::steady_json(a),
         Command::Check(a) if !a.bless && !a.bless_failing => to(serde_json::to_value(check::check_report(a)?)),
+        Command::Route(a) => route::route_json(a),
+        Command::Reach(a) => reach::reach_json(a),
+        Command::Design(a) if a.merge.is_none() => design::design_json(a),
         _ => Err(InputError::Cli {
             flag: args.first().cloned().unwrap_or_default(),
-            message: "no JSON result in process: allowed optimize (without --table), steady, check (without --bless)"
+            message: "no JSON result in process: allowed optimize (without --table), steady, check (without --bless), route, reach, design (without merge)"
                 .into(),
         }
         .into()),

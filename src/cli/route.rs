@@ -34,6 +34,10 @@ pub struct RouteArgs {
     /// The optimiser's coarser, quicker search (beta by 0.1pi, centred, no refinement).
     #[arg(long)]
     pub quick: bool,
+    /// Print the routes tried, their corners, the drive and the verdict as one JSON object
+    /// instead of text.
+    #[arg(long)]
+    pub json: bool,
     /// Recording options.
     #[command(flatten)]
     pub record: RecordArgs,
@@ -82,8 +86,8 @@ pub(crate) fn relative_to(target: &Path, base: &Path) -> PathBuf {
     out
 }
 
-pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
-    use std::f64::consts::PI;
+/// The route planned from the flags, checked as the command checks them.
+fn plan_of(args: &RouteArgs) -> Result<(crate::analysis::route::RoutePlan, crate::analysis::route::Request), Error> {
     let n = args.start.split(',').count();
     if !(2..=3).contains(&n) {
         return Err(bad("--start", format!("`{}`: expected X,Y or X,Y,HEADING", args.start)).into());
@@ -91,7 +95,6 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
     let start = numbers("--start", &args.start, n)?;
     let goal = numbers("--goal", &args.goal, 2)?;
     let (spec, source) = crate::spec::source::load(&args.scene, &args.set)?;
-    let t0 = std::time::Instant::now();
     let req = crate::analysis::route::Request {
         start: [start[0], start[1]],
         heading_rad: start.get(2).copied(),
@@ -99,6 +102,137 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
         quick: args.quick,
     };
     let plan = crate::analysis::route::plan_route(&spec, &source, req)?;
+    Ok((plan, req))
+}
+
+/// The planned route written to `--out` as a scene, read back and driven (recorded when
+/// asked), if any route has a chain.
+fn drive_of(
+    args: &RouteArgs,
+    plan: &crate::analysis::route::RoutePlan,
+    req: &crate::analysis::route::Request,
+) -> Result<Option<crate::run::Outcome>, Error> {
+    Ok(match &plan.spec {
+        None => None,
+        Some(s) => {
+            // The written scene names the map relative to itself; it is read back and
+            // driven, so that what `ameoba run` replays is what was driven.
+            let mut s = s.clone();
+            let dir = args
+                .out
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            if let Some(c) = s.corridor.as_mut() {
+                c.map = Some(relative_to(&plan.map.path, dir).display().to_string());
+            }
+            let text = crate::spec::source::to_toml(&s).map_err(|e| bad("--out", e))?;
+            let header = format!(
+                "# A route planned by `ameoba route` from ({}, {}, heading {:.4} rad) to ({}, {}); `ameoba run` replays it.\n",
+                req.start[0],
+                req.start[1],
+                s.initial.heading.map_or(0.0, |h| h.rad),
+                req.goal[0],
+                req.goal[1]
+            );
+            crate::output::files::write_atomic(&args.out, |w| w.write_all(format!("{header}{text}").as_bytes()))?;
+            let model = crate::model::load(&args.out, &[])?;
+            Some(run_with_record(model, &args.record)?)
+        }
+    })
+}
+
+/// What `route --json` prints: the map, the start's turn, every route tried with its
+/// corners' turns, the drive and the verdict.
+pub fn route_json(args: &RouteArgs) -> Result<serde_json::Value, Error> {
+    let (plan, req) = plan_of(args)?;
+    let outcome = drive_of(args, &plan, &req)?;
+    let v = crate::analysis::route::judge(&plan, outcome.as_ref());
+    Ok(json_value(args, &plan, outcome.as_ref(), &v))
+}
+
+fn json_value(
+    args: &RouteArgs,
+    plan: &crate::analysis::route::RoutePlan,
+    outcome: Option<&crate::run::Outcome>,
+    v: &crate::analysis::route::Verdict,
+) -> serde_json::Value {
+    use serde_json::json;
+    let m = &plan.map;
+    let [free, occupied, unknown] = m.grid.counts();
+    let xy = |p: nalgebra::Vector2<f64>| json!([p.x, p.y]);
+    let attempts: Vec<serde_json::Value> = plan
+        .attempts
+        .iter()
+        .map(|a| {
+            let length: f64 = a.path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+            json!({
+                "grid_path_m": length,
+                "legs": a.chain.as_ref().map(|c| c.legs.len()),
+                "corners": a.corners.iter().map(|c| json!({
+                    "at_m": xy(c.at),
+                    "alpha_rad": c.alpha_rad,
+                    "widths_m": c.widths_m,
+                    "turn": c.plan.as_ref().map(|p| json!({
+                        "beta_rad": p.beta.rad,
+                        "d1_m": p.d1_m,
+                        "d2_m": p.d2_m,
+                        "fold": p.fold.as_deref().unwrap_or("stopped"),
+                    })),
+                    "manoeuvre_j": c.energy_j,
+                    "why_none": c.why_none,
+                })).collect::<Vec<_>>(),
+                "blocked": a.blocked.as_ref().map(|(at, why)| json!({"at_m": xy(*at), "why": why})),
+            })
+        })
+        .collect();
+    json!({
+        "map": {
+            "path": m.path.display().to_string(),
+            "cells": [m.grid.width, m.grid.height],
+            "resolution_m": m.resolution_m(),
+            "free": free,
+            "occupied": occupied,
+            "unknown": unknown,
+            "unknown_free": m.unknown_free,
+        },
+        "start_heading_rad": plan.start_heading_rad,
+        "start_turn": plan.start_turn.as_ref().map(|t| json!({"at_m": xy(t.at), "route_rad": t.route_rad})),
+        "attempts": attempts,
+        "driven": plan.driven,
+        "drive": outcome.map(|o| json!({
+            "scene": args.out.display().to_string(),
+            "electrical_j": o.summary.energy.electrical_j,
+            "time_s": o.summary.phases.last().map_or(0.0, |p| p.0),
+            "last_phase": o.summary.phases.last().map(|p| p.1.clone()),
+            "min_clearance_m": o.summary.min_clearance_m.as_ref().map(|c| c.overall),
+        })),
+        "reached": v.reached,
+        "why": v.why,
+        "end_m": xy(v.end),
+        "miss_m": v.miss_m,
+        "goal_tolerance_m": crate::analysis::route::GOAL_TOLERANCE_M,
+    })
+}
+
+pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
+    use std::f64::consts::PI;
+    let t0 = std::time::Instant::now();
+    let (plan, req) = plan_of(args)?;
+    if args.json {
+        crate::cli::warn_map(&plan.map);
+        let outcome = drive_of(args, &plan, &req)?;
+        let v = crate::analysis::route::judge(&plan, outcome.as_ref());
+        if let Some(png) = &args.png {
+            picture(&plan, outcome.as_ref(), png)?;
+        }
+        println!("{}", json_value(args, &plan, outcome.as_ref(), &v));
+        return Ok(if v.reached {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        });
+    }
     let plan_s = t0.elapsed().as_secs_f64();
     crate::cli::warn_map(&plan.map);
     let mut stdout = std::io::stdout().lock();
@@ -166,34 +300,7 @@ pub(crate) fn cmd_route(args: &RouteArgs) -> Result<ExitCode, Error> {
         }
     }
     let _ = writeln!(stdout, "planned in {plan_s:.1} s");
-    let outcome = match &plan.spec {
-        None => None,
-        Some(s) => {
-            // The written scene names the map relative to itself; it is read back and
-            // driven, so that what `ameoba run` replays is what was driven.
-            let mut s = s.clone();
-            let dir = args
-                .out
-                .parent()
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            if let Some(c) = s.corridor.as_mut() {
-                c.map = Some(relative_to(&plan.map.path, dir).display().to_string());
-            }
-            let text = crate::spec::source::to_toml(&s).map_err(|e| bad("--out", e))?;
-            let header = format!(
-                "# A route planned by `ameoba route` from ({}, {}, heading {:.4} rad) to ({}, {}); `ameoba run` replays it.\n",
-                req.start[0],
-                req.start[1],
-                s.initial.heading.map_or(0.0, |h| h.rad),
-                req.goal[0],
-                req.goal[1]
-            );
-            crate::output::files::write_atomic(&args.out, |w| w.write_all(format!("{header}{text}").as_bytes()))?;
-            let model = crate::model::load(&args.out, &[])?;
-            Some(run_with_record(model, &args.record)?)
-        }
-    };
+    let outcome = drive_of(args, &plan, &req)?;
     let v = crate::analysis::route::judge(&plan, outcome.as_ref());
     if let Some(png) = &args.png {
         picture(&plan, outcome.as_ref(), png)?;
