@@ -115,3 +115,22 @@ def test_ctrl_c_stops_a_run_soon_and_the_interpreter_goes_on():
     # The stop request was cleared: the next run goes to its end.
     short = ameoba.Scene.load(ROOT / "scenes" / "prototype-turn-half-pi.toml").run()
     assert short.summary["sim"]["partial"] is False
+
+
+def test_ctrl_c_stops_a_sweep_soon():
+    # Four runs of 20000 simulated seconds each on two threads; SIGINT after 0.3 s.
+    scene = (ameoba.Scene.load(ROOT / "scenes" / "prototype-turn-half-pi.toml")
+             .set("sim.duration_s", 20000).set("sim.record_every", 1000))
+    sent = []
+
+    def interrupt():
+        sent.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Timer(0.3, interrupt)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        ameoba.sweep(scene, {"control.beta": ["0.4pi", "0.5pi", "0.6pi", "0.7pi"]}, threads=2)
+    stopped = time.perf_counter()
+    timer.join()
+    assert sent and stopped - sent[0] < 2.0, stopped - sent[0]
