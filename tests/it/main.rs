@@ -17,6 +17,7 @@ mod interrupt;
 mod layers;
 mod map_server;
 mod maps;
+mod msrv;
 mod optimize;
 mod outputs;
 mod passage;
