@@ -34,3 +34,4 @@ mod signs;
 mod sweep;
 mod text;
 mod tuning;
+mod xref;

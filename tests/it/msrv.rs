@@ -12,7 +12,10 @@ fn highest(packages: &[serde_json::Value]) -> Option<(Vec<u64>, String)> {
         .iter()
         .filter_map(|p| {
             let v = p.get("rust_version")?.as_str()?;
-            Some((version(v), format!("{} {}", p["name"].as_str()?, p["version"].as_str()?)))
+            Some((
+                version(v),
+                format!("{} {}", p["name"].as_str()?, p["version"].as_str()?),
+            ))
         })
         .max()
 }
@@ -31,10 +34,7 @@ fn metadata() -> serde_json::Value {
 fn the_stated_rust_version_is_the_highest_a_locked_dependency_needs() {
     let m = metadata();
     let packages = m["packages"].as_array().unwrap();
-    let ours: Vec<&serde_json::Value> = packages
-        .iter()
-        .filter(|p| p["source"].is_null())
-        .collect();
+    let ours: Vec<&serde_json::Value> = packages.iter().filter(|p| p["source"].is_null()).collect();
     let deps: Vec<serde_json::Value> = packages.iter().filter(|p| !p["source"].is_null()).cloned().collect();
     let (need, who) = highest(&deps).expect("some dependency states a rust-version");
     let need_text = need.iter().map(u64::to_string).collect::<Vec<_>>().join(".");
