@@ -94,11 +94,15 @@ def test_the_trajectory_books_the_ledger_at_every_sample():
     assert np.all(np.diff(t["slip_j"]) >= 0) and t["slip_j"][0] == 0.0
 
 
-def test_ctrl_c_stops_a_run_soon_and_the_interpreter_goes_on():
-    # A run of 20000 simulated seconds (4 million steps: ten seconds or more of wall time);
-    # SIGINT after 0.3 s must stop it with KeyboardInterrupt long before its end.
-    scene = (ameoba.Scene.load(ROOT / "scenes" / "prototype-turn-half-pi.toml")
-             .set("sim.duration_s", 20000).set("sim.record_every", 1000))
+def long_scene():
+    # 20000 simulated seconds (4 million steps: ten seconds or more of wall time).
+    return (ameoba.Scene.load(ROOT / "scenes" / "prototype-turn-half-pi.toml")
+            .set("sim.duration_s", 20000).set("sim.record_every", 1000))
+
+
+def seconds_to_stop(work):
+    """Sends SIGINT 0.3 s into `work()`, which must raise KeyboardInterrupt; returns the
+    time from the signal to the raise."""
     sent = []
 
     def interrupt():
@@ -108,29 +112,24 @@ def test_ctrl_c_stops_a_run_soon_and_the_interpreter_goes_on():
     timer = threading.Timer(0.3, interrupt)
     timer.start()
     with pytest.raises(KeyboardInterrupt):
-        scene.run()
+        work()
     stopped = time.perf_counter()
     timer.join()
-    assert sent and stopped - sent[0] < 2.0, stopped - sent[0]
+    assert sent
+    return stopped - sent[0]
+
+
+def test_ctrl_c_stops_a_run_soon_and_the_interpreter_goes_on():
+    latency = seconds_to_stop(long_scene().run)
+    assert latency < 2.0, latency
     # The stop request was cleared: the next run goes to its end.
     short = ameoba.Scene.load(ROOT / "scenes" / "prototype-turn-half-pi.toml").run()
     assert short.summary["sim"]["partial"] is False
 
 
 def test_ctrl_c_stops_a_sweep_soon():
-    # Four runs of 20000 simulated seconds each on two threads; SIGINT after 0.3 s.
-    scene = (ameoba.Scene.load(ROOT / "scenes" / "prototype-turn-half-pi.toml")
-             .set("sim.duration_s", 20000).set("sim.record_every", 1000))
-    sent = []
-
-    def interrupt():
-        sent.append(time.perf_counter())
-        os.kill(os.getpid(), signal.SIGINT)
-
-    timer = threading.Timer(0.3, interrupt)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        ameoba.sweep(scene, {"control.beta": ["0.4pi", "0.5pi", "0.6pi", "0.7pi"]}, threads=2)
-    stopped = time.perf_counter()
-    timer.join()
-    assert sent and stopped - sent[0] < 2.0, stopped - sent[0]
+    # Four such runs on two threads.
+    scene = long_scene()
+    latency = seconds_to_stop(
+        lambda: ameoba.sweep(scene, {"control.beta": ["0.4pi", "0.5pi", "0.6pi", "0.7pi"]}, threads=2))
+    assert latency < 2.0, latency

@@ -360,9 +360,9 @@ impl Env {
             Some(opts) => Some(crate::output::record::Recorder::start(&model, &opts)?),
             None => None,
         };
-        let states = sim.states();
+        let start = line.locate(sim.states()[2].pos);
         let mut ep = Box::new(Episode {
-            s_m: line.locate(states[2].pos).s_m,
+            s_m: start.s_m,
             line,
             walls,
             beta_rad: sim.beta_rad(),
@@ -380,7 +380,7 @@ impl Env {
         if let Some(r) = ep.recorder.as_mut() {
             r.start(&ep.sim);
         }
-        let obs = self.observe(&ep, 0.0);
+        let obs = self.observe(&ep, start, 0.0);
         let report = self.report(&ep, false, false, None);
         self.episode = Some(ep);
         Ok((obs, report))
@@ -459,7 +459,7 @@ impl Env {
         let terminated = success || wedged || fault.is_some();
         let truncated = !terminated && t >= self.cfg.time_limit_s - 1e-9;
         let period = self.substeps as f64 * ep.sim.model().sim.dt_s;
-        let obs = self.observe(&ep, (ep.beta_rad - beta_before) / period);
+        let obs = self.observe(&ep, place, (ep.beta_rad - beta_before) / period);
         let fault_text = fault.as_ref().map(|e| e.to_string());
         let mut report = self.report(&ep, success, wedged, fault_text);
         report.contact = touched;
@@ -512,10 +512,10 @@ impl Env {
         }
     }
 
-    fn observe(&mut self, ep: &Episode, beta_rate_rad_s: f64) -> Vec<f32> {
+    /// The observation of `ep` with its link at `place` on the centreline.
+    fn observe(&mut self, ep: &Episode, place: observe::Place, beta_rate_rad_s: f64) -> Vec<f32> {
         let s = ep.sim.states();
         let link = &s[2];
-        let place = ep.line.locate(link.pos);
         let k = place.piece;
         let w = ep.line.width_m(k);
         let err = link.angle_rad - ep.line.heading_rad(k);
