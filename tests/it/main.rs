@@ -7,6 +7,7 @@ mod common;
 mod corridor;
 mod design;
 mod determinism;
+mod doc_blocks;
 mod docs;
 mod energy;
 mod failure_modes;

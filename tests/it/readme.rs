@@ -1,5 +1,5 @@
-//! The README's front page against what the commands print now: the quick start block
-//! is a fresh run's output, the validation table `ameoba validate`'s counts, the Table 2
+//! The README's front page against what the commands print now (its quick start block
+//! runs with every other console block, in doc_blocks.rs): the validation table `ameoba validate`'s counts, the Table 2
 //! verdict the generated report's, the speed figures docs/PERFORMANCE.md's; and the page
 //! stays a front page. Each comparison is shown to fail on a doctored figure.
 
@@ -7,64 +7,6 @@ use crate::common::ameoba;
 
 fn readme() -> String {
     std::fs::read_to_string("README.md").unwrap()
-}
-
-/// The fenced block that starts with `$ COMMAND`: `(command, output lines)`.
-fn quick_start(text: &str) -> (String, Vec<String>) {
-    let start = text
-        .find("```sh\n$ ameoba ")
-        .expect("README has a `$ ameoba ...` block");
-    let body = &text[start + "```sh\n".len()..];
-    let body = &body[..body.find("```").unwrap()];
-    let mut lines = body.lines();
-    let cmd = lines.next().unwrap().trim_start_matches("$ ").to_string();
-    (cmd, lines.map(str::to_owned).collect())
-}
-
-/// Wall-clock content masked (none in a run's summary today; kept so that a timing added
-/// to the summary does not make this test fail).
-fn masked(line: &str) -> String {
-    let mut out = String::new();
-    let mut rest = line;
-    while let Some(k) = rest.find(" s on ") {
-        out.push_str(&rest[..k]);
-        out.push_str(" <T> s on ");
-        rest = &rest[k + " s on ".len()..];
-    }
-    out.push_str(rest);
-    out
-}
-
-fn quick_start_differences(quoted: &[String], fresh: &str) -> Vec<String> {
-    let fresh: Vec<String> = fresh.lines().map(masked).collect();
-    let quoted: Vec<String> = quoted.iter().map(|l| masked(l)).collect();
-    let mut diffs = Vec::new();
-    for k in 0..quoted.len().max(fresh.len()) {
-        let (a, b) = (quoted.get(k), fresh.get(k));
-        if a != b {
-            diffs.push(format!("line {}: README {a:?}, fresh {b:?}", k + 1));
-        }
-    }
-    diffs
-}
-
-#[test]
-fn the_quick_start_block_is_a_fresh_runs_output() {
-    let (cmd, quoted) = quick_start(&readme());
-    let args: Vec<&str> = cmd.split_whitespace().skip(1).collect();
-    let out = ameoba(&args);
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let fresh = String::from_utf8(out.stdout).unwrap();
-    let diffs = quick_start_differences(&quoted, &fresh);
-    assert!(
-        diffs.is_empty(),
-        "README's quick start is stale (`{cmd}`):\n{}",
-        diffs.join("\n")
-    );
-    // The comparison can fail: one digit changed.
-    let mut doctored = quoted.clone();
-    doctored[3] = doctored[3].replace("0.5654 m", "0.5655 m");
-    assert_eq!(quick_start_differences(&doctored, &fresh).len(), 1);
 }
 
 /// The rows of the README's validation table: `(method, [4 counts])`.
