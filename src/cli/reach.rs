@@ -145,5 +145,13 @@ fn picture(
         }
     }
     p.dot(nalgebra::Vector2::new(start[0], start[1]), 6.0, [20, 20, 200]);
-    p.save(png)
+    use crate::output::map_picture::{Key, Mark, cell_keys, tinted};
+    let mut keys = cell_keys().to_vec();
+    keys.extend([
+        Key::new(Mark::Swatch, tinted(BOTH), "reached by both"),
+        Key::new(Mark::Swatch, tinted(ONLY_FOLDING), "only by folding"),
+        Key::new(Mark::Swatch, tinted(ONLY_FIXED), "only with the fixed footprint"),
+        Key::new(Mark::Dot, [20, 20, 200], "start"),
+    ]);
+    p.save(png, &keys)
 }

@@ -369,5 +369,19 @@ fn picture(
     let r = plan.request;
     p.dot(Vector2::new(r.start[0], r.start[1]), 7.0, [20, 20, 200]);
     p.dot(Vector2::new(r.goal[0], r.goal[1]), 7.0, [200, 20, 200]);
-    p.save(path)
+    use crate::output::map_picture::{Key, Mark, cell_keys};
+    let mut keys = cell_keys().to_vec();
+    keys.extend([
+        Key::new(Mark::Line, [150, 150, 220], "grid path"),
+        Key::new(Mark::Line, [40, 90, 220], "legs"),
+        Key::new(Mark::Dot, [30, 160, 60], "corner, turn chosen"),
+        Key::new(Mark::Dot, [220, 30, 30], "corner, no safe turn"),
+        Key::new(Mark::Cross, [220, 30, 30], "blocked"),
+    ]);
+    if outcome.is_some() {
+        keys.push(Key::new(Mark::Line, [240, 140, 20], "driven (link centre)"));
+    }
+    keys.push(Key::new(Mark::Dot, [20, 20, 200], "start"));
+    keys.push(Key::new(Mark::Dot, [200, 20, 200], "goal"));
+    p.save(path, &keys)
 }

@@ -65,11 +65,7 @@ impl Summary {
                         starts.len(),
                         if starts.len() == 1 { "" } else { "s" },
                         c.time_s,
-                        if c.body == c.part {
-                            c.body.to_string()
-                        } else {
-                            format!("{} {}", c.body, c.part)
-                        },
+                        c.who(),
                         if c.wall.contains("wall") {
                             c.wall.clone()
                         } else {

@@ -392,11 +392,26 @@ pub fn compile(spec: &SceneSpec, source: &Source) -> Result<Model, InputError> {
                     let (col, row) = m.cell_of(**p);
                     m.is_blocked(col, row)
                 }) {
+                    // A point off the map is not "a blocked cell of the map": say so, and
+                    // name the map's extent instead.
+                    let (col, row) = m.cell_of(*p);
+                    let off = col < 0 || row < 0 || col >= m.grid.width as i64 || row >= m.grid.height as i64;
+                    let (lo, hi) = (
+                        m.lattice(0.0, 0.0),
+                        m.lattice(m.grid.width as f64, m.grid.height as f64),
+                    );
+                    let place = if off {
+                        format!(
+                            "reaches off the map (which spans ({:.3}, {:.3}) to ({:.3}, {:.3}))",
+                            lo.x, lo.y, hi.x, hi.y
+                        )
+                    } else {
+                        format!("lies on a blocked cell of the map at ({:.3}, {:.3})", p.x, p.y)
+                    };
                     return Err(cx.err(
                         "initial",
                         format!(
-                            "the robot's initial footprint ({part}) lies on a blocked cell of the map at ({:.3}, {:.3}); move the robot ([initial] x_m, y_m, heading, beta) onto free space",
-                            p.x, p.y
+                            "the robot's initial footprint ({part}) {place}; move the robot ([initial] x_m, y_m, heading, beta) onto free space"
                         ),
                     ));
                 }

@@ -86,7 +86,7 @@ pub const SIZE: (u32, u32) = (960, 640);
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
         // The bundled font is valid; if registering failed, text would be missing, not

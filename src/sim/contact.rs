@@ -59,13 +59,22 @@ pub struct ContactEvent {
 }
 
 impl ContactEvent {
+    /// The body and part touching, named once where they are the same: `module2 track`,
+    /// `link`.
+    pub fn who(&self) -> String {
+        if self.body == self.part {
+            self.body.to_string()
+        } else {
+            format!("{} {}", self.body, self.part)
+        }
+    }
+
     /// One line for logs: `module2 track touches end cap at (1.999, 0.000) m, penetration 0.00 mm`.
     pub fn describe(&self) -> String {
         match self.kind {
             ContactKind::Start => format!(
-                "{} {} touches {} at ({:.3}, {:.3}) m, penetration {:.2} mm",
-                self.body,
-                self.part,
+                "{} touches {} at ({:.3}, {:.3}) m, penetration {:.2} mm",
+                self.who(),
                 self.wall,
                 self.point_m[0],
                 self.point_m[1],
@@ -73,9 +82,8 @@ impl ContactEvent {
             ),
             ContactKind::End => {
                 format!(
-                    "{} {} leaves {} (deepest {:.2} mm)",
-                    self.body,
-                    self.part,
+                    "{} leaves {} (deepest {:.2} mm)",
+                    self.who(),
                     self.wall,
                     self.penetration_m * 1e3
                 )

@@ -22,7 +22,10 @@ const REASONS: &[(&str, &str)] = &[
     ("nightly", "needs a nightly toolchain and cargo-fuzz"),
     ("long", "runs for minutes, more than the suite spends on one block"),
     ("suite", "runs part of the test suite, which CI runs whole"),
-    ("regenerates", "rewrites committed files, which a test holds to a fresh run"),
+    (
+        "regenerates",
+        "rewrites committed files, which a test holds to a fresh run",
+    ),
     ("python", "runs in the Python package's venv, where pytest checks it"),
 ];
 
@@ -64,7 +67,11 @@ fn blocks(text: &str) -> Vec<Block> {
         let ticks = line.chars().take_while(|&c| c == '`').count();
         match &mut open {
             None if ticks >= 3 => {
-                let block = Block { line: i + 1, info: line[ticks..].trim().to_owned(), body: vec![] };
+                let block = Block {
+                    line: i + 1,
+                    info: line[ticks..].trim().to_owned(),
+                    body: vec![],
+                };
                 open = Some((line[..ticks].to_owned(), block));
             }
             None => {}
@@ -120,6 +127,24 @@ fn mask_timings(line: &str) -> String {
 /// is .ci/run's text, which a `ci` block's commands must appear in.
 fn census(name: &str, text: &str, ci_script: &str) -> Census {
     let mut c = Census::default();
+    // An indented code block cannot carry an info string: a command there escapes the run.
+    let mut fenced = false;
+    for (i, l) in text.lines().enumerate() {
+        if l.starts_with("```") {
+            fenced = !fenced;
+        } else if !fenced && l.starts_with("    ") {
+            let t = l.trim_start();
+            if ["$ ", "ameoba ", "cargo ", "pip ", "python ", "bash "]
+                .iter()
+                .any(|p| t.starts_with(p))
+            {
+                c.problems.push(format!(
+                    "{name}:{}: a command in an indented code block: fence it as `console` or `console,ignore,REASON`",
+                    i + 1
+                ));
+            }
+        }
+    }
     for b in blocks(text) {
         let at = format!("{name}:{}", b.line);
         let mut tags = b.info.split(',').map(str::trim);
@@ -139,7 +164,8 @@ fn census(name: &str, text: &str, ci_script: &str) -> Census {
                         if **r == "ci" {
                             for cmd in b.body.iter().filter_map(|l| l.strip_prefix("$ ")) {
                                 if !ci_script.lines().any(|l| l.trim() == cmd.trim()) {
-                                    c.problems.push(format!("{at}: `{cmd}` is marked `ci` but is not a line of .ci/run"));
+                                    c.problems
+                                        .push(format!("{at}: `{cmd}` is marked `ci` but is not a line of .ci/run"));
                                 }
                             }
                         }
@@ -158,7 +184,8 @@ fn census(name: &str, text: &str, ci_script: &str) -> Census {
                     if let Some(cmd) = l.strip_prefix("$ ") {
                         c.run_commands += 1;
                         if !cmd.starts_with("ameoba ") {
-                            c.problems.push(format!("{here}: `{cmd}`: a block that runs runs `ameoba` only"));
+                            c.problems
+                                .push(format!("{here}: `{cmd}`: a block that runs runs `ameoba` only"));
                         }
                         let words: Vec<String> = cmd.split_whitespace().map(str::to_owned).collect();
                         for w in words.windows(2) {
@@ -177,15 +204,21 @@ fn census(name: &str, text: &str, ci_script: &str) -> Census {
                              `[..]` for it (`TRYCMD=overwrite` does this): {l}"
                         ));
                     } else if l.trim() == "..." {
-                        c.problems.push(format!("{here}: `...` elides lines; only timings and paths may be wildcards"));
+                        c.problems.push(format!(
+                            "{here}: `...` elides lines; only timings and paths may be wildcards"
+                        ));
                     } else if l.contains("[..]") && !wildcard_ok(l) {
-                        c.problems.push(format!("{here}: `[..]` stands for something other than a timing or a path: {l}"));
+                        c.problems.push(format!(
+                            "{here}: `[..]` stands for something other than a timing or a path: {l}"
+                        ));
                     }
                 }
             }
             "text" => {
                 if let Some(l) = b.body.iter().find(|l| l.starts_with("$ ")) {
-                    c.problems.push(format!("{at}: a `text` block shows a command (`{l}`): make it `console`"));
+                    c.problems.push(format!(
+                        "{at}: a `text` block shows a command (`{l}`): make it `console`"
+                    ));
                 }
             }
             _ => {}
@@ -231,12 +264,22 @@ fn the_census_refuses_a_bare_block_an_unmarked_skip_and_a_stray_wildcard() {
         ("```console,ignore\n$ rerun x.rrd\n```\n", "names one reason"),
         ("```console,ignore,because\n$ rerun x.rrd\n```\n", "names one reason"),
         ("```console,ignore,ci\n$ cargo bench\n```\n", "not a line of .ci/run"),
-        ("```console\n$ ameoba run x.toml\nradius [..] m\n```\n", "other than a timing"),
+        (
+            "```console\n$ ameoba run x.toml\nradius [..] m\n```\n",
+            "other than a timing",
+        ),
         ("```console\n$ ameoba run x.toml\n...\n```\n", "elides lines"),
         ("```console\n$ rerun x.rrd\n```\n", "runs `ameoba` only"),
-        ("```console\n$ ameoba run x.toml --out docs/x\n```\n", "write into the repository"),
+        (
+            "```console\n$ ameoba run x.toml --out docs/x\n```\n",
+            "write into the repository",
+        ),
         ("```text\n$ ameoba run x.toml\n```\n", "a `text` block shows a command"),
-        ("```console\n$ ameoba check x\nok x.toml (3 expectations, 0.05 s)\n```\n", "a timing shown exactly"),
+        ("Run it:\n\n    ameoba run x.toml\n", "an indented code block"),
+        (
+            "```console\n$ ameoba check x\nok x.toml (3 expectations, 0.05 s)\n```\n",
+            "a timing shown exactly",
+        ),
     ] {
         let c = census("doctored.md", doctored, ci);
         assert!(
@@ -272,13 +315,20 @@ fn every_console_block_runs_and_shows_its_real_output() {
         // The parent: make the workspace and run this test again inside it.
         let ws = workspace();
         let out = Command::new(std::env::current_exe().unwrap())
-            .args(["doc_blocks::every_console_block_runs_and_shows_its_real_output", "--exact"])
+            .args([
+                "doc_blocks::every_console_block_runs_and_shows_its_real_output",
+                "--exact",
+            ])
             .args(["--nocapture", "--test-threads=1"])
             .current_dir(&ws)
             .env(WORKSPACE, &ws)
             .output()
             .unwrap();
-        let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
         println!("{text}");
         assert!(out.status.success(), "the documents' console blocks failed (above)");
         assert!(text.contains("1 passed"), "the child ran no test:\n{text}");
@@ -327,4 +377,55 @@ fn mask_console_timings(text: &str) -> String {
         }
     }
     out
+}
+
+/// The `$ ` commands of a text's console blocks that run.
+fn run_commands(text: &str) -> Vec<String> {
+    blocks(text)
+        .into_iter()
+        .filter(|b| b.info == "console" || b.info == "trycmd")
+        .flat_map(|b| {
+            b.body
+                .into_iter()
+                .filter_map(|l| l.strip_prefix("$ ").map(str::to_owned))
+        })
+        .collect()
+}
+
+/// The README's tour: each `| \`ameoba ...\` | what | DOC |` row, with the problems found.
+fn tour_problems(readme: &str, read: impl Fn(&str) -> Option<String>) -> (usize, Vec<String>) {
+    let re = regex::Regex::new(r"^\| `(ameoba [^`]+)` \| [^|]+ \| ([\w./-]+\.md) \|$").unwrap();
+    let mut rows = 0;
+    let mut problems = Vec::new();
+    for line in readme.lines() {
+        if let Some(c) = re.captures(line) {
+            rows += 1;
+            match read(&c[2]) {
+                None => problems.push(format!("`{}`: {} does not exist", &c[1], &c[2])),
+                Some(doc) if !run_commands(&doc).iter().any(|r| r == &c[1]) => {
+                    problems.push(format!("`{}` is not a command that runs in {}", &c[1], &c[2]))
+                }
+                Some(_) => {}
+            }
+        }
+    }
+    (rows, problems)
+}
+
+#[test]
+fn every_command_of_the_readme_tour_runs_in_the_document_it_names() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let (rows, problems) = tour_problems(&readme, |p| std::fs::read_to_string(p).ok());
+    assert!(
+        rows >= 6,
+        "the README's tour table has {rows} rows: the pattern reads nothing"
+    );
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    // Doctored: a command that no block runs.
+    let doctored = readme.replace(
+        "ameoba optimize --b1 0.65 --alpha pi/2`",
+        "ameoba optimize --b1 0.66 --alpha pi/2`",
+    );
+    let (_, p) = tour_problems(&doctored, |p| std::fs::read_to_string(p).ok());
+    assert!(p.iter().any(|p| p.contains("--b1 0.66")), "{p:?}");
 }

@@ -13,6 +13,7 @@ mod energy;
 mod failure_modes;
 mod fuzz_regressions;
 mod guards;
+mod guides;
 mod implicit;
 mod interrupt;
 mod layers;

@@ -333,10 +333,12 @@ fn a_scene_with_a_bad_map_names_the_map_and_the_field() {
     std::fs::write(d.join("m.yaml"), good).unwrap();
     let o = crate::common::ameoba(&["run", scene.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
-    // The robot at the origin stands in the map's solid border.
+    // The robot at the origin reaches past the map's corner, and the message gives the
+    // map's extent: no-route.pgm's 160 x 120 cells of 0.05 m from the origin (0, 0).
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("field `initial`") && err.contains("blocked cell of the map"),
+        err.contains("field `initial`")
+            && err.contains("reaches off the map (which spans (0.000, 0.000) to (8.000, 6.000))"),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&d);

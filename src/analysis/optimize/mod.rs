@@ -261,10 +261,7 @@ pub fn evaluate_at(
     }
     e.reason = match (first, done, &o.fault) {
         (_, _, Some(f)) => Some(format!("simulation fault: {f}")),
-        (Some(k), _, _) => Some(format!(
-            "{} {} touches the {} at t = {:.2} s",
-            k.body, k.part, k.wall, k.time_s
-        )),
+        (Some(k), _, _) => Some(format!("{} touches the {} at t = {:.2} s", k.who(), k.wall, k.time_s)),
         (None, false, _) => Some("the manoeuvre did not finish".into()),
         (None, true, _) if cut_short => Some(format!(
             "the corner was turned before the fold reached beta (deepest {:.3}pi)",

@@ -677,8 +677,12 @@ pub fn judge(plan: &RoutePlan, outcome: Option<&crate::run::Outcome>) -> Verdict
         Some(format!("the simulation failed: {f}"))
     } else if let Some(c) = first_contact {
         Some(format!(
-            "{} {} touched `{}` at ({:.2}, {:.2}) at t = {:.2} s",
-            c.body, c.part, c.wall, c.point_m[0], c.point_m[1], c.time_s
+            "{} touched `{}` at ({:.2}, {:.2}) at t = {:.2} s",
+            c.who(),
+            c.wall,
+            c.point_m[0],
+            c.point_m[1],
+            c.time_s
         ))
     } else if miss > GOAL_TOLERANCE_M {
         Some(format!(
