@@ -1,6 +1,8 @@
 //! Names the commit the binary is built from, for `ameoba --version`: the environment
 //! variable `AMEOBA_COMMIT` (the short hash, or `unknown commit` outside a git checkout or
-//! without git). Runs again only when HEAD moves, so builds stay incremental.
+//! without git), and `AMEOBA_COMMIT_HASH`, the full hash (empty without one), which
+//! `ameoba init` pins CI files to. Runs again only when HEAD moves, so builds stay
+//! incremental.
 
 use std::process::Command;
 
@@ -35,4 +37,6 @@ fn main() {
         None => "unknown commit".to_string(),
     };
     println!("cargo:rustc-env=AMEOBA_COMMIT={commit}");
+    let full = git(&["rev-parse", "HEAD"]).unwrap_or_default();
+    println!("cargo:rustc-env=AMEOBA_COMMIT_HASH={full}");
 }

@@ -16,6 +16,7 @@ mod check;
 mod compare;
 mod design;
 mod drive;
+mod init;
 mod optimize;
 mod plot;
 mod reach;
@@ -81,6 +82,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Write the JSON Schema of the scene, robot, sweep or design study file format (for editors).
     Schema(schema::SchemaArgs),
+    /// Write a folder of regression checks for your own repository, with CI files for GitHub Actions and GitLab CI.
+    Init(init::InitArgs),
 }
 
 /// The ground model named by `--ground`.
@@ -242,6 +245,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Steady(a) => steady::cmd_steady(a),
         Command::Bench(a) => bench::cmd_bench(a),
         Command::Schema(a) => schema::cmd_schema(a),
+        Command::Init(a) => init::cmd_init(a),
     };
     // A command that computed through an interruption printed what it had; say so.
     let result = result.and_then(|code| crate::interrupt::check("complete results").map(|_| code));

@@ -11,3 +11,4 @@ pub mod plot;
 pub mod record;
 pub mod rr;
 pub mod rrd_file;
+pub mod scaffold;

@@ -473,8 +473,9 @@ fn docs_ci_commands_run_as_written() {
 }
 
 fn docs_ci_commands(xsd: bool) {
-    // Every `ameoba check` line of docs/CI.md (the job, the GitHub and GitLab recipes),
-    // run here from an empty directory on this repository's scenes/regression.
+    // The `ameoba check` line of docs/CI.md's job, run here from an empty directory on
+    // this repository's scenes/regression (the CI files' line, the same but for
+    // `--threads`, runs in tests/it/init.rs).
     let doc = std::fs::read_to_string("docs/CI.md").unwrap();
     let regression = std::fs::canonicalize("scenes/regression").unwrap();
     let mut ran = 0;
@@ -509,7 +510,7 @@ fn docs_ci_commands(xsd: bool) {
         assert!(d.join("report.json").is_file(), "{line}");
         ran += 1;
     }
-    assert_eq!(ran, 3, "the job, the GitHub step and the GitLab script");
+    assert_eq!(ran, 1, "the job's line");
 }
 
 #[test]

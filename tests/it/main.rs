@@ -15,6 +15,7 @@ mod fuzz_regressions;
 mod guards;
 mod guides;
 mod implicit;
+mod init;
 mod interrupt;
 mod layers;
 mod map_server;
