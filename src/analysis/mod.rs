@@ -10,6 +10,7 @@ pub mod bench;
 pub mod design;
 pub mod drive;
 pub mod env;
+pub mod fit;
 pub mod optimize;
 pub mod reach;
 pub mod report;

@@ -8,6 +8,7 @@
 pub mod angle;
 pub mod corridor;
 pub mod design;
+pub mod measured;
 pub mod occupancy;
 pub mod reference;
 pub mod scene;
