@@ -243,16 +243,19 @@ pub enum ControlKind {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControlSpec {
-    /// `constant` or `schedule`.
+    /// `constant` (commands held), `schedule` (timed phases), `turn` (one corner, closed
+    /// loop) or `drive` (every corner of a segment chain, closed loop).
     #[serde(rename = "type")]
     pub kind: ControlKind,
-    /// Configuration angle (constant controller).
+    /// Configuration angle (rad; default: none, required by `constant`, and by `turn`
+    /// in (0, pi)).
     pub beta: Option<Angle>,
-    /// Both track speeds (constant controller).
+    /// Both belt speeds (m/s; default: none, required by `turn` and `drive`, and by
+    /// `constant` unless `v1t_m_s` and `v2t_m_s` are given).
     pub v_t_m_s: Option<f64>,
-    /// Track 1 belt speed (constant controller).
+    /// Track 1 belt speed, with `v2t_m_s` (`constant`).
     pub v1t_m_s: Option<f64>,
-    /// Track 2 belt speed (constant controller).
+    /// Track 2 belt speed, with `v1t_m_s` (`constant`).
     pub v2t_m_s: Option<f64>,
     /// Phases of a schedule, in order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

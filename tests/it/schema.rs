@@ -224,6 +224,51 @@ fn the_scene_reference_is_the_schemas_and_every_unit_agrees_with_its_name() {
         }
     }
     assert!(fields >= 150, "only {fields} fields documented");
+    // A field with a list of allowed values describes every one of them.
+    let mut undescribed = Vec::new();
+    for kind in ameoba::spec::schema::KINDS {
+        for t in ameoba::spec::reference::tables(kind).unwrap() {
+            undescribed.extend(values_not_described(&t.fields));
+        }
+    }
+    assert!(
+        undescribed.is_empty(),
+        "allowed values the meaning leaves out: {undescribed:?}"
+    );
+    // Doctored: the control type's description as it once was, naming two of four.
+    let mut doctored = ameoba::spec::reference::tables("scene")
+        .unwrap()
+        .into_iter()
+        .flat_map(|t| t.fields)
+        .collect::<Vec<_>>();
+    let ty = doctored.iter_mut().find(|f| f.path == "control.type").unwrap();
+    ty.meaning = "`constant` or `schedule`.".into();
+    assert_eq!(
+        values_not_described(&doctored),
+        ["control.type: `turn`", "control.type: `drive`"]
+    );
+}
+
+/// `path: value` for each allowed value (a backticked name in the range column) that the
+/// field's meaning does not mention.
+fn values_not_described(fields: &[ameoba::spec::reference::FieldDoc]) -> Vec<String> {
+    let mut out = Vec::new();
+    for f in fields {
+        let values: Vec<&str> = f.range.split(", ").map(str::trim).collect();
+        if values.len() < 2
+            || !values
+                .iter()
+                .all(|v| v.starts_with('`') && v.ends_with('`') && !v.contains(' '))
+        {
+            continue;
+        }
+        for v in values {
+            if !f.meaning.contains(v) {
+                out.push(format!("{}: {v}", f.path));
+            }
+        }
+    }
+    out
 }
 
 /// The schema's static range of every number field under `def` (its `$defs` name), as
