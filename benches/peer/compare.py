@@ -10,6 +10,10 @@ of one core per simulated second; this machine's timings vary by a third.
 """
 
 import argparse
+import datetime
+import json
+import os
+import platform
 import pathlib
 import re
 import subprocess
@@ -58,6 +62,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ameoba", default=str(ROOT / "target" / "release" / "ameoba"))
     ap.add_argument("--passes", type=int, default=3)
+    ap.add_argument("--json", help="also keep the figures as entry `peer` of this figures file "
+                    "(docs/data/timings.json), with the command, the machine and the date")
     a = ap.parse_args()
     steps = int(round(SIM_S / 0.001))
     t_peer, (r_peer, _) = best(lambda: peer.steady_turn(SIM_S, 4.0), a.passes)
@@ -76,6 +82,46 @@ def main():
     print(f"ratio MuJoCo + Python / ameoba default: {peer_ms / implicit_ms:.1f}; "
           f"/ ameoba explicit 1 ms: {peer_ms / explicit_ms:.1f}; "
           f"ameoba default against bare mj_step: {implicit_ms / bare_ms:.2f} x its time")
+    if a.json:
+        keep(pathlib.Path(a.json), {
+            "command": "bash benches/peer/run.sh" + (f" --passes {a.passes}" if a.passes != 3 else "")
+                       + f" --json {a.json}",
+            "machine": machine(),
+            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d"),
+            "workload": f"{SCENE.relative_to(ROOT)}, {SIM_S:g} s simulated, in both",
+            "mujoco": mujoco.__version__,
+            "mujoco_python_ms_per_s": peer_ms, "mujoco_step_s": 0.001,
+            "mujoco_bare_ms_per_s": bare_ms,
+            "ameoba_ms_per_s": implicit_ms, "ameoba_step_s": 0.005,
+            "ameoba_explicit_1ms_ms_per_s": explicit_ms,
+            "ratio": peer_ms / implicit_ms, "ratio_explicit_1ms": peer_ms / explicit_ms,
+            "ameoba_over_bare": implicit_ms / bare_ms,
+            "radius_mujoco_m": r_peer, "radius_ameoba_m": r_impl,
+        })
+
+
+def machine():
+    """This machine as ameoba's figures name it: `x86_64 Linux, 2 cores (CPU model)`."""
+    cpu = ""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = " (" + " ".join(line.split(":", 1)[1].split()) + ")"
+                break
+    except OSError:
+        pass
+    system = {"Linux": "Linux", "Darwin": "macOS", "Windows": "Windows"}.get(platform.system(), platform.system())
+    return f"{platform.machine()} {system}, {os.cpu_count()} cores{cpu}"
+
+
+def keep(path, entry):
+    """Sets entry `peer` of the figures file, keeping the others."""
+    path = (ROOT / path) if not path.is_absolute() else path
+    data = json.loads(path.read_text()) if path.exists() else {}
+    data["peer"] = entry
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
 
 
 if __name__ == "__main__":

@@ -21,11 +21,30 @@ pub struct BenchArgs {
     /// Also time a pass that records to a temporary `.rrd` file.
     #[arg(long)]
     pub record: bool,
+    /// Also keep the speed as entry `--name` of this figures file (JSON, with the command,
+    /// the machine and the date; docs/data/timings.json is the one the documents quote).
+    #[arg(long, value_name = "FILE", requires = "name")]
+    pub json: Option<PathBuf>,
+    /// The entry's name in `--json`'s file.
+    #[arg(long, value_name = "NAME", requires = "json")]
+    pub name: Option<String>,
 }
 
 pub(crate) fn cmd_bench(args: &BenchArgs) -> Result<ExitCode, Error> {
     let model = crate::model::load(&args.scene, &args.set)?;
     let b = crate::analysis::bench::bench(&model, args.passes as usize, args.record)?;
+    if let (Some(path), Some(name)) = (&args.json, &args.name) {
+        let mut command = format!("ameoba bench {} --passes {}", args.scene.display(), args.passes);
+        for s in &args.set {
+            command.push_str(&format!(" --set {s}"));
+        }
+        let mut v = serde_json::Map::new();
+        v.insert("ms_per_simulated_s".into(), b.ms_per_simulated_s().into());
+        v.insert("us_per_step".into(), b.us_per_step().into());
+        v.insert("real_time_factor".into(), b.real_time_factor().into());
+        v.insert("simulated_s".into(), b.simulated_s().into());
+        crate::output::figures::record(path, name, &command, v)?;
+    }
     let mut out = std::io::stdout().lock();
     if let Err(e) = write!(out, "{}", crate::analysis::bench::text(&b)) {
         if e.kind() != std::io::ErrorKind::BrokenPipe {

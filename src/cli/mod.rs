@@ -27,6 +27,7 @@ mod safety;
 mod schema;
 mod steady;
 mod sweep;
+mod timing;
 mod validate;
 
 /// `ameoba --version`: the package version and the commit it was built from (build.rs).
@@ -82,6 +83,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Write the JSON Schema of the scene, robot, sweep or design study file format (for editors).
     Schema(schema::SchemaArgs),
+    /// The wall time of an ameoba command, kept with the machine and the date in a figures file the documents quote.
+    Timing(timing::TimingArgs),
     /// Write a folder of regression checks for your own repository, with CI files for GitHub Actions and GitLab CI.
     Init(init::InitArgs),
 }
@@ -246,6 +249,7 @@ pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode
         Command::Bench(a) => bench::cmd_bench(a),
         Command::Schema(a) => schema::cmd_schema(a),
         Command::Init(a) => init::cmd_init(a),
+        Command::Timing(a) => timing::cmd_timing(a),
     };
     // A command that computed through an interruption printed what it had; say so.
     let result = result.and_then(|code| crate::interrupt::check("complete results").map(|_| code));

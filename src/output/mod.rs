@@ -5,6 +5,7 @@
 //! Layer 9 of docs/ARCHITECTURE.md, above the run entry and below `batch` and
 //! `analysis` (sweeps write files, the report draws plots).
 
+pub mod figures;
 pub mod files;
 pub mod map_picture;
 pub mod plot;

@@ -11,6 +11,7 @@ mod doc_blocks;
 mod docs;
 mod energy;
 mod failure_modes;
+mod figures;
 mod fit;
 mod fuzz_regressions;
 mod guards;

@@ -73,7 +73,7 @@ fn the_validation_table_is_what_validate_counts_now() {
 }
 
 #[test]
-fn the_table2_verdict_is_the_reports_and_the_speed_figures_are_measured_ones() {
+fn the_table2_verdict_is_the_reports_and_the_speed_figures_come_from_data() {
     let text = readme();
     // The quoted verdict is the generated report's sentence, word for word (the report
     // itself is held to a fresh run by docs::committed_reproduction_and_table2_agree...).
@@ -87,31 +87,27 @@ fn the_table2_verdict_is_the_reports_and_the_speed_figures_are_measured_ones() {
         report.contains(quote),
         "README's Table 2 verdict is not REPORT.md's:\n{quote}"
     );
-    // The speed paragraph's figures all stand in docs/PERFORMANCE.md's summary.
-    let perf = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
-    let summary = &perf[perf.find("## Summary").unwrap()..];
-    let summary = &summary[..summary[3..].find("\n## ").map_or(summary.len(), |k| k + 3)];
-    let para = &text[text.find("Speed (docs/PERFORMANCE.md)").unwrap()..];
+    // Every measured figure of the speed paragraph comes from docs/data (figures.rs holds
+    // each marked one to its data): none is left unmarked.
+    let para = &text[text.find("Speed (docs/PERFORMANCE.md").unwrap()..];
     let para = &para[..para.find("\n\n").unwrap()];
-    let figures = |p: &str| -> Vec<String> {
-        p.split(|c: char| !(c.is_ascii_digit() || c == '.'))
-            .filter(|w| w.contains('.') && w.chars().next().is_some_and(|c| c.is_ascii_digit()))
-            .map(|w| w.trim_end_matches('.').to_string())
+    let unmarked = |p: &str| -> Vec<String> {
+        let bare = regex::Regex::new(r"<!-- fig \S+ \S+ -->.*?<!-- /fig -->")
+            .unwrap()
+            .replace_all(p, "");
+        regex::Regex::new(r"\d+\.\d+")
+            .unwrap()
+            .find_iter(&bare)
+            .map(|m| m.as_str().to_owned())
             .collect()
     };
-    let missing = |p: &str| -> Vec<String> {
-        figures(p)
-            .into_iter()
-            .filter(|f| !summary.contains(f.as_str()))
-            .collect()
-    };
-    assert!(figures(para).len() >= 3, "{para}");
+    assert!(para.matches("<!-- fig ").count() >= 4, "{para}");
     assert!(
-        missing(para).is_empty(),
-        "README speed figures not in PERFORMANCE.md's summary: {:?}",
-        missing(para)
+        unmarked(para).is_empty(),
+        "README speed figures not from docs/data: {:?}",
+        unmarked(para)
     );
-    assert_eq!(missing(&para.replace("0.908 ms", "0.808 ms")), ["0.808"]);
+    assert_eq!(unmarked(&format!("{para} It was 0.908 ms.")), ["0.908"]);
 }
 
 #[test]

@@ -197,10 +197,16 @@ fn bad_commands(name: &str, text: &str, flags: &BTreeMap<String, BTreeSet<String
                 }
                 continue;
             };
-            for f in flag.captures_iter(&c[2]) {
+            // After ` -- ` come another command's arguments (`ameoba timing -- optimize
+            // --table`): that command is checked instead.
+            let (own, inner) = c[2].split_once(" -- ").map_or((&c[2], None), |(a, b)| (a, Some(b)));
+            for f in flag.captures_iter(own) {
                 if !known.contains(&f[1]) {
                     bad.insert(format!("{name}: `ameoba {sub}` has no {}: {piece}", &f[1]));
                 }
+            }
+            if let Some(inner) = inner {
+                bad.extend(bad_commands(name, &format!("ameoba {inner}"), flags));
             }
         }
     }
