@@ -169,6 +169,19 @@ fn version_names_the_commit_it_was_built_from() {
                 text.contains(&format!("commit {head}")),
                 "`{text}` does not name HEAD {head}"
             );
+            // Released or not, counted from the version's tag as git counts it.
+            let tag = format!("v{}", env!("CARGO_PKG_VERSION"));
+            let count = Command::new("git")
+                .args(["rev-list", "--count", &format!("{tag}..HEAD")])
+                .output()
+                .unwrap();
+            let n = String::from_utf8_lossy(&count.stdout).trim().to_string();
+            let want = match (count.status.success(), n.as_str()) {
+                (true, "0") => "released".to_string(),
+                (true, n) => format!("unreleased: {n} commits after {tag}"),
+                (false, _) => format!("release unknown: no tag {tag}"),
+            };
+            assert!(text.contains(&want), "`{text}` does not say `{want}`");
         }
         _ => assert!(text.contains("unknown commit"), "{text}"),
     }
