@@ -82,3 +82,22 @@ pub fn recording_chunks(path: &std::path::Path) -> Vec<ameoba::output::rr::log::
     }
     out
 }
+
+/// README.md, CHANGELOG.md and every Markdown document under docs/ (the guides
+/// included), relative to the repository's root, sorted.
+pub fn documents() -> Vec<PathBuf> {
+    fn walk(dir: &std::path::Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "md") {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = vec![PathBuf::from("README.md"), PathBuf::from("CHANGELOG.md")];
+    walk(std::path::Path::new("docs"), &mut out);
+    out.sort();
+    out
+}

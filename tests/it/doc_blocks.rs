@@ -13,6 +13,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use crate::common::documents;
+
 /// Why a block does not run, and what stands in for running it.
 const REASONS: &[(&str, &str)] = &[
     ("ci", "CI runs this line itself: it must appear verbatim in .ci/run"),
@@ -32,35 +34,17 @@ const REASONS: &[(&str, &str)] = &[
 /// Set in the child run: the scratch workspace the blocks run in.
 const WORKSPACE: &str = "AMEOBA_DOC_WORKSPACE";
 
-/// README.md, CHANGELOG.md and every Markdown file under docs/, relative to the root.
-fn documents() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "md") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = vec![PathBuf::from("README.md"), PathBuf::from("CHANGELOG.md")];
-    walk(Path::new("docs"), &mut out);
-    out.sort();
-    out
-}
-
 /// One fenced block: where it starts, its info string and its lines.
 #[derive(Debug)]
-struct Block {
-    line: usize,
-    info: String,
-    body: Vec<String>,
+pub struct Block {
+    pub line: usize,
+    pub info: String,
+    pub body: Vec<String>,
 }
 
 /// The fenced blocks of a Markdown text (backtick fences of three or more, as trycmd
 /// reads them).
-fn blocks(text: &str) -> Vec<Block> {
+pub fn blocks(text: &str) -> Vec<Block> {
     let mut out = Vec::new();
     let mut open: Option<(String, Block)> = None;
     for (i, line) in text.lines().enumerate() {

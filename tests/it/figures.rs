@@ -5,26 +5,11 @@
 //! `AMEOBA_FIGURES=overwrite` the test writes the data's values into the documents
 //! instead, keeping each figure's decimals.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use crate::common::documents;
 
 use serde_json::Value;
-
-fn documents() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "md") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = vec![PathBuf::from("README.md")];
-    walk(Path::new("docs"), &mut out);
-    out.sort();
-    out
-}
 
 fn marker() -> regex::Regex {
     regex::Regex::new(r"<!-- fig (\S+) (\S+) -->(.*?)<!-- /fig -->").unwrap()

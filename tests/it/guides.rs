@@ -4,28 +4,20 @@
 
 use std::path::Path;
 
-use crate::common::{ameoba, temp_dir};
+use crate::common::{ameoba, documents, temp_dir};
+use crate::doc_blocks::blocks;
 
 /// Each `file=` block of a Markdown text that differs from its file: `(line, why)`.
 fn file_block_problems(text: &str, root: &Path) -> Vec<String> {
     let mut out = Vec::new();
-    let mut lines = text.lines().enumerate();
-    while let Some((i, line)) = lines.next() {
-        let Some(info) = line.strip_prefix("```") else { continue };
-        let tags: Vec<&str> = info.split_whitespace().collect();
-        let mut body = String::new();
-        for (_, l) in lines.by_ref() {
-            if l.starts_with("```") {
-                break;
-            }
-            body.push_str(l);
-            body.push('\n');
-        }
+    for b in blocks(text) {
+        let tags: Vec<&str> = b.info.split_whitespace().collect();
         let Some(path) = tags.iter().find_map(|t| t.strip_prefix("file=")) else {
             continue;
         };
+        let body: String = b.body.iter().map(|l| format!("{l}\n")).collect();
         let Ok(file) = std::fs::read_to_string(root.join(path)) else {
-            out.push(format!("line {}: {path} does not exist", i + 1));
+            out.push(format!("line {}: {path} does not exist", b.line));
             continue;
         };
         let shown = match tags.iter().find_map(|t| t.strip_prefix("from=")) {
@@ -33,13 +25,13 @@ fn file_block_problems(text: &str, root: &Path) -> Vec<String> {
             Some(from) => match file.find(&format!("\n{from}\n")) {
                 Some(k) => &file[k + 1..],
                 None => {
-                    out.push(format!("line {}: {path} has no line `{from}`", i + 1));
+                    out.push(format!("line {}: {path} has no line `{from}`", b.line));
                     continue;
                 }
             },
         };
         if shown != body {
-            out.push(format!("line {}: the block is not {path} as it is", i + 1));
+            out.push(format!("line {}: the block is not {path} as it is", b.line));
         }
     }
     out
@@ -50,7 +42,7 @@ fn every_file_block_shows_its_file_as_it_is() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut problems = Vec::new();
     let mut blocks = 0;
-    for doc in glob_docs(root) {
+    for doc in documents() {
         let text = std::fs::read_to_string(&doc).unwrap();
         blocks += text.matches(" file=").count();
         problems.extend(
@@ -65,23 +57,6 @@ fn every_file_block_shows_its_file_as_it_is() {
     let guide = std::fs::read_to_string(root.join("docs/guides/corridor-turn.md")).unwrap();
     let doctored = guide.replacen("width_m = 0.65", "width_m = 0.66", 1);
     assert!(!file_block_problems(&doctored, root).is_empty());
-}
-
-/// README.md and the Markdown files under docs/.
-fn glob_docs(root: &Path) -> Vec<std::path::PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "md") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = vec![root.join("README.md")];
-    walk(&root.join("docs"), &mut out);
-    out
 }
 
 #[test]
@@ -112,16 +87,15 @@ fn the_guides_check_file_is_the_optimisers_scene_with_an_expect_table() {
 /// The `$ ameoba ...` lines of the `regenerates` blocks of docs/images/README.md.
 fn picture_commands() -> Vec<Vec<String>> {
     let text = std::fs::read_to_string("docs/images/README.md").unwrap();
-    let mut out = Vec::new();
-    let mut inside = false;
-    for l in text.lines() {
-        if l.starts_with("```") {
-            inside = !inside && l.contains("regenerates");
-        } else if let Some(cmd) = l.strip_prefix("$ ameoba ").filter(|_| inside) {
-            out.push(cmd.split_whitespace().map(str::to_owned).collect());
-        }
-    }
-    out
+    blocks(&text)
+        .into_iter()
+        .filter(|b| b.info.contains("regenerates"))
+        .flat_map(|b| b.body)
+        .filter_map(|l| {
+            l.strip_prefix("$ ameoba ")
+                .map(|c| c.split_whitespace().map(str::to_owned).collect())
+        })
+        .collect()
 }
 
 #[test]

@@ -6,25 +6,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-use crate::common::ameoba;
-
-/// README.md, CHANGELOG.md and every document under docs/.
-fn documents() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "md") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = vec![PathBuf::from("README.md"), PathBuf::from("CHANGELOG.md")];
-    walk(Path::new("docs"), &mut out);
-    out.sort();
-    out
-}
+use crate::common::{ameoba, documents};
 
 /// The numbers of a document's numbered headings (`## 12. Occupancy maps` gives `12`,
 /// `### 12.4 Where` gives `12.4`).
