@@ -24,6 +24,8 @@ mask() { # file -> masked text on stdout
         -e 's/(sweeps in )[0-9.]+ s/\1<T> s/; s/(Table 2 in )[0-9.]+ s/\1<T> s/' \
         -e 's/(prototype, model A; )[0-9.]+ s\)/\1<T> s)/' \
         -e '/^## Cost/,$ s/[0-9]+\.[0-9]+ s/<T> s/g' \
+        -e '/^## Cost/,$ s/^On .*, [0-9]+ threads, [0-9]{4}-[0-9]{2}-[0-9]{2}:/On <machine, date>:/' \
+        -e 's/^Measured on .*\.$/Measured on <machine, date>./' \
         -e '/^## Cost/,$ s/Table 2 [0-9]+ s/Table 2 <T> s/g' \
         "$1" ;;
   esac

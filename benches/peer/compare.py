@@ -10,10 +10,6 @@ of one core per simulated second; this machine's timings vary by a third.
 """
 
 import argparse
-import datetime
-import json
-import os
-import platform
 import pathlib
 import re
 import subprocess
@@ -23,6 +19,9 @@ import time
 import mujoco
 
 import peer
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+from figures import keep as keep_entry  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCENE = ROOT / "scenes" / "prototype-turn-half-pi.toml"
@@ -83,11 +82,10 @@ def main():
           f"/ ameoba explicit 1 ms: {peer_ms / explicit_ms:.1f}; "
           f"ameoba default against bare mj_step: {implicit_ms / bare_ms:.2f} x its time")
     if a.json:
-        keep(pathlib.Path(a.json), {
-            "command": "bash benches/peer/run.sh" + (f" --passes {a.passes}" if a.passes != 3 else "")
-                       + f" --json {a.json}",
-            "machine": machine(),
-            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d"),
+        path = pathlib.Path(a.json)
+        keep_entry(path if path.is_absolute() else ROOT / path, "peer",
+                   "bash benches/peer/run.sh" + (f" --passes {a.passes}" if a.passes != 3 else "")
+                   + f" --json {a.json}", {
             "workload": f"{SCENE.relative_to(ROOT)}, {SIM_S:g} s simulated, in both",
             "mujoco": mujoco.__version__,
             "mujoco_python_ms_per_s": peer_ms, "mujoco_step_s": 0.001,
@@ -98,30 +96,6 @@ def main():
             "ameoba_over_bare": implicit_ms / bare_ms,
             "radius_mujoco_m": r_peer, "radius_ameoba_m": r_impl,
         })
-
-
-def machine():
-    """This machine as ameoba's figures name it: `x86_64 Linux, 2 cores (CPU model)`."""
-    cpu = ""
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = " (" + " ".join(line.split(":", 1)[1].split()) + ")"
-                break
-    except OSError:
-        pass
-    system = {"Linux": "Linux", "Darwin": "macOS", "Windows": "Windows"}.get(platform.system(), platform.system())
-    return f"{platform.machine()} {system}, {os.cpu_count()} cores{cpu}"
-
-
-def keep(path, entry):
-    """Sets entry `peer` of the figures file, keeping the others."""
-    path = (ROOT / path) if not path.is_absolute() else path
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data["peer"] = entry
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
-    tmp.replace(path)
 
 
 if __name__ == "__main__":

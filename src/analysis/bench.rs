@@ -151,6 +151,41 @@ pub fn bench(model: &Model, passes: usize, record: bool) -> Result<Bench, Error>
     })
 }
 
+/// The figures `ameoba bench --json` keeps: the speed, the solver contacts per step, each
+/// stage's share of the profiled pass in percent (`share_ground_pct`, ...) and, with a
+/// recording pass, its wall time against the bare pass.
+pub fn figures(b: &Bench) -> serde_json::Map<String, serde_json::Value> {
+    let mut v = serde_json::Map::new();
+    v.insert("ms_per_simulated_s".into(), b.ms_per_simulated_s().into());
+    v.insert("us_per_step".into(), b.us_per_step().into());
+    v.insert("steps_per_s".into(), b.steps_per_s().into());
+    v.insert("real_time_factor".into(), b.real_time_factor().into());
+    v.insert("simulated_s".into(), b.simulated_s().into());
+    let p = &b.profile;
+    v.insert(
+        "contacts_per_step".into(),
+        (p.solver_contacts as f64 / p.steps.max(1) as f64).into(),
+    );
+    let total = p.total().as_secs_f64().max(1e-300);
+    for (name, d) in [
+        ("controller", p.controller),
+        ("ground", p.ground),
+        ("rapier", p.rapier),
+        ("contacts", p.contacts),
+        ("ledger", p.ledger),
+    ] {
+        v.insert(format!("share_{name}_pct"), (100.0 * d.as_secs_f64() / total).into());
+    }
+    if let Some((per_step, frames, whole)) = b.recording {
+        v.insert("recorder_us_per_step".into(), (1e6 * per_step).into());
+        v.insert("recorded_frames".into(), frames.into());
+        v.insert("recording_pass_s".into(), whole.into());
+        v.insert("bare_pass_s".into(), b.wall_s.into());
+        v.insert("recording_over_bare".into(), (whole / b.wall_s.max(1e-300)).into());
+    }
+    v
+}
+
 /// The report `ameoba bench` prints.
 pub fn text(b: &Bench) -> String {
     use std::fmt::Write;

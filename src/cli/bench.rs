@@ -38,12 +38,10 @@ pub(crate) fn cmd_bench(args: &BenchArgs) -> Result<ExitCode, Error> {
         for s in &args.set {
             command.push_str(&format!(" --set {s}"));
         }
-        let mut v = serde_json::Map::new();
-        v.insert("ms_per_simulated_s".into(), b.ms_per_simulated_s().into());
-        v.insert("us_per_step".into(), b.us_per_step().into());
-        v.insert("real_time_factor".into(), b.real_time_factor().into());
-        v.insert("simulated_s".into(), b.simulated_s().into());
-        crate::output::figures::record(path, name, &command, v)?;
+        if args.record {
+            command.push_str(" --record");
+        }
+        crate::output::figures::record(path, name, &command, crate::analysis::bench::figures(&b))?;
     }
     let mut out = std::io::stdout().lock();
     if let Err(e) = write!(out, "{}", crate::analysis::bench::text(&b)) {

@@ -262,6 +262,12 @@ pub(crate) fn cmd_optimize(args: &OptimizeArgs) -> Result<ExitCode, Error> {
             message: format!("cannot create: {e}"),
         })?;
         write_atomic(&dir.join("table2.csv"), |w| w.write_all(csv.as_bytes()))?;
+        // The file names the machine and the date its time was measured on.
+        let md = format!(
+            "{md}\nMeasured on {}, {}.\n",
+            crate::output::figures::machine(),
+            crate::output::figures::today()
+        );
         write_atomic(&dir.join("table2.md"), |w| w.write_all(md.as_bytes()))?;
         write_atomic(&dir.join("table2-candidates.csv"), |w| {
             w.write_all(candidates.as_bytes())

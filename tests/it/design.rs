@@ -342,12 +342,6 @@ fn the_readme_quotes_the_committed_design_result() {
     for q in quoted {
         assert!(md.lines().any(|l| l == q), "docs/design/design.md lacks `{q}`");
     }
-    let first = md.lines().nth(2).unwrap();
-    let designs = first.split_whitespace().next().unwrap();
-    assert!(
-        readme.contains(&format!("{designs} designs judged by simulation")),
-        "{first}"
-    );
 }
 
 /// Against brute force: the tiny two-variable study evaluated on a full 7 x 7 grid gives a

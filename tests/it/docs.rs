@@ -111,6 +111,9 @@ fn without_timings(name: &str, text: &str) -> String {
             } else {
                 l
             };
+            if l.starts_with("Measured on ") {
+                return "Measured on <machine, date>".to_owned();
+            }
             let mut l = l.to_owned();
             for marker in [
                 "The optimiser over the 48 cells (",

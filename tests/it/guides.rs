@@ -140,3 +140,107 @@ fn the_map_pictures_are_what_their_commands_draw() {
         }
     }
 }
+
+/// Numbers a guide's prose may give without a block of the guide showing them: settings
+/// and arithmetic the prose itself explains, each with its reason.
+const PROSE_NUMBERS_EXPLAINED: &[(&str, &str, &str)] = &[
+    (
+        "choosing-a-geometry.md",
+        "0.397",
+        "front-139's min_width_m, its cell of docs/design/front.csv",
+    ),
+    (
+        "choosing-a-geometry.md",
+        "0.05",
+        "the optimiser's default beta grid, a setting",
+    ),
+    (
+        "choosing-a-geometry.md",
+        "0.95",
+        "the optimiser's default beta grid, a setting",
+    ),
+    (
+        "your-building.md",
+        "6.825",
+        "a pixel's map coordinates, worked out in the text",
+    ),
+    (
+        "your-building.md",
+        "13.775",
+        "a pixel's map coordinates, worked out in the text",
+    ),
+    (
+        "your-robot.md",
+        "0.65",
+        "the coefficients the fit test starts from, a setting",
+    ),
+];
+
+/// The decimal numbers of a guide's prose (outside fenced blocks, inline code, figure
+/// markers and section numbers) that no block of the guide shows to the same decimals:
+/// `(line, number)`. A guide reads its numbers off the outputs it shows, which the suite
+/// runs, so a number in the prose that no output gives has drifted.
+fn unshown_prose_numbers(text: &str, root: &Path) -> Vec<(usize, String)> {
+    let number = regex::Regex::new(r"(?:^|[^\w.])(\d+\.\d+)").unwrap();
+    let code = regex::Regex::new(r"`[^`]*`|<!-- fig .*?<!-- /fig -->|section \d+(\.\d+)*").unwrap();
+    let mut shown: Vec<String> = Vec::new();
+    let mut in_block = vec![false; text.lines().count()];
+    for b in blocks(text) {
+        let mut body = b.body.join("\n");
+        if let Some(path) = b.info.split_whitespace().find_map(|t| t.strip_prefix("file=")) {
+            body.push_str(&std::fs::read_to_string(root.join(path)).unwrap_or_default());
+        }
+        shown.extend(number.captures_iter(&body).map(|c| c[1].to_owned()));
+        for flag in in_block.iter_mut().skip(b.line - 1).take(b.body.len() + 2) {
+            *flag = true;
+        }
+    }
+    let gives = |prose: &str| {
+        let d = prose.split_once('.').map_or(0, |(_, f)| f.len());
+        let p: f64 = prose.parse().unwrap();
+        shown.iter().any(|o| {
+            o.split_once('.').is_some_and(|(_, f)| f.len() >= d)
+                && format!("{:.d$}", o.parse::<f64>().unwrap()) == format!("{p:.d$}")
+        })
+    };
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if in_block.get(i).copied().unwrap_or(false) {
+            continue;
+        }
+        let prose = code.replace_all(line, " ");
+        for c in number.captures_iter(&prose) {
+            if !gives(&c[1]) {
+                out.push((i + 1, c[1].to_owned()));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn a_guides_numbers_are_the_ones_its_outputs_show() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut problems = Vec::new();
+    let mut guides = 0;
+    for doc in documents().into_iter().filter(|d| d.starts_with("docs/guides")) {
+        guides += 1;
+        let name = doc.file_name().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(&doc).unwrap();
+        for (line, n) in unshown_prose_numbers(&text, root) {
+            if !PROSE_NUMBERS_EXPLAINED.iter().any(|(f, x, _)| *f == name && *x == n) {
+                problems.push(format!("{}:{line}: {n} is in no block of the guide", doc.display()));
+            }
+        }
+    }
+    assert!(guides >= 6, "{guides} guides read");
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    // Doctored: the first guess's energy in the prose, off by a tenth of a joule.
+    let guide = std::fs::read_to_string(root.join("docs/guides/corridor-turn.md")).unwrap();
+    let doctored = guide.replacen("the first guess's 71.0 J", "the first guess's 71.1 J", 1);
+    assert_ne!(doctored, guide);
+    assert!(
+        unshown_prose_numbers(&doctored, root).iter().any(|(_, n)| n == "71.1"),
+        "a doctored prose figure is caught"
+    );
+}

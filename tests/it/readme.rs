@@ -168,7 +168,7 @@ fn the_performance_tables_cover_every_bundled_scene() {
     // docs/PERFORMANCE.md's `ameoba bench` table has one row per bundled scene, no more,
     // no fewer (a scene added without measuring it, or a table of another set, fails).
     let perf = std::fs::read_to_string("docs/PERFORMANCE.md").unwrap();
-    let table = &perf[perf.find("| scene | steps/s |").expect("the bench table")..];
+    let table = &perf[perf.find("| entry | us_per_step |").expect("the bench table")..];
     let rows: std::collections::BTreeSet<String> = table
         .lines()
         .skip(2)

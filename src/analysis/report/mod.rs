@@ -234,10 +234,12 @@ pub fn reproduce(sweeps_dir: &Path, out: &Path, table2: bool) -> Result<Report, 
     let _ = writeln!(
         md,
         "## Cost\n\n\
-         On this machine ({} threads): Fig. 7 {:.1} s ({} runs), Fig. 8 {:.1} s ({} runs), Fig. 9 {:.1} s \
+         On {}, {} threads, {}: Fig. 7 {:.1} s ({} runs), Fig. 8 {:.1} s ({} runs), Fig. 9 {:.1} s \
          ({} runs), Fig. 10 {:.1} s ({} runs): the four sweeps {sweeps_s:.1} s of wall time; the strategy \
          comparison {compare_s:.1} s{}.",
+        crate::output::figures::machine(),
         rayon::current_num_threads(),
+        crate::output::figures::today(),
         fig7.wall_s,
         fig7.rows.len(),
         fig8.wall_s,
