@@ -28,9 +28,10 @@ pub struct OptimizeArgs {
     /// (`0.5:1.5:0.25`) to leave it free within those values (single corner).
     #[arg(long, default_value = "1")]
     pub v_t: String,
-    /// Beta grid: range or list, pi multiples allowed.
-    #[arg(long, default_value = "0.05pi:0.95pi:0.1pi")]
-    pub betas: String,
+    /// Beta grid: range or list, pi multiples allowed [default: 0.05pi to 0.95pi by 0.1pi,
+    /// the search a design study's widths and turns are judged by].
+    #[arg(long)]
+    pub betas: Option<String>,
     /// Offsets d1 = d2 as fractions of the width: range or list.
     #[arg(long, default_value = "0.5,0.65")]
     pub offsets: String,
@@ -104,7 +105,10 @@ fn setup(args: &OptimizeArgs) -> Result<Setup, Error> {
         return Err(bad("--v-t", "Table 2 takes one belt speed".into()).into());
     }
     let search = crate::analysis::optimize::Search {
-        betas_rad: parse_in("--betas", &args.betas, (0.0, PI), false)?,
+        betas_rad: match &args.betas {
+            Some(text) => parse_in("--betas", text, (0.0, PI), false)?,
+            None => crate::analysis::optimize::Search::default().betas_rad,
+        },
         offset_fracs: parse_in("--offsets", &args.offsets, (0.0, 1.0), false)?,
         refine_steps: args.refine,
         fold_modes: args

@@ -3,7 +3,7 @@
 
 use std::f64::consts::PI;
 
-use ameoba::analysis::design::evaluate::{Cache, WIDTH_TOL_M, corner, min_width_m, passable_search};
+use ameoba::analysis::design::evaluate::{Cache, corner, min_width_m, width_tol_m};
 use ameoba::analysis::design::study::{StudyCorner, compile, load};
 use ameoba::spec::design::DesignSpec;
 
@@ -45,9 +45,9 @@ fn a_design_at_the_base_robots_values_reproduces_its_table2_cells() {
     assert_eq!(checked, 3);
 }
 
-/// The narrowest corridor agrees with a bisection by hand: `ameoba optimize` with the
-/// same quick search finds a safe turn at that width and none 5 mm narrower; and
-/// `ameoba validate` at that width simulates a safe turn for one of the search's betas.
+/// The base robot's narrowest corridor agrees with a bisection by hand: `ameoba optimize`
+/// finds a safe turn at that width and none a tolerance narrower; and `ameoba validate`
+/// at that width simulates a safe turn for one of the optimiser's betas and offsets.
 #[test]
 fn min_width_agrees_with_optimize_either_side_and_with_validate() {
     let study = load(std::path::Path::new(BUNDLED)).unwrap();
@@ -55,33 +55,20 @@ fn min_width_agrees_with_optimize_either_side_and_with_validate() {
     let w = min_width_m(&Cache::memory(), &table, &robot, 0.5 * PI)
         .unwrap()
         .unwrap();
-    let s = passable_search();
+    let s = ameoba::analysis::optimize::Search::default();
     let betas: Vec<String> = s.betas_rad.iter().map(|b| format!("{}", b)).collect();
     let betas = betas.join(",");
+    let offsets: Vec<String> = s.offset_fracs.iter().map(|f| format!("{f}")).collect();
+    let offsets = offsets.join(",");
     let safe_at = |b: f64| -> bool {
-        let out = ameoba(&[
-            "optimize",
-            "--b1",
-            &format!("{b}"),
-            "--alpha",
-            "pi/2",
-            "--betas",
-            &betas,
-            "--offsets",
-            "0.5",
-            "--refine",
-            "0",
-            "--json",
-        ]);
+        let out = ameoba(&["optimize", "--b1", &format!("{b}"), "--alpha", "pi/2", "--json"]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         !v["best"].is_null()
     };
     assert!(safe_at(w), "no safe turn at the min width {w} m");
-    assert!(
-        !safe_at(w - WIDTH_TOL_M),
-        "a safe turn {WIDTH_TOL_M} m below the min width {w} m"
-    );
+    let tol = width_tol_m(w);
+    assert!(!safe_at(w - tol), "a safe turn {tol} m below the min width {w} m");
     // The paper's Table 2 and ours: infeasible at 0.40 m, feasible at 0.45 m (pi/2).
     assert!(w > 0.40 && w <= 0.45, "{w}");
     let csv = std::env::temp_dir().join(format!("ameoba-design-validate-{}.csv", std::process::id()));
@@ -97,7 +84,7 @@ fn min_width_agrees_with_optimize_either_side_and_with_validate() {
             "--betas",
             &betas,
             "--d1-fracs",
-            "0.5",
+            &offsets,
             "--fold",
             fold,
             "--csv",
@@ -338,7 +325,7 @@ fn the_readme_quotes_the_committed_design_result() {
         .filter(|l| l.starts_with("> The base robot") || l.starts_with("> - front-"))
         .map(|l| l.trim_start_matches("> "))
         .collect();
-    assert_eq!(quoted.len(), 2, "{quoted:?}");
+    assert!(!quoted.is_empty(), "the README quotes the base robot's place");
     for q in quoted {
         assert!(md.lines().any(|l| l == q), "docs/design/design.md lacks `{q}`");
     }

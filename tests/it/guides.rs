@@ -146,11 +146,6 @@ fn the_map_pictures_are_what_their_commands_draw() {
 const PROSE_NUMBERS_EXPLAINED: &[(&str, &str, &str)] = &[
     (
         "choosing-a-geometry.md",
-        "0.397",
-        "front-139's min_width_m, its cell of docs/design/front.csv",
-    ),
-    (
-        "choosing-a-geometry.md",
         "0.05",
         "the optimiser's default beta grid, a setting",
     ),

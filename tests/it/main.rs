@@ -6,6 +6,7 @@ mod cli;
 mod common;
 mod corridor;
 mod design;
+mod design_exact;
 mod determinism;
 mod doc_blocks;
 mod docs;

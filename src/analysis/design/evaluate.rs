@@ -17,8 +17,20 @@ use crate::data::robot::Robot;
 use crate::error::InputError;
 use crate::spec::scene::{GroundKind, RobotSpec};
 
-/// The width tolerance of the narrowest-corridor bisection (m).
+/// The narrowest-corridor bisection's tolerance: 5 mm or 1% of the width, whichever is
+/// larger ([`width_tol_m`]).
 pub const WIDTH_TOL_M: f64 = 0.005;
+/// The relative part of the bisection's tolerance.
+pub const WIDTH_TOL_REL: f64 = 0.01;
+/// How far the quick search narrows the bracket before the optimiser's own search takes
+/// over (m).
+pub const QUICK_BRACKET_M: f64 = 0.02;
+
+/// The bisection's tolerance at width `w_m`: the reported narrowest width `w` passes the
+/// optimiser's search, and `w - width_tol_m(w)` does not.
+pub fn width_tol_m(w_m: f64) -> f64 {
+    WIDTH_TOL_M.max(WIDTH_TOL_REL * w_m)
+}
 /// The widest corridor the bisection tries (m): a robot that needs more is `None`.
 pub const MAX_WIDTH_M: f64 = 3.0;
 
@@ -199,9 +211,19 @@ fn corner_of(robot: &RobotSpec, b1_m: f64, b2_m: f64, alpha_rad: f64) -> Corner 
     }
 }
 
-/// The search that judges whether a width is passable: [`Search::quick`].
+/// The search that brackets the narrowest width quickly: [`Search::quick`].
 pub fn passable_search() -> Search {
     Search::quick()
+}
+
+/// Which search judges a width.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Judge {
+    /// [`Search::quick`]: brackets the width.
+    Quick,
+    /// The optimiser's own search ([`Search::default`], as `ameoba optimize` runs it):
+    /// decides it.
+    Optimiser,
 }
 
 /// One corner's energy-optimal turn (the optimiser's default search), cached.
@@ -226,43 +248,94 @@ pub fn corner(cache: &Cache, robot: &RobotSpec, c: &StudyCorner) -> Result<Corne
 }
 
 /// Whether the robot turns through a corridor `b_m` wide (both widths) at `alpha_rad`
-/// with no wall contact ([`passable_search`]), cached.
-pub fn passable(cache: &Cache, robot: &RobotSpec, b_m: f64, alpha_rad: f64) -> Result<bool, InputError> {
-    let q = format!("passable {b_m} {alpha_rad}");
+/// with no wall contact, by `judge`'s search, cached.
+pub fn passable(cache: &Cache, robot: &RobotSpec, b_m: f64, alpha_rad: f64, judge: Judge) -> Result<bool, InputError> {
+    let (q, search) = match judge {
+        Judge::Quick => (format!("passable {b_m} {alpha_rad}"), passable_search()),
+        Judge::Optimiser => (format!("passes-optimiser {b_m} {alpha_rad}"), Search::default()),
+    };
     let a = cache.get_or(key(robot, &q), || {
-        let o = optimize(&corner_of(robot, b_m, b_m, alpha_rad), &passable_search())?;
         Ok(Answer::Passable {
-            passable: o.best.is_some(),
+            passable: crate::analysis::optimize::passes(&corner_of(robot, b_m, b_m, alpha_rad), &search)?,
         })
     })?;
     Ok(matches!(a, Answer::Passable { passable: true }))
 }
 
-/// The narrowest corridor (both widths) at `alpha_rad` the robot turns through, by
-/// bisection to [`WIDTH_TOL_M`]: from the robot's own width (never passable) and the
-/// first passable width of 0.4, 0.8, 1.6 and 3 m. Assumes a wider corridor is no harder.
-/// `None` if even [`MAX_WIDTH_M`] is not passable.
+/// A width on the 1 mm grid the bisections share between designs.
+fn on_grid(w_m: f64) -> f64 {
+    (w_m * 1000.0).round() / 1000.0
+}
+
+/// The narrowest corridor (both widths) at `alpha_rad` the robot turns through with no
+/// wall contact, as the optimiser judges it ([`Judge::Optimiser`], the search `ameoba
+/// optimize` runs), to [`width_tol_m`]: the width returned passes, and that width less the
+/// tolerance does not.
+///
+/// The quick search brackets it first (from the robot's own width, never passable, and
+/// the first passable of 0.4, 0.8, 1.6 and 3 m, bisected to [`QUICK_BRACKET_M`]). The
+/// optimiser's search then moves the bracket until its lower end fails and its upper end
+/// passes under that search (the quick search tries fewer betas and offsets, so it can
+/// judge either way), and bisects it to the tolerance. Midpoints lie on a 1 mm grid so
+/// that designs share cached widths. Assumes a wider corridor is no harder. `None` if
+/// even [`MAX_WIDTH_M`] does not pass.
 pub fn min_width_m(cache: &Cache, table: &RobotSpec, robot: &Robot, alpha_rad: f64) -> Result<Option<f64>, InputError> {
-    let mut lo = robot.track_width_m.max(robot.link_width_m);
+    let floor = robot.track_width_m.max(robot.link_width_m);
+    let pass = |w: f64, judge| passable(cache, table, w, alpha_rad, judge);
+    // The quick bracket.
+    let mut lo = floor;
     let mut hi = None;
     for w in [0.4, 0.8, 1.6, MAX_WIDTH_M] {
         if w <= lo {
             continue;
         }
-        if passable(cache, table, w, alpha_rad)? {
+        if pass(w, Judge::Quick)? {
             hi = Some(w);
             break;
         }
         lo = w;
     }
-    let Some(mut hi) = hi else { return Ok(None) };
-    while hi - lo > WIDTH_TOL_M {
-        // Midpoints on a 1 mm grid, so that designs share cached widths.
-        let mid = ((0.5 * (lo + hi)) * 1000.0).round() / 1000.0;
+    let mut hi = match hi {
+        Some(h) => h,
+        None if pass(MAX_WIDTH_M, Judge::Optimiser)? => MAX_WIDTH_M,
+        None => return Ok(None),
+    };
+    while hi - lo > QUICK_BRACKET_M {
+        let mid = on_grid(0.5 * (lo + hi));
         if mid <= lo || mid >= hi {
             break;
         }
-        if passable(cache, table, mid, alpha_rad)? {
+        if pass(mid, Judge::Quick)? {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    // The optimiser's bracket: `hi` passes, `lo` fails (or is the robot's own width).
+    let step = QUICK_BRACKET_M;
+    if pass(hi, Judge::Optimiser)? {
+        while lo > floor && pass(lo, Judge::Optimiser)? {
+            hi = lo;
+            lo = on_grid(lo - step).max(floor);
+        }
+    } else {
+        loop {
+            lo = hi;
+            hi = on_grid(hi + step);
+            if hi > MAX_WIDTH_M {
+                return Ok(None);
+            }
+            if pass(hi, Judge::Optimiser)? {
+                break;
+            }
+        }
+    }
+    while hi - lo > width_tol_m(hi) {
+        let mid = on_grid(0.5 * (lo + hi));
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if pass(mid, Judge::Optimiser)? {
             hi = mid;
         } else {
             lo = mid;

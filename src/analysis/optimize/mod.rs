@@ -280,6 +280,27 @@ pub fn evaluate_at(
     e
 }
 
+/// Whether [`optimize`] with `search` finds a safe manoeuvre for the corner, without
+/// finding the best one: its answer is `optimize(corner, search)?.best.is_some()`, since
+/// the refinement only starts from a safe grid candidate. The grid's candidates are tried
+/// in parallel and the search stops at the first safe one.
+pub fn passes(corner: &Corner, search: &Search) -> Result<bool, InputError> {
+    let robot = crate::analysis::scenes::robot_of(&corner.robot, &[])?;
+    let grid: Vec<(FoldMode, f64, f64)> = search
+        .fold_modes
+        .iter()
+        .flat_map(|m| {
+            search
+                .offset_fracs
+                .iter()
+                .flat_map(move |f| search.betas_rad.iter().map(move |b| (*m, *b, *f)))
+        })
+        .collect();
+    Ok(grid
+        .par_iter()
+        .any(|(m, b, f)| evaluate(&robot, corner, *m, *b, *f).safe))
+}
+
 /// Finds the least-energy safe manoeuvre for a corner.
 pub fn optimize(corner: &Corner, search: &Search) -> Result<Optimum, InputError> {
     let robot = crate::analysis::scenes::robot_of(&corner.robot, &[])?;

@@ -394,7 +394,7 @@ impl Planner<'_> {
             crate::analysis::design::evaluate::min_width_m(cache, &self.robot_table, &self.robot, c.alpha_rad.abs())?;
         let short = match need {
             Some(w) => format!(
-                "; at this angle the robot needs about {w:.3} m on both sides (quick search), {:.3} m more than the narrower side here",
+                "; at this angle the robot needs about {w:.3} m on both sides (as the optimiser judges it), {:.3} m more than the narrower side here",
                 (w - c.widths_m[0].min(c.widths_m[1])).max(0.0)
             ),
             None => "; no width up to 3 m lets it turn this angle".into(),
