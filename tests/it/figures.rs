@@ -41,44 +41,64 @@ fn decimals(shown: &str) -> usize {
     shown.split_once('.').map_or(0, |(_, f)| f.len())
 }
 
-/// Each marked figure of `text` that its data does not give: `(offset, why)`; and the
-/// text with the data's values in place of the shown ones.
-fn check(text: &str, read: &dyn Fn(&str) -> Option<Value>) -> (Vec<String>, String, usize) {
+/// Each entry field a quoted figure must carry that `entry` lacks: `(field)`.
+fn unsourced(entry: Option<&Value>) -> Vec<&'static str> {
+    ["command", "machine", "date"]
+        .into_iter()
+        .filter(|p| entry.and_then(|e| e.get(*p)).and_then(Value::as_str).is_none())
+        .collect()
+}
+
+/// Every match of `re` in `text` judged by `judge`, which gives the problems of a match and
+/// the text its group 3 should hold (`None`: left as shown); the problems, each with its
+/// line, the text with every group 3 replaced, and the number of matches.
+fn splice(
+    text: &str,
+    re: &regex::Regex,
+    mut judge: impl FnMut(&regex::Captures) -> (Vec<String>, Option<String>),
+) -> (Vec<String>, String, usize) {
     let mut problems = Vec::new();
     let mut fixed = String::new();
     let mut last = 0;
     let mut n = 0;
-    for c in marker().captures_iter(text) {
+    for c in re.captures_iter(text) {
         n += 1;
-        let (file, key, shown) = (&c[1], &c[2], &c[3]);
         let line = text[..c.get(0).unwrap().start()].matches('\n').count() + 1;
-        let Some(doc) = read(file) else {
-            problems.push(format!("line {line}: docs/data/{file} does not exist or is not JSON"));
-            continue;
-        };
-        let entry = key.split('.').next().unwrap();
-        for p in ["command", "machine", "date"] {
-            if lookup(&doc, &format!("{entry}.{p}"))
-                .and_then(|v| v.as_str().map(str::to_owned))
-                .is_none()
-            {
-                problems.push(format!("line {line}: {file} `{entry}` does not say its {p}"));
-            }
+        let (p, want) = judge(&c);
+        problems.extend(p.into_iter().map(|p| format!("line {line}: {p}")));
+        if let Some(want) = want {
+            let whole = c.get(3).unwrap();
+            fixed.push_str(&text[last..whole.start()]);
+            fixed.push_str(&want);
+            last = whole.end();
         }
-        let Some(want) = lookup(&doc, key).and_then(|v| render(&v, decimals(shown))) else {
-            problems.push(format!("line {line}: {file} has no `{key}`"));
-            continue;
-        };
-        if want != shown {
-            problems.push(format!("line {line}: shows {shown}, {file} `{key}` gives {want}"));
-        }
-        let whole = c.get(3).unwrap();
-        fixed.push_str(&text[last..whole.start()]);
-        fixed.push_str(&want);
-        last = whole.end();
     }
     fixed.push_str(&text[last..]);
     (problems, fixed, n)
+}
+
+/// Each marked figure of `text` that its data does not give; and the text with the
+/// data's values in place of the shown ones.
+fn check(text: &str, read: &dyn Fn(&str) -> Option<Value>) -> (Vec<String>, String, usize) {
+    splice(text, &marker(), |c| {
+        let (file, key, shown) = (&c[1], &c[2], &c[3]);
+        let Some(doc) = read(file) else {
+            return (vec![format!("docs/data/{file} does not exist or is not JSON")], None);
+        };
+        let entry = key.split('.').next().unwrap();
+        let mut problems: Vec<String> = unsourced(doc.get(entry))
+            .into_iter()
+            .map(|p| format!("{file} `{entry}` does not say its {p}"))
+            .collect();
+        let Some(want) = lookup(&doc, key).and_then(|v| render(&v, decimals(shown))) else {
+            problems.push(format!("{file} has no `{key}`"));
+            return (problems, None);
+        };
+        if want != shown {
+            problems.push(format!("shows {shown}, {file} `{key}` gives {want}"));
+        }
+        (problems, Some(want))
+    })
 }
 
 fn table_marker() -> regex::Regex {
@@ -105,10 +125,8 @@ fn render_table(file: &str, columns: &str, doc: &Value) -> Result<String, String
         "---|".repeat(cols.len())
     );
     for (name, e) in entries {
-        for p in ["command", "machine", "date"] {
-            if e.get(p).and_then(Value::as_str).is_none() {
-                return Err(format!("{file} `{name}` does not say its {p}"));
-            }
+        if let Some(p) = unsourced(Some(e)).first() {
+            return Err(format!("{file} `{name}` does not say its {p}"));
         }
         let cells = cols
             .iter()
@@ -126,38 +144,25 @@ fn render_table(file: &str, columns: &str, doc: &Value) -> Result<String, String
 /// Each marked table of `text` that its data does not give, and the text with the
 /// data's tables in place.
 fn check_tables(text: &str, read: &dyn Fn(&str) -> Option<Value>) -> (Vec<String>, String, usize) {
-    let mut problems = Vec::new();
-    let mut fixed = String::new();
-    let mut last = 0;
-    let mut n = 0;
-    for c in table_marker().captures_iter(text) {
-        n += 1;
-        let line = text[..c.get(0).unwrap().start()].matches('\n').count() + 1;
+    splice(text, &table_marker(), |c| {
         let (file, columns, shown) = (&c[1], &c[2], &c[3]);
         let want = match read(file)
             .ok_or(format!("docs/data/{file} does not exist or is not JSON"))
             .and_then(|d| render_table(file, columns, &d))
         {
             Ok(t) => t,
-            Err(why) => {
-                problems.push(format!("line {line}: {why}"));
-                continue;
-            }
+            Err(why) => return (vec![why], None),
         };
+        let mut problems = Vec::new();
         if want != shown {
             let first = want.lines().zip(shown.lines()).find(|(a, b)| a != b).map_or_else(
                 || format!("{} rows, {file} gives {}", shown.lines().count(), want.lines().count()),
                 |(a, b)| format!("`{b}`, {file} gives `{a}`"),
             );
-            problems.push(format!("line {line}: the table from {file} differs: shows {first}"));
+            problems.push(format!("the table from {file} differs: shows {first}"));
         }
-        let whole = c.get(3).unwrap();
-        fixed.push_str(&text[last..whole.start()]);
-        fixed.push_str(&want);
-        last = whole.end();
-    }
-    fixed.push_str(&text[last..]);
-    (problems, fixed, n)
+        (problems, Some(want))
+    })
 }
 
 fn read_data(file: &str) -> Option<Value> {

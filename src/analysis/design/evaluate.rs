@@ -300,17 +300,7 @@ pub fn min_width_m(cache: &Cache, table: &RobotSpec, robot: &Robot, alpha_rad: f
         None if pass(MAX_WIDTH_M, Judge::Optimiser)? => MAX_WIDTH_M,
         None => return Ok(None),
     };
-    while hi - lo > QUICK_BRACKET_M {
-        let mid = on_grid(0.5 * (lo + hi));
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if pass(mid, Judge::Quick)? {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
+    (lo, hi) = bisect(lo, hi, |_| QUICK_BRACKET_M, |w| pass(w, Judge::Quick))?;
     // The optimiser's bracket: `hi` passes, `lo` fails (or is the robot's own width).
     let step = QUICK_BRACKET_M;
     if pass(hi, Judge::Optimiser)? {
@@ -330,18 +320,30 @@ pub fn min_width_m(cache: &Cache, table: &RobotSpec, robot: &Robot, alpha_rad: f
             }
         }
     }
-    while hi - lo > width_tol_m(hi) {
+    let (_, hi) = bisect(lo, hi, width_tol_m, |w| pass(w, Judge::Optimiser))?;
+    Ok(Some(hi))
+}
+
+/// Bisects `(lo, hi)`, `lo` failing and `hi` passing, on the 1 mm grid until it is no
+/// wider than `tol(hi)`.
+fn bisect(
+    mut lo: f64,
+    mut hi: f64,
+    tol: impl Fn(f64) -> f64,
+    pass: impl Fn(f64) -> Result<bool, InputError>,
+) -> Result<(f64, f64), InputError> {
+    while hi - lo > tol(hi) {
         let mid = on_grid(0.5 * (lo + hi));
         if mid <= lo || mid >= hi {
             break;
         }
-        if pass(mid, Judge::Optimiser)? {
+        if pass(mid)? {
             hi = mid;
         } else {
             lo = mid;
         }
     }
-    Ok(Some(hi))
+    Ok((lo, hi))
 }
 
 /// The robot's length in line configuration (m): the extent of its footprint at beta = pi

@@ -137,6 +137,18 @@ pub struct Search {
 }
 
 impl Search {
+    /// The grid's candidates in search order: fold mode, then offset, then beta.
+    fn grid(&self) -> Vec<(FoldMode, f64, f64)> {
+        self.fold_modes
+            .iter()
+            .flat_map(|m| {
+                self.offset_fracs
+                    .iter()
+                    .flat_map(move |f| self.betas_rad.iter().map(move |b| (*m, *b, *f)))
+            })
+            .collect()
+    }
+
     /// A quick search: beta 0.1pi to 0.9pi by 0.1pi, centred, both fold modes, no
     /// refinement (`ameoba drive --quick`, and whether a design study's width is passable).
     pub fn quick() -> Self {
@@ -286,17 +298,8 @@ pub fn evaluate_at(
 /// in parallel and the search stops at the first safe one.
 pub fn passes(corner: &Corner, search: &Search) -> Result<bool, InputError> {
     let robot = crate::analysis::scenes::robot_of(&corner.robot, &[])?;
-    let grid: Vec<(FoldMode, f64, f64)> = search
-        .fold_modes
-        .iter()
-        .flat_map(|m| {
-            search
-                .offset_fracs
-                .iter()
-                .flat_map(move |f| search.betas_rad.iter().map(move |b| (*m, *b, *f)))
-        })
-        .collect();
-    Ok(grid
+    Ok(search
+        .grid()
         .par_iter()
         .any(|(m, b, f)| evaluate(&robot, corner, *m, *b, *f).safe))
 }
@@ -304,17 +307,8 @@ pub fn passes(corner: &Corner, search: &Search) -> Result<bool, InputError> {
 /// Finds the least-energy safe manoeuvre for a corner.
 pub fn optimize(corner: &Corner, search: &Search) -> Result<Optimum, InputError> {
     let robot = crate::analysis::scenes::robot_of(&corner.robot, &[])?;
-    let grid: Vec<(FoldMode, f64, f64)> = search
-        .fold_modes
-        .iter()
-        .flat_map(|m| {
-            search
-                .offset_fracs
-                .iter()
-                .flat_map(move |f| search.betas_rad.iter().map(move |b| (*m, *b, *f)))
-        })
-        .collect();
-    let mut evaluated: Vec<Evaluation> = grid
+    let mut evaluated: Vec<Evaluation> = search
+        .grid()
         .par_iter()
         .map(|(m, b, f)| evaluate(&robot, corner, *m, *b, *f))
         .collect();
